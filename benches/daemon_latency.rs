@@ -5,77 +5,48 @@
 //! and times each until the setpoint carrying that ambient value arrives.
 //! Run with `cargo bench --bench daemon_latency`; prints p50/p99/max.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::collections::HashMap;
-use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use common::{Daemon, edit, quantile, shipped_config};
 use zenoh::Wait;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const VEHICLE: &str = "latency-bench-bus";
 const SAMPLES: usize = 2000;
 
 fn main() {
-    // `cargo bench` passes --bench; ignore arguments.
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let dir = std::env::temp_dir().join(format!("hvac-latency-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = std::fs::read_to_string(format!("{ROOT}/config/daemon.toml")).unwrap();
-    let cfg = cfg
-        .replace(
-            "table = \"../lookup/default.table\"",
-            &format!("table = \"{ROOT}/lookup/default.table\""),
-        )
-        .replace("dbc = \"bus.dbc\"", &format!("dbc = \"{ROOT}/config/bus.dbc\""))
-        .replace("enabled = true", "enabled = false")
-        .replace(
-            "listen = [\"tcp/127.0.0.1:7447\"]",
-            &format!("listen = [\"tcp/127.0.0.1:{port}\"]"),
-        )
-        .replace("on_change_k = 0.05", "on_change_k = 0.000001")
-        .replace("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1000000.0")
-        .replace(
-            "[inputs.ambient]\nsource = \"can\"\nmessage = \"AMB\"\nsignal = \"AmbientAirTemp\"",
-            "[inputs.ambient]\nsource = \"zenoh\"\nkey = \"bus/{vehicle}/in/ambient\"",
-        )
-        .replace(
-            "max_step_per_s = 5.0\ntau_s = 60.0",
-            "max_step_per_s = 5.0\ntau_s = 0.0",
-        );
-    assert!(cfg.contains("key = \"bus/{vehicle}/in/ambient\""), "config edit failed");
-    std::fs::write(dir.join("daemon.toml"), cfg).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
-        .args(["serve", "--config"])
-        .arg(dir.join("daemon.toml"))
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]"))
-        .unwrap();
-    c.insert_json5("listen/endpoints", "[]").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let t0 = Instant::now();
-    let session = loop {
-        match zenoh::open(c.clone()).wait() {
-            Ok(s) => break s,
-            Err(_) if t0.elapsed() < Duration::from_secs(10) => std::thread::sleep(Duration::from_millis(100)),
-            Err(e) => panic!("cannot connect to the daemon: {e}"),
-        }
-    };
+    // `cargo bench` passes --bench; ignore arguments. The shipped config,
+    // with the ambient from Zenoh, unfiltered, every change published at
+    // once, no rate limit; no CAN.
+    let edits = [
+        edit("can.enabled", false),
+        edit("output.on_change_k", 1e-6),
+        edit("output.rate_limit_k_per_min", 1e6),
+        edit("inputs.ambient.source", "zenoh"),
+        edit("-inputs.ambient.message", ""),
+        edit("-inputs.ambient.signal", ""),
+        edit("+inputs.ambient.key", "bus/{vehicle}/in/ambient"),
+        edit("inputs.ambient.tau_s", 0.0),
+    ];
+    let mut d = Daemon::spawn(
+        "latency",
+        VEHICLE,
+        |_, port| shipped_config(VEHICLE, port, &edits),
+        |_, cmd| {
+            cmd.env("RUST_LOG", "warn");
+        },
+    );
+    let session = d.session();
     // Sent time by ambient value (exact decimal strings round-trip).
     let sent: Arc<Mutex<HashMap<u64, Instant>>> = Arc::default();
     let lat: Arc<Mutex<Vec<f64>>> = Arc::default();
     let (s2, l2) = (sent.clone(), lat.clone());
     let _sub = session
-        .declare_subscriber("bus/bus-4201/hvac/setpoint")
+        .declare_subscriber(d.key("hvac/setpoint"))
         .callback(move |sample| {
             let now = Instant::now();
             let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
@@ -93,7 +64,7 @@ fn main() {
     let put = |v: f64| {
         sent.lock().unwrap().insert(v.to_bits(), Instant::now());
         session
-            .put("bus/bus-4201/in/ambient", format!("{v}"))
+            .put(d.key("in/ambient"), format!("{v}"))
             .express(true)
             .wait()
             .unwrap();
@@ -113,11 +84,11 @@ fn main() {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(300));
-    let _ = child.kill();
-    let _ = child.wait();
+    d.assert_running();
+    drop(d);
     let mut l = lat.lock().unwrap().clone();
     l.sort_by(f64::total_cmp);
-    let q = |p: f64| l[((l.len() - 1) as f64 * p).round() as usize];
+    let q = |p: f64| quantile(&l, p);
     println!(
         "daemon latency, Zenoh input → Zenoh setpoint (on-change), {} of {SAMPLES} samples answered: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
         l.len(),
@@ -125,5 +96,4 @@ fn main() {
         q(0.99),
         q(1.0)
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

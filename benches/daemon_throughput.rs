@@ -4,18 +4,21 @@
 //! the daemon's `interface = "-"` reader (candump -L lines on stdin: the
 //! text parsing comes on top of the decoding, so this is a conservative
 //! figure); the same decoding, conditioning and table path follows. The
-//! VM's vcan figure comes from `tests/daemon_can.rs`.
+//! vcan figure, in the test VM, comes from `benches/daemon_vcan.rs`.
 //! Run with `cargo bench --bench daemon_throughput` (HVAC_BENCH_SECONDS
 //! shortens it).
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::io::Write;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use hvac_setpoint::can::{Decoder, candump};
-use zenoh::Wait;
+use common::{Daemon, ROOT, counter, edit, shipped_config};
+use hvac_setpoint::can::candump;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const VEHICLE: &str = "throughput-bench-bus";
 const RATE_HZ: u64 = 8000;
 
 fn proc_cpu_s(pid: u32) -> f64 {
@@ -42,51 +45,31 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60);
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let dir = std::env::temp_dir().join(format!("hvac-throughput-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let cfg = std::fs::read_to_string(format!("{ROOT}/config/daemon.toml"))
-        .unwrap()
-        .replace(
-            "table = \"../lookup/default.table\"",
-            &format!("table = \"{ROOT}/lookup/default.table\""),
-        )
-        .replace("dbc = \"bus.dbc\"", &format!("dbc = \"{ROOT}/config/bus.dbc\""))
-        .replace("interface = \"vcan0\"", "interface = \"-\"")
-        .replace(
-            "listen = [\"tcp/127.0.0.1:7447\"]",
-            &format!("listen = [\"tcp/127.0.0.1:{port}\"]"),
-        );
-    std::fs::write(dir.join("daemon.toml"), cfg).unwrap();
-    // The service day's frames, cycled.
+    // The service day's frames, cycled, as candump -L lines.
     let log = std::fs::read_to_string(format!("{ROOT}/data/service-day.log")).unwrap();
     let frames: Vec<String> = log
         .lines()
         .filter_map(|l| candump::parse_line(l, 0).ok().flatten())
-        .map(|r| match r.frame {
-            hvac_setpoint::can::LogFrame::Can(f) => {
-                let mut out = Vec::new();
-                candump::write_record(&mut out, r.timestamp, "vcan0", &hvac_setpoint::can::LogFrame::Can(f)).unwrap();
-                String::from_utf8(out).unwrap()
-            }
-            _ => unreachable!(),
+        .map(|r| {
+            let mut out = Vec::new();
+            candump::write_record(&mut out, r.timestamp, "vcan0", &r.frame).unwrap();
+            String::from_utf8(out).unwrap()
         })
         .collect();
-    let _ = Decoder::from_dbc_file(format!("{ROOT}/config/bus.dbc")).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
-        .args(["serve", "--config"])
-        .arg(dir.join("daemon.toml"))
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let pid = child.id();
-    let mut stdin = child.stdin.take().unwrap();
+    assert!(!frames.is_empty());
+    // The shipped config, its CAN input read from stdin.
+    let edits = [edit("can.interface", "-")];
+    let mut d = Daemon::spawn(
+        "throughput",
+        VEHICLE,
+        |_, port| shipped_config(VEHICLE, port, &edits),
+        |_, cmd| {
+            cmd.env("RUST_LOG", "warn").stdin(Stdio::piped());
+        },
+    );
+    let s = d.session();
+    let pid = d.child.id();
+    let mut stdin = d.child.stdin.take().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
     let cpu0 = proc_cpu_s(pid);
     let t0 = Instant::now();
@@ -112,29 +95,10 @@ fn main() {
     let cpu = proc_cpu_s(pid) - cpu0;
     let rss_kb = proc_rss_kb(pid, "VmHWM:");
     // Ask the daemon how many frames it counted.
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]"))
-        .unwrap();
-    c.insert_json5("listen/endpoints", "[]").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let s = zenoh::open(c).wait().unwrap();
-    let replies = s
-        .get("bus/bus-4201/hvac/status")
-        .timeout(Duration::from_secs(3))
-        .wait()
-        .unwrap();
-    let r = replies
-        .recv_timeout(Duration::from_secs(3))
-        .unwrap()
-        .expect("status reply");
-    let v: serde_json::Value = serde_json::from_slice(&r.result().unwrap().payload().to_bytes()).unwrap();
-    let counted = v["counters"]["frames"].as_u64().unwrap();
-    let decoded = v["counters"]["frames_decoded"].as_u64().unwrap();
+    let st = d.status(&s);
+    let (counted, decoded) = (counter(&st, "frames"), counter(&st, "frames_decoded"));
     drop(stdin);
-    let _ = child.kill();
-    let _ = child.wait();
-    let _ = std::fs::remove_dir_all(&dir);
+    d.assert_running();
     println!(
         "daemon throughput: {sent} frames in {wall:.1} s ({:.0} frames/s); counted {counted}, decoded {decoded}, lost {}; \
          CPU {:.1} % of one core; peak RSS {:.1} MB",

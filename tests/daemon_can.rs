@@ -14,6 +14,14 @@
 //!   daemon decodes again within 2 s, without a restart, and loses no frame
 //!   sent after `up`; `interface_deleted_and_created_again_recovers`: the
 //!   same when vcan0 is deleted and created again (an adapter replugged).
+//! - `setpoint_frames_go_out_on_the_bus`: with `output.can_message =
+//!   "HVAC_SETPOINT"`, a listener on vcan0 hears the daemon's setpoint
+//!   frames: the first a fallback (no input yet), then frames carrying the
+//!   published Zenoh setpoints signal by signal, to their resolution.
+//! - `frames_the_kernel_drops_are_counted`: 4,000 frames written while the
+//!   daemon is frozen (SIGSTOP): what its socket queued is counted in
+//!   `frames`, the rest in `can_kernel_drops` (the socket's drop count,
+//!   SO_MEMINFO), and the two add up to what was written.
 //! - `canplayer_replay_matches_offline_replay` (issue 3, part 3): the first
 //!   96 s of `data/service-day.log` (a stop with open doors and a passenger
 //!   count) replayed into vcan0 by can-utils' `canplayer` in real time, the
@@ -29,28 +37,27 @@
 //! the hook `tests/vm/prepare.d/50-python-venv.sh`). Measured figures go
 //! to stderr directly, past the test harness's capture, as `daemon_can: …`.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex, MutexGuard, mpsc};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
-use hvac_setpoint::can::{DecodeOutcome, Decoder, RawFrame};
+use common::vcan::{Bus, Dbc, backlog_drops, iface, open_can};
+use common::{BIN, Daemon, Edit, ROOT, SLOW, TempDir, counter, edit, f, shipped_config, unix_now};
+use hvac_setpoint::can::{DecodeOutcome, RawFrame};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value;
-use socketcan::{CanFrame, CanSocket, Socket};
+use socketcan::{CanFrame, Socket};
 use zenoh::Wait;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-const BIN: &str = env!("CARGO_BIN_EXE_hvac-setpoint");
 const VEHICLE: &str = "can-test-bus";
 /// Stale time of ambient, irradiance and doors in the test config (s).
 const STALE_S: f64 = 2.0;
-/// The VM emulates the CPU about 10× slower than the host: generous limits
-/// for anything that is not itself a measured figure.
-const SLOW: Duration = Duration::from_secs(30);
 /// The six frame buckets of the counters; every frame lands in one.
 const BUCKETS: [&str; 6] = [
     "frames_decoded",
@@ -64,10 +71,6 @@ const BUCKETS: [&str; 6] = [
 // ---------------------------------------------------------------------------
 // Helpers
 
-fn iface() -> String {
-    std::env::var("CAN_RIG_IFACE").unwrap_or_else(|_| "vcan0".to_owned())
-}
-
 /// One test at a time on the shared interface (a failed test must not
 /// block the others: a poisoned lock is taken anyway).
 fn serial() -> MutexGuard<'static, ()> {
@@ -80,241 +83,39 @@ fn report(line: &str) {
     let _ = writeln!(std::io::stderr(), "daemon_can: {line}");
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn unix_now() -> f64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
-}
-
-fn open_can(iface: &str) -> CanSocket {
-    CanSocket::open(iface).unwrap_or_else(|e| {
-        panic!(
-            "cannot open the SocketCAN interface {iface}: {e}. These tests need a vcan \
-             interface: run them with `bash tests/vm/can-tests.sh` (it uses the host's vcan0, \
-             or boots the test VM when this kernel has no CAN; see tests/vm/README.md)"
-        )
-    })
-}
-
-/// A fresh folder under the temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let nanos = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos();
-        let dir = std::env::temp_dir().join(format!("daemon_can-{tag}-{}-{nanos}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("create a temp dir");
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// The test config: `config/daemon.toml` as shipped (CAN inputs, DBC
-/// signals, clamping, plausibility, fallback) with absolute paths, the test
+/// The daemon on the test config: `config/daemon.toml` as shipped (CAN
+/// inputs, DBC signals, clamping, plausibility, fallback) on the test
 /// interface, τ = 0 for ambient and irradiance (conditioned = decoded), no
-/// effective rate limit, short stale times, and Zenoh on a free loopback
-/// port without scouting.
-fn write_config(dir: &Path, port: u16) -> PathBuf {
-    let text = std::fs::read_to_string(format!("{ROOT}/config/daemon.toml")).unwrap();
-    let mut c: toml::Table = text.parse().expect("config/daemon.toml is TOML");
-    fn set(c: &mut toml::Table, path: &[&str], v: toml::Value) {
-        let (last, parents) = path.split_last().unwrap();
-        let mut t = c;
-        for p in parents {
-            t = t
-                .get_mut(*p)
-                .and_then(toml::Value::as_table_mut)
-                .unwrap_or_else(|| panic!("config/daemon.toml has no table [{p}]"));
-        }
-        assert!(
-            t.contains_key(*last),
-            "config/daemon.toml has no key {}",
-            path.join(".")
-        );
-        t.insert((*last).to_owned(), v);
-    }
-    let s = |v: &str| toml::Value::String(v.to_owned());
-    set(&mut c, &["vehicle"], s(VEHICLE));
-    set(&mut c, &["table"], s(&format!("{ROOT}/lookup/default.table")));
-    set(&mut c, &["dbc"], s(&format!("{ROOT}/config/bus.dbc")));
-    set(&mut c, &["can", "interface"], s(&iface()));
-    set(
-        &mut c,
-        &["zenoh", "listen"],
-        toml::Value::Array(vec![s(&format!("tcp/127.0.0.1:{port}"))]),
-    );
-    set(&mut c, &["zenoh", "connect"], toml::Value::Array(Vec::new()));
-    set(&mut c, &["zenoh", "multicast_scouting"], toml::Value::Boolean(false));
-    set(&mut c, &["output", "rate_limit_k_per_min"], toml::Value::Float(1e6));
+/// effective rate limit, short stale times; and `more` edits.
+fn start_with(tag: &str, more: &[Edit]) -> Daemon {
+    let mut edits = vec![edit("can.interface", iface()), edit("output.rate_limit_k_per_min", 1e6)];
     for input in ["ambient", "irradiance"] {
-        set(&mut c, &["inputs", input, "tau_s"], toml::Value::Float(0.0));
+        edits.push(edit(format!("inputs.{input}.tau_s"), 0.0));
     }
     for input in ["ambient", "irradiance", "doors"] {
-        set(&mut c, &["inputs", input, "stale_after_s"], toml::Value::Float(STALE_S));
+        edits.push(edit(format!("inputs.{input}.stale_after_s"), STALE_S));
     }
-    let path = dir.join("daemon.toml");
-    std::fs::write(&path, toml::to_string(&c).unwrap()).unwrap();
-    path
+    edits.extend(more.iter().cloned());
+    Daemon::spawn(tag, VEHICLE, |_, port| shipped_config(VEHICLE, port, &edits), |_, _| {})
 }
 
-/// The daemon under test: `hvac-setpoint serve` with its own config.
-struct Daemon {
-    child: Child,
-    port: u16,
-    config: PathBuf,
-    log: PathBuf,
-    _dir: TempDir,
+fn start(tag: &str) -> Daemon {
+    start_with(tag, &[])
 }
 
-impl Daemon {
-    fn start(tag: &str) -> Daemon {
-        let dir = TempDir::new(tag);
-        let port = free_port();
-        let config = write_config(&dir.0, port);
-        let log = dir.0.join("daemon.log");
-        let child = Command::new(BIN)
-            .args(["serve", "--config"])
-            .arg(&config)
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .expect("start hvac-setpoint serve");
-        Daemon {
-            child,
-            port,
-            config,
-            log,
-            _dir: dir,
-        }
-    }
-
-    /// The daemon's log so far (for failure messages).
-    fn log(&self) -> String {
-        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
-        let lines: Vec<&str> = text.lines().collect();
-        let tail = lines[lines.len().saturating_sub(40)..].join("\n");
-        format!("--- daemon log (last 40 lines) ---\n{tail}\n---")
-    }
-
-    fn assert_running(&mut self) {
-        if let Some(code) = self.child.try_wait().unwrap() {
-            panic!("the daemon exited ({code}):\n{}", self.log());
-        }
-    }
-
-    /// A Zenoh peer connected to the daemon (retried while it starts).
-    fn session(&mut self) -> zenoh::Session {
-        let mut c = zenoh::Config::default();
-        c.insert_json5("mode", "\"peer\"").unwrap();
-        c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{}\"]", self.port))
-            .unwrap();
-        c.insert_json5("listen/endpoints", "[]").unwrap();
-        c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-        let t0 = Instant::now();
-        loop {
-            match zenoh::open(c.clone()).wait() {
-                Ok(s) => return s,
-                Err(e) => {
-                    self.assert_running();
-                    assert!(t0.elapsed() < SLOW, "cannot connect to the daemon: {e}\n{}", self.log());
-                    std::thread::sleep(Duration::from_millis(200));
-                }
-            }
-        }
-    }
-
-    /// Wait until the daemon has its CAN socket open: frames written from
-    /// now on reach it. Returns that status.
-    fn wait_can_open(&mut self, s: &zenoh::Session) -> Value {
-        let st = self.wait_status(s, "the CAN socket open (can_reconnects ≥ 1)", SLOW, |st| {
-            counter(st, "can_reconnects") >= 1
-        });
-        assert_eq!(
-            counter(&st, "frames"),
-            0,
-            "frames on {} before the test sent any: is something else writing to it?",
-            iface()
-        );
-        st
-    }
-
-    /// Poll the status queryable until `pred` holds.
-    fn wait_status(&mut self, s: &zenoh::Session, what: &str, limit: Duration, pred: impl Fn(&Value) -> bool) -> Value {
-        let t0 = Instant::now();
-        loop {
-            let st = status(s);
-            if pred(&st) {
-                return st;
-            }
-            self.assert_running();
-            assert!(
-                t0.elapsed() < limit,
-                "no status where {what} within {limit:?}; last: {}\n{}",
-                st["counters"],
-                self.log()
-            );
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-
-    /// SIGTERM: the daemon stops cleanly.
-    fn terminate(&mut self) {
-        let pid = self.child.id().to_string();
-        assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
-        let t0 = Instant::now();
-        while self.child.try_wait().unwrap().is_none() {
-            assert!(
-                t0.elapsed() < SLOW,
-                "the daemon did not stop on SIGTERM\n{}",
-                self.log()
-            );
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let code = self.child.wait().unwrap();
-        assert!(code.success(), "daemon exit status {code}\n{}", self.log());
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// The daemon's status (latest setpoint and counters).
-fn status(s: &zenoh::Session) -> Value {
-    let key = format!("bus/{VEHICLE}/hvac/status");
-    let t0 = Instant::now();
-    loop {
-        let replies = s.get(&key).timeout(Duration::from_secs(10)).wait().unwrap();
-        if let Ok(Some(r)) = replies.recv_timeout(Duration::from_secs(10))
-            && let Ok(sample) = r.result()
-        {
-            return serde_json::from_slice(&sample.payload().to_bytes()).expect("status is JSON");
-        }
-        assert!(
-            t0.elapsed() < SLOW,
-            "no reply from the status queryable {key} within {SLOW:?}"
-        );
-    }
-}
-
-fn counter(st: &Value, name: &str) -> u64 {
-    st["counters"][name]
-        .as_u64()
-        .unwrap_or_else(|| panic!("no counter {name} in {}", st["counters"]))
+/// Wait until the daemon has its CAN socket open: frames written from now
+/// on reach it. Returns that status.
+fn wait_can_open(d: &mut Daemon, s: &zenoh::Session) -> Value {
+    let st = d.wait_status(s, "the CAN socket open (can_reconnects ≥ 1)", SLOW, |st| {
+        counter(st, "can_reconnects") >= 1
+    });
+    assert_eq!(
+        counter(&st, "frames"),
+        0,
+        "frames on {} before the test sent any: is something else writing to it?",
+        iface()
+    );
+    st
 }
 
 /// A published setpoint: the payload as received, and parsed.
@@ -355,48 +156,6 @@ fn next_where(rx: &mpsc::Receiver<Msg>, limit: Duration, pred: impl Fn(&Value) -
     None
 }
 
-fn f(v: &Value, path: &[&str]) -> f64 {
-    let mut x = v;
-    for p in path {
-        x = &x[*p];
-    }
-    x.as_f64()
-        .unwrap_or_else(|| panic!("{} is not a number in {v}", path.join(".")))
-}
-
-/// A writer on the CAN interface that counts what it wrote.
-struct Bus {
-    sock: CanSocket,
-    written: u64,
-}
-
-impl Bus {
-    fn open() -> Bus {
-        Bus {
-            sock: open_can(&iface()),
-            written: 0,
-        }
-    }
-
-    /// Write one frame (retrying while the queue is full).
-    fn send(&mut self, raw: &RawFrame) {
-        let frame = CanFrame::try_from(*raw).unwrap_or_else(|e| panic!("{raw:?} is no CAN frame: {e}"));
-        let mut tries = 0;
-        loop {
-            match self.sock.write_frame(&frame) {
-                Ok(()) => break,
-                Err(e) if e.raw_os_error() == Some(105) && tries < 1000 => {
-                    // ENOBUFS: the interface's queue is full for a moment.
-                    tries += 1;
-                    std::thread::sleep(Duration::from_millis(1));
-                }
-                Err(e) => panic!("write {raw:?} to {}: {e}", iface()),
-            }
-        }
-        self.written += 1;
-    }
-}
-
 /// The model inputs one test case sends, as physical values.
 #[derive(Clone, Copy, Debug)]
 struct Case {
@@ -422,30 +181,15 @@ const SUMMER: Case = Case {
     passengers: 87.0,
 };
 
-/// The DBC, and frames for a case encoded through it.
-struct Dbc(Decoder);
+/// Frames for a test case, encoded through the DBC, and what the daemon
+/// should make of them.
+trait CaseFrames {
+    fn frames(&self, c: &Case) -> [RawFrame; 4];
+    fn inputs(&self, c: &Case) -> [f64; 4];
+    fn bucket(&self, raw: &RawFrame) -> &'static str;
+}
 
-impl Dbc {
-    fn load() -> Dbc {
-        Dbc(Decoder::from_dbc_file(format!("{ROOT}/config/bus.dbc")).expect("load config/bus.dbc"))
-    }
-
-    fn frame(&self, message: &str, signals: &[(&str, f64)]) -> RawFrame {
-        let d = &self.0;
-        let m = d
-            .message(message)
-            .unwrap_or_else(|| panic!("no message {message} in the DBC"));
-        let mut e = d.encoder(m);
-        for &(name, v) in signals {
-            let id = d
-                .signal(message, name)
-                .unwrap_or_else(|| panic!("no signal {message}.{name}"));
-            let enc = e.set(id, v).unwrap();
-            assert!(!enc.clamped, "{message}.{name} = {v} was clamped");
-        }
-        e.frame()
-    }
-
+impl CaseFrames for Dbc {
     /// AMB, AMB2, DC1 (all doors closed) and PC for a case.
     fn frames(&self, c: &Case) -> [RawFrame; 4] {
         [
@@ -460,18 +204,6 @@ impl Dbc {
             self.frame("DC1", &[("PositionOfDoors", 2.0)]),
             self.frame("PC", &[("PatronCount", c.passengers)]),
         ]
-    }
-
-    /// The decoded value of one signal in a frame.
-    fn value(&self, frame: &RawFrame, message: &str, signal: &str) -> f64 {
-        let want = self.0.signal(message, signal).unwrap();
-        let mut got = None;
-        self.0.decode(frame, |id, r| {
-            if id == want {
-                got = r.value();
-            }
-        });
-        got.unwrap_or_else(|| panic!("{message}.{signal} not decoded from {frame:?}"))
     }
 
     /// The conditioned inputs the daemon should use for a case, from the
@@ -564,10 +296,10 @@ fn table_query(inputs: &[f64; 4]) -> Value {
 fn setpoints_match_the_table() {
     let _serial = serial();
     let dbc = Dbc::load();
-    let mut d = Daemon::start("table");
+    let mut d = start("table");
     let s = d.session();
     let (_sub, rx) = subscribe(&s);
-    d.wait_can_open(&s);
+    wait_can_open(&mut d, &s);
     let mut bus = Bus::open();
 
     for (i, (name, case)) in [("winter", WINTER), ("summer", SUMMER)].into_iter().enumerate() {
@@ -693,10 +425,10 @@ fn junk(dbc: &Dbc, rng: &mut ChaCha8Rng) -> Vec<RawFrame> {
 fn junk_frames_are_counted_and_survived() {
     let _serial = serial();
     let dbc = Dbc::load();
-    let mut d = Daemon::start("junk");
+    let mut d = start("junk");
     let s = d.session();
     let (_sub, rx) = subscribe(&s);
-    d.wait_can_open(&s);
+    wait_can_open(&mut d, &s);
     let mut bus = Bus::open();
     let mut expected: BTreeMap<&str, u64> = BUCKETS.iter().map(|b| (*b, 0)).collect();
 
@@ -821,13 +553,13 @@ fn outage_and_recovery(kind: Outage) {
     let _serial = serial();
     let iface = iface();
     let dbc = Dbc::load();
-    let mut d = Daemon::start("link");
+    let mut d = start("link");
     let s = d.session();
     let (_sub, rx) = subscribe(&s);
-    d.wait_can_open(&s);
+    wait_can_open(&mut d, &s);
     let mut bus = Bus::open();
     let before = drive(&mut d, &mut bus, &rx, &dbc, &WINTER);
-    let st0 = status(&s);
+    let st0 = d.status(&s);
 
     let _guard = RestoreOnDrop;
     match kind {
@@ -844,7 +576,7 @@ fn outage_and_recovery(kind: Outage) {
         std::thread::sleep(left);
     }
     d.assert_running();
-    let st_gone = status(&s);
+    let st_gone = d.status(&s);
 
     if kind == Outage::Deleted {
         ip(&["link", "add", "dev", &iface, "type", "vcan"]);
@@ -861,7 +593,7 @@ fn outage_and_recovery(kind: Outage) {
             bus.send(fr);
         }
         first_sent.get_or_insert_with(|| up.elapsed().as_secs_f64());
-        let st = status(&s);
+        let st = d.status(&s);
         if counter(&st, "frames_decoded") > decoded0 {
             break up.elapsed().as_secs_f64();
         }
@@ -887,7 +619,7 @@ fn outage_and_recovery(kind: Outage) {
         }),
         // A new interface: what was sent before the daemon reopened is
         // nobody's (no socket was bound to it yet).
-        Outage::Deleted => status(&s),
+        Outage::Deleted => d.status(&s),
     };
     let counted = counter(&st, "frames") - counter(&st_gone, "frames");
     report(&format!(
@@ -929,6 +661,190 @@ fn interface_down_and_up_recovers() {
 #[test]
 fn interface_deleted_and_created_again_recovers() {
     outage_and_recovery(Outage::Deleted);
+}
+
+// ---------------------------------------------------------------------------
+// e. The setpoint as a CAN frame (output.can_message)
+
+/// Whether a HVAC_SETPOINT frame carries a published setpoint, signal by
+/// signal, to the signals' resolution (0.03125 K, 1 W); unknown values
+/// must be "not available".
+fn frame_carries(dbc: &Dbc, fr: &RawFrame, v: &Value) -> Result<(), String> {
+    let get = |sig: &str| dbc.try_value(fr, "HVAC_SETPOINT", sig);
+    let close = |sig: &str, want: Option<f64>, tol: f64| -> Result<(), String> {
+        match (get(sig), want) {
+            (Some(a), Some(b)) if (a - b).abs() <= tol + 1e-9 => Ok(()),
+            (None, None) => Ok(()),
+            (a, b) => Err(format!("{sig}: frame {a:?}, setpoint {b:?}")),
+        }
+    };
+    close("HeatingSetpoint", v["heating_setpoint_c"].as_f64(), 0.03125 / 2.0)?;
+    close("CoolingSetpoint", v["cooling_setpoint_c"].as_f64(), 0.03125 / 2.0)?;
+    let mode = v["mode"].as_str().map(|m| match m {
+        "passive" => 0.0,
+        "heating" => 1.0,
+        "cooling" => 2.0,
+        other => panic!("mode {other:?}"),
+    });
+    close("Mode", mode, 0.0)?;
+    close(
+        "RadiantPanels",
+        v["rh_on"].as_bool().map(|b| f64::from(u8::from(b))),
+        0.0,
+    )?;
+    let status = match v["status"].as_str() {
+        Some("ok") => 0.0,
+        Some("degraded") => 1.0,
+        Some("fallback") => 2.0,
+        Some("stopped") => 15.0,
+        other => panic!("status {other:?}"),
+    };
+    close("Status", Some(status), 0.0)?;
+    close("ExpectedPower", v["p_tot_w"].as_f64(), 0.5)
+}
+
+#[test]
+fn setpoint_frames_go_out_on_the_bus() {
+    let _serial = serial();
+    let dbc = Dbc::load();
+    let out = dbc.0.message("HVAC_SETPOINT").expect("HVAC_SETPOINT in the DBC");
+    // A listener on the bus, open before the daemon starts: it sees every
+    // frame the daemon sends.
+    let listener = open_can(&iface());
+    listener.set_read_timeout(Duration::from_millis(100)).unwrap();
+    let heard: Arc<Mutex<Vec<RawFrame>>> = Arc::default();
+    let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (h2, d2) = (heard.clone(), done.clone());
+    let listen = std::thread::spawn(move || {
+        while !d2.load(std::sync::atomic::Ordering::Relaxed) {
+            if let Ok(fr) = listener.read_frame() {
+                h2.lock().unwrap().push(RawFrame::from(fr));
+            }
+        }
+    });
+    let mut d = start_with("can-out", &[edit("output.can_message", "HVAC_SETPOINT")]);
+    let s = d.session();
+    let (_sub, rx) = subscribe(&s);
+    d.wait_status(&s, "the CAN socket open", SLOW, |st| counter(st, "can_reconnects") >= 1);
+    let mut bus = Bus::open();
+    let got = drive(&mut d, &mut bus, &rx, &dbc, &WINTER);
+    // The next published setpoints (every period, 1 s), the inputs kept
+    // fresh: all ok, each in a frame.
+    let frames = dbc.frames(&WINTER);
+    let mut published = vec![got];
+    let t0 = Instant::now();
+    while published.len() < 4 {
+        for fr in &frames {
+            bus.send(fr);
+        }
+        if let Some(v) = next_where(&rx, Duration::from_millis(200), |_| true) {
+            assert_eq!(v["status"], "ok", "inputs kept fresh: {v}");
+            published.push(v);
+        }
+        assert!(t0.elapsed() < SLOW, "no periodic setpoints\n{}", d.log());
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    listen.join().unwrap();
+    let heard = heard.lock().unwrap().clone();
+    let ours: Vec<&RawFrame> = heard.iter().filter(|fr| dbc.0.match_frame(fr) == Some(out)).collect();
+    let first = ours.first().expect("no HVAC_SETPOINT frame on the bus");
+    // Before any input the daemon publishes its fallback.
+    assert_eq!(
+        dbc.try_value(first, "HVAC_SETPOINT", "Status"),
+        Some(2.0),
+        "the first frame, before any input, is a fallback"
+    );
+    for v in &published {
+        let errs: Vec<String> = ours.iter().filter_map(|fr| frame_carries(&dbc, fr, v).err()).collect();
+        assert!(
+            errs.len() < ours.len(),
+            "no frame on the bus carries the setpoint seq {} ({}): {:?}",
+            v["seq"],
+            v["heating_setpoint_c"],
+            errs.last()
+        );
+    }
+    // Every frame the daemon sent is one of its setpoints: ok ones carry
+    // the winter case's (all equal, with steady inputs).
+    let ok_frames = ours
+        .iter()
+        .filter(|fr| dbc.try_value(fr, "HVAC_SETPOINT", "Status") == Some(0.0))
+        .count();
+    let mismatched = ours
+        .iter()
+        .filter(|fr| dbc.try_value(fr, "HVAC_SETPOINT", "Status") == Some(0.0))
+        .filter(|fr| frame_carries(&dbc, fr, &published[0]).is_err())
+        .count();
+    // The daemon reads its own frames back (local loopback) and counts them.
+    let st = d.status(&s);
+    report(&format!(
+        "can output: {} HVAC_SETPOINT frames on {} ({ok_frames} ok, the first a fallback); the ok ones carry heat < {:.4} °C, \
+         cool > {:.4} °C, P_tot {:.0} W as published on Zenoh ({mismatched} differ); the daemon counted {} frames decoded \
+         ({} written by the test)",
+        ours.len(),
+        iface(),
+        f(&published[0], &["heating_setpoint_c"]),
+        f(&published[0], &["cooling_setpoint_c"]),
+        f(&published[0], &["p_tot_w"]),
+        counter(&st, "frames_decoded"),
+        bus.written,
+    ));
+    assert!(
+        ok_frames >= published.len(),
+        "{ok_frames} ok frames for {} ok setpoints",
+        published.len()
+    );
+    assert_eq!(mismatched, 0, "ok frames that differ from the published setpoint");
+    assert!(
+        counter(&st, "frames_decoded") > bus.written,
+        "the daemon's own setpoint frames, looped back, are counted too"
+    );
+    d.assert_running();
+}
+
+// ---------------------------------------------------------------------------
+// f. Frames the kernel dropped for a daemon too slow: counted
+
+#[test]
+fn frames_the_kernel_drops_are_counted() {
+    let _serial = serial();
+    let dbc = Dbc::load();
+    let mut d = start("drops");
+    let s = d.session();
+    wait_can_open(&mut d, &s);
+    let mut bus = Bus::open();
+    // Freeze the daemon (SIGSTOP): its socket's receive queue fills up and
+    // the kernel drops the rest of what is written meanwhile.
+    let frames = dbc.frames(&WINTER);
+    let backlog0 = backlog_drops();
+    d.signal("STOP");
+    for i in 0..4000 {
+        bus.send(&frames[i % frames.len()]);
+        if i % 100 == 99 {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+    d.signal("CONT");
+    let backlog = backlog_drops() - backlog0;
+    let written = bus.written;
+    let st = d.wait_status(
+        &s,
+        &format!("frames + can_kernel_drops = {written} written − {backlog} backlog drops"),
+        SLOW,
+        |st| counter(st, "frames") + counter(st, "can_kernel_drops") + backlog >= written,
+    );
+    let (counted, dropped) = (counter(&st, "frames"), counter(&st, "can_kernel_drops"));
+    report(&format!(
+        "kernel drops: {written} frames written while the daemon was stopped: it counted {counted} (its socket's queue), \
+         the kernel dropped {dropped} for it (SO_MEMINFO) and {backlog} in its input backlog"
+    ));
+    assert!(
+        dropped > 0,
+        "the stopped daemon's socket cannot have queued {written} frames"
+    );
+    assert_eq!(counted + dropped + backlog, written, "{}", st["counters"]);
+    d.assert_running();
 }
 
 // ---------------------------------------------------------------------------
@@ -1037,10 +953,10 @@ fn canplayer_replay_matches_offline_replay() {
     let _serial = serial();
     let (python, python_from) = python();
     let dbc = Dbc::load();
-    let mut d = Daemon::start("canplayer");
+    let mut d = start("canplayer");
     let s = d.session();
     let (_sub, rx) = subscribe(&s);
-    d.wait_can_open(&s);
+    wait_can_open(&mut d, &s);
     let dir = TempDir::new("canplayer");
     let (window, times, frames) = write_window(&dir.0);
     let n = frames.len();

@@ -3,37 +3,15 @@
 //! garbage on the inputs, inputs that stop (degraded, then fallback), a
 //! corrupt table on SIGHUP, and a clean stop on SIGTERM.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+mod common;
+
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
+use common::{BIN, Daemon, ROOT};
 use serde_json::Value;
 use zenoh::Wait;
-
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-struct Daemon {
-    child: Child,
-    dir: PathBuf,
-    port: u16,
-    /// Receives what the daemon tells systemd (NOTIFY_SOCKET).
-    notify: std::os::unix::net::UnixDatagram,
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 fn config(dir: &Path, port: u16) -> String {
     format!(
@@ -104,52 +82,26 @@ stale_after_s = 1.0
     )
 }
 
-fn start() -> Daemon {
-    let dir = std::env::temp_dir().join(format!("hvac-daemon-test-{}-{}", std::process::id(), free_port()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(format!("{ROOT}/lookup/default.table"), dir.join("default.table")).unwrap();
-    let port = free_port();
-    std::fs::write(dir.join("daemon.toml"), config(&dir, port)).unwrap();
-    let log = std::fs::File::create(dir.join("daemon.log")).unwrap();
-    let notify_path = dir.join("notify.sock");
-    let notify = std::os::unix::net::UnixDatagram::bind(&notify_path).unwrap();
-    notify.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
-        .args(["serve", "--config"])
-        .arg(dir.join("daemon.toml"))
-        .env("NOTIFY_SOCKET", &notify_path)
-        .env("WATCHDOG_USEC", "400000")
-        .stdout(Stdio::null())
-        .stderr(log)
-        .spawn()
-        .unwrap();
-    Daemon {
-        child,
-        dir,
-        port,
-        notify,
-    }
-}
-
-fn session(port: u16) -> zenoh::Session {
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]"))
-        .unwrap();
-    c.insert_json5("listen/endpoints", "[]").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    // The daemon may still be starting: retry the connection for a while.
-    let t0 = Instant::now();
-    loop {
-        match zenoh::open(c.clone()).wait() {
-            Ok(s) => return s,
-            Err(e) if t0.elapsed() < Duration::from_secs(10) => {
-                let _ = e;
-                std::thread::sleep(Duration::from_millis(100));
-            }
-            Err(e) => panic!("cannot connect to the daemon: {e}"),
-        }
-    }
+/// The daemon on its own copy of the table (the test corrupts it), with a
+/// fake systemd notify socket (returned) and a 400 ms watchdog.
+fn start() -> (Daemon, std::os::unix::net::UnixDatagram) {
+    let mut notify = None;
+    let d = Daemon::spawn(
+        "zenoh",
+        "test-bus",
+        |dir, port| {
+            std::fs::copy(format!("{ROOT}/lookup/default.table"), dir.join("default.table")).unwrap();
+            config(dir, port)
+        },
+        |dir, cmd| {
+            let path = dir.join("notify.sock");
+            let sock = std::os::unix::net::UnixDatagram::bind(&path).unwrap();
+            sock.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            notify = Some(sock);
+            cmd.env("NOTIFY_SOCKET", &path).env("WATCHDOG_USEC", "400000");
+        },
+    );
+    (d, notify.unwrap())
 }
 
 /// Wait for a setpoint message satisfying `pred`.
@@ -172,19 +124,6 @@ fn wait_for(
     panic!("no setpoint where {what} within {secs} s");
 }
 
-fn status(s: &zenoh::Session) -> Value {
-    let replies = s
-        .get("bus/test-bus/hvac/status")
-        .timeout(Duration::from_secs(3))
-        .wait()
-        .unwrap();
-    let r = replies
-        .recv_timeout(Duration::from_secs(3))
-        .unwrap()
-        .expect("a status reply");
-    serde_json::from_slice(&r.result().expect("ok reply").payload().to_bytes()).unwrap()
-}
-
 fn put(s: &zenoh::Session, key: &str, v: &str) {
     s.put(format!("bus/test-bus/in/{key}"), v.to_string()).wait().unwrap();
 }
@@ -197,7 +136,7 @@ fn feed(s: &zenoh::Session, ambient: &str) {
 }
 
 fn table_query(args: &[&str]) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
+    let out = Command::new(BIN)
         .current_dir(ROOT)
         .args(["table", "query", "--json", "--window", "B"])
         .args(args)
@@ -209,7 +148,7 @@ fn table_query(args: &[&str]) -> Value {
 
 #[test]
 fn daemon_serves_checks_recovers_and_stops() {
-    let mut d = start();
+    let (mut d, notify) = start();
     // systemd hears READY=1 once the daemon serves, then WATCHDOG=1 at half
     // the watchdog interval, and STATUS lines.
     let mut heard = String::new();
@@ -220,18 +159,18 @@ fn daemon_serves_checks_recovers_and_stops() {
             t0.elapsed() < Duration::from_secs(15),
             "systemd notifications so far: {heard:?}"
         );
-        let n = d.notify.recv(&mut buf).expect("a notification");
+        let n = notify.recv(&mut buf).expect("a notification");
         heard.push_str(&String::from_utf8_lossy(&buf[..n]));
         heard.push('\n');
     }
     // Keep reading, as systemd does: a full datagram queue would block the
     // daemon's notify calls.
-    let drain = d.notify.try_clone().unwrap();
+    let drain = notify.try_clone().unwrap();
     std::thread::spawn(move || {
         let mut buf = [0u8; 512];
         while drain.recv(&mut buf).is_ok() {}
     });
-    let s = session(d.port);
+    let s = d.session();
     let sub = s.declare_subscriber("bus/test-bus/hvac/setpoint").wait().unwrap();
 
     // 1. Steady inputs: the daemon's setpoint is the table's.
@@ -247,11 +186,7 @@ fn daemon_serves_checks_recovers_and_stops() {
                 break v;
             }
         }
-        assert!(
-            t0.elapsed() < Duration::from_secs(15),
-            "no ok setpoint; see {}",
-            d.dir.join("daemon.log").display()
-        );
+        assert!(t0.elapsed() < Duration::from_secs(15), "no ok setpoint\n{}", d.log());
     };
     let q = table_query(&["--ambient", "-5", "--ghi", "200", "--passengers", "40", "--door", "0"]);
     for k in ["heating_setpoint_c", "cooling_setpoint_c", "t_cab_c", "p_tot_w", "pmv"] {
@@ -268,21 +203,20 @@ fn daemon_serves_checks_recovers_and_stops() {
     }
     feed(&s, "-5.0");
     std::thread::sleep(Duration::from_millis(500));
-    let st = status(&s);
+    let st = d.status(&s);
     let c = &st["counters"];
     assert!(c["zenoh_bad_payload"].as_u64().unwrap() >= 3, "{c}");
     assert!(c["samples_rejected"].as_u64().unwrap() >= 3, "{c}");
     assert_eq!(st["latest"]["inputs"]["t_amb_c"]["value"], -5.0);
 
     // 3. A corrupt table on SIGHUP: refused, the old one keeps serving.
-    std::fs::write(d.dir.join("default.table"), b"HVACTBL\0 definitely not a table").unwrap();
-    let pid = d.child.id().to_string();
-    assert!(Command::new("kill").args(["-HUP", &pid]).status().unwrap().success());
+    std::fs::write(d.dir.0.join("default.table"), b"HVACTBL\0 definitely not a table").unwrap();
+    d.signal("HUP");
     std::thread::sleep(Duration::from_millis(500));
     feed(&s, "-5.0");
     let after = wait_for(&sub, "status ok after the bad reload", 5, |v| v["status"] == "ok");
     assert_eq!(after["table"]["identity"], identity);
-    assert_eq!(status(&s)["counters"]["reloads_failed"], 1);
+    assert_eq!(d.status(&s)["counters"]["reloads_failed"], 1);
 
     // 4. Inputs stop: degraded (the last good setpoint held), then fallback.
     // The optional inputs may go stale a moment before the ambient; the
@@ -334,7 +268,7 @@ fn daemon_serves_checks_recovers_and_stops() {
         alive.recv_timeout(Duration::from_secs(2)).unwrap().is_some(),
         "liveliness token while running"
     );
-    assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+    d.signal("TERM");
     wait_for(&sub, "status stopped", 5, |v| v["status"] == "stopped");
     let code = d.child.wait().unwrap();
     assert!(code.success(), "exit status {code:?}");

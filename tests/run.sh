@@ -5,9 +5,11 @@
 #   1. cargo fmt --check and cargo clippy -D warnings (all targets);
 #   2. cargo test (release profile: the solver-agreement tests solve
 #      thousands of scenarios);
-#   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can): directly
-#      where the kernel has vcan, otherwise inside a small QEMU VM that
-#      tests/vm/ boots; first the Python venv their end-to-end test needs.
+#   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can) and the
+#      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
+#      60 s without loss): directly where the kernel has vcan, otherwise
+#      inside a small QEMU VM that tests/vm/ boots; first the Python venv
+#      their end-to-end test needs.
 # Set SKIP_CAN_TESTS=1 to leave out step 3 on a laptop without qemu.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +34,9 @@ else
     step "Python venv for the end-to-end test (tests/python/venv.sh)"
     HVAC_TEST_PYTHON=$(bash tests/python/venv.sh)
     export HVAC_TEST_PYTHON VM_ENV="${VM_ENV:-} HVAC_TEST_PYTHON"
-    step "SocketCAN tests on vcan0 (tests/vm/can-tests.sh)"
-    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can" bash tests/vm/can-tests.sh
+    # Then the daemon's vcan bench (benches/daemon_vcan.rs): latency, and
+    # 8,000 frames/s for 60 s with no delivered frame lost (it fails if one is).
+    step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
+    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can" CAN_BENCH_TARGETS=daemon_vcan \
+        VM_TIMEOUT_S="${VM_TIMEOUT_S:-900}" bash tests/vm/can-tests.sh
 fi

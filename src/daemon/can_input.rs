@@ -275,6 +275,34 @@ pub async fn run_writer(cfg: CanConfig, mut rx: mpsc::Receiver<RawFrame>) {
 
 /// How long a silent CAN socket waits before it checks its interface.
 const IDLE_CHECK: Duration = Duration::from_secs(1);
+/// Read the kernel's drop count of the socket every this many frames (and
+/// when it goes silent).
+const DROPS_EVERY: u32 = 1024;
+
+/// Frames the kernel dropped on this socket since it was opened because
+/// its receive queue was full (`sk_drops`; a reader too slow for the bus).
+/// Read with getsockopt(SO_MEMINFO), which socketcan and nix do not wrap:
+/// hence the one libc call.
+fn kernel_drops(sock: &impl std::os::fd::AsRawFd) -> Option<u64> {
+    // <asm-generic/socket.h>: SO_MEMINFO 55 (all of Linux's CAN platforms
+    // but MIPS, SPARC, PA-RISC and Alpha, which the daemon does not target).
+    const SO_MEMINFO: libc::c_int = 55;
+    const N: usize = libc::SK_MEMINFO_DROPS as usize + 1;
+    let mut info = [0u32; N];
+    let mut len = std::mem::size_of_val(&info) as libc::socklen_t;
+    // SAFETY: `info` is a writable buffer of `len` bytes, and the kernel
+    // writes at most `len` bytes into it (and the length it wrote into `len`).
+    let rc = unsafe {
+        libc::getsockopt(
+            sock.as_raw_fd(),
+            libc::SOL_SOCKET,
+            SO_MEMINFO,
+            info.as_mut_ptr().cast(),
+            &mut len,
+        )
+    };
+    (rc == 0 && len as usize >= std::mem::size_of_val(&info)).then_some(u64::from(info[N - 1]))
+}
 
 /// Read `cfg.interface` forever, reopening it after any failure.
 pub async fn run(
@@ -289,6 +317,8 @@ pub async fn run(
     }
     let retry = Duration::from_millis(cfg.reconnect_interval_ms.max(10));
     let mut failures = 0u64;
+    // Kernel drops of the sockets before this one.
+    let mut drops_before = 0u64;
     let ifindex = |name: &str| socketcan::CanAddr::from_iface(name).ok().map(|a| a.ifindex());
     loop {
         let opened = socketcan::CanAddr::from_iface(&cfg.interface)
@@ -304,6 +334,19 @@ pub async fn run(
                     warn!(interface = %cfg.interface, "cannot receive CAN error frames: {e}");
                 }
                 failures = 0;
+                let mut since_drops = 0u32;
+                let mut drops = 0u64;
+                let mut update_drops = |sock: &CanSocket| {
+                    if let Some(d) = kernel_drops(sock) {
+                        if d > drops {
+                            warn!(interface = %cfg.interface, "the kernel dropped {} CAN frames: the daemon reads too slowly", d - drops);
+                        }
+                        drops = d;
+                        counters
+                            .can_kernel_drops
+                            .store(drops_before + d, std::sync::atomic::Ordering::Relaxed);
+                    }
+                };
                 loop {
                     // The kernel reports a deleted interface (ENODEV) as an
                     // error readiness only, which this read never wakes up
@@ -311,6 +354,8 @@ pub async fn run(
                     // interface is still there, the same one.
                     match tokio::time::timeout(IDLE_CHECK, sock.read_frame()).await {
                         Err(_) => {
+                            update_drops(&sock);
+                            since_drops = 0;
                             if ifindex(&cfg.interface) != Some(index) {
                                 warn!(interface = %cfg.interface, "CAN interface gone (deleted or replaced), reopening");
                                 break;
@@ -319,6 +364,11 @@ pub async fn run(
                         Ok(Ok(frame)) => {
                             if !forward(&RawFrame::from(frame), now(), &mapping, &tx, &counters).await {
                                 return; // the pipeline is gone: stopping
+                            }
+                            since_drops += 1;
+                            if since_drops == DROPS_EVERY {
+                                update_drops(&sock);
+                                since_drops = 0;
                             }
                         }
                         Ok(Err(e)) if e.kind() == std::io::ErrorKind::NetworkDown => {
@@ -335,6 +385,8 @@ pub async fn run(
                         }
                     }
                 }
+                update_drops(&sock);
+                drops_before += drops;
             }
             Err(e) => {
                 // Log the first failure and then every 60th, not every retry.

@@ -41,6 +41,7 @@ counters! {
     zenoh_bad_payload: "Zenoh input samples whose payload was not a number.",
     stale_events: "Times an input went stale.",
     publishes: "Setpoints published.",
+    can_kernel_drops: "CAN frames the kernel dropped before the daemon read them (its socket's receive queue was full); not in `frames`.",
     can_reconnects: "Times the CAN socket was (re)opened, or its interface came back up after going down.",
     reloads_ok: "SIGHUP reloads that took effect.",
     reloads_failed: "SIGHUP reloads refused (the old configuration kept serving).",

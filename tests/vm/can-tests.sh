@@ -3,8 +3,9 @@
 #
 #   bash tests/vm/can-tests.sh [-- TEST-BINARY-ARGS...]
 #
-# 1. Builds the CAN integration tests on the host:
-#      cargo test --features vcan-tests --no-run --test <each of CAN_TEST_TARGETS>
+# 1. Builds the CAN integration tests and benches on the host:
+#      cargo test --features vcan-tests --no-run --test <each of CAN_TEST_TARGETS> \
+#          --bench <each of CAN_BENCH_TARGETS>
 #    (the project's normal target dir: target/, or CARGO_TARGET_DIR).
 # 2. Runs the hooks tests/vm/prepare.d/*.sh on the host (things that need the
 #    network or a fast CPU, e.g. a Python venv; the VM has no network).
@@ -15,6 +16,7 @@
 # Exits non-zero if a build, a binary or a hook failed.
 #
 # Env: CAN_TEST_TARGETS="can_rig ..."   the `cargo test --test` targets (default can_rig)
+#      CAN_BENCH_TARGETS="daemon_vcan"  `--bench` targets (harness = false), run after the tests
 #      CAN_TEST_FEATURES="vcan-tests"   cargo features for them
 #      CAN_TEST_CARGO_FLAGS="--release" more cargo flags (--release reuses `cargo test --release`'s deps)
 #      CAN_TESTS_MODE=auto|host|vm      where to run (auto)
@@ -63,6 +65,7 @@ test_args=("$@")
 
 command -v cargo >/dev/null || vm_die "$EX_MISSING" "cargo not found on PATH"
 targets=${CAN_TEST_TARGETS:-can_rig}
+bench_targets=${CAN_BENCH_TARGETS:-}
 features=${CAN_TEST_FEATURES:-vcan-tests}
 mode=${CAN_TESTS_MODE:-auto}
 iface=${CAN_RIG_IFACE:-vcan0}
@@ -72,6 +75,7 @@ case $mode in auto | host | vm) ;; *) vm_die "$EX_USAGE" "CAN_TESTS_MODE must be
 cd "$PROJECT_DIR"
 test_flags=()
 for t in $targets; do test_flags+=(--test "$t"); done
+for t in $bench_targets; do test_flags+=(--bench "$t"); done
 json=$(mktemp "${TMPDIR:-/tmp}/can-tests.XXXXXX")
 created_iface=
 on_exit() {
@@ -80,13 +84,16 @@ on_exit() {
 }
 trap on_exit EXIT
 read -r -a extra_flags <<<"${CAN_TEST_CARGO_FLAGS:-}"
-log "building ${targets} (cargo test --features $features --no-run ${extra_flags[*]})"
+log "building ${targets} ${bench_targets} (cargo test --features $features --no-run ${extra_flags[*]})"
 cargo test --features "$features" --no-run --message-format=json-render-diagnostics \
     ${extra_flags[@]+"${extra_flags[@]}"} "${test_flags[@]}" >"$json" ||
     vm_die 1 "cargo could not build the CAN tests"
-mapfile -t bins < <(grep '"reason":"compiler-artifact"' "$json" | grep '"kind":\["test"\]' |
-    sed -n 's/.*"executable":"\([^"]*\)".*/\1/p')
-n_targets=$(wc -w <<<"$targets")
+# Tests first, then benches (each kind in the order cargo built them).
+mapfile -t bins < <(for kind in test bench; do
+    grep '"reason":"compiler-artifact"' "$json" | grep "\"kind\":\[\"$kind\"\]" |
+        sed -n 's/.*"executable":"\([^"]*\)".*/\1/p'
+done)
+n_targets=$(wc -w <<<"$targets $bench_targets")
 [ "${#bins[@]}" = "$n_targets" ] ||
     vm_die 1 "expected $n_targets test binaries from cargo, found ${#bins[@]}: ${bins[*]:-none}"
 target_dir=$(cargo metadata --format-version 1 --no-deps 2>/dev/null |
