@@ -8,10 +8,9 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use common::bench::LatencyProbe;
 use common::{Daemon, edit, quantile, shipped_config};
 use zenoh::Wait;
 
@@ -42,27 +41,13 @@ fn main() {
     );
     let session = d.session();
     // Sent time by ambient value (exact decimal strings round-trip).
-    let sent: Arc<Mutex<HashMap<u64, Instant>>> = Arc::default();
-    let lat: Arc<Mutex<Vec<f64>>> = Arc::default();
-    let (s2, l2) = (sent.clone(), lat.clone());
-    let _sub = session
-        .declare_subscriber(d.key("hvac/setpoint"))
-        .callback(move |sample| {
-            let now = Instant::now();
-            let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
-            if let Some(a) = v["inputs"]["t_amb_c"]["value"].as_f64()
-                && let Some(t) = s2.lock().unwrap().remove(&a.to_bits())
-            {
-                l2.lock().unwrap().push((now - t).as_secs_f64() * 1e3);
-            }
-        })
-        .wait()
-        .unwrap();
+    let probe = LatencyProbe::default();
+    let _sub = probe.subscribe(&session, &d.key("hvac/setpoint"));
     // Warm up until the daemon answers, then the measured samples: each a
     // new ambient value 0.05 K from the last (within the plausibility
     // limit), 20 ms apart.
     let put = |v: f64| {
-        sent.lock().unwrap().insert(v.to_bits(), Instant::now());
+        probe.sent(v);
         session
             .put(d.key("in/ambient"), format!("{v}"))
             .express(true)
@@ -70,13 +55,12 @@ fn main() {
             .unwrap();
     };
     let t0 = Instant::now();
-    while lat.lock().unwrap().is_empty() {
+    while probe.answered() == 0 {
         put(-5.0 - (t0.elapsed().as_millis() % 2) as f64 * 0.05);
         std::thread::sleep(Duration::from_millis(50));
         assert!(t0.elapsed() < Duration::from_secs(15), "the daemon does not answer");
     }
-    lat.lock().unwrap().clear();
-    sent.lock().unwrap().clear();
+    probe.reset();
     for i in 0..SAMPLES {
         // A triangle wave, so consecutive values always differ by 0.05 K.
         let k = i % 40;
@@ -86,8 +70,7 @@ fn main() {
     std::thread::sleep(Duration::from_millis(300));
     d.assert_running();
     drop(d);
-    let mut l = lat.lock().unwrap().clone();
-    l.sort_by(f64::total_cmp);
+    let l = probe.sorted_ms();
     let q = |p: f64| quantile(&l, p);
     println!(
         "daemon latency, Zenoh input → Zenoh setpoint (on-change), {} of {SAMPLES} samples answered: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",

@@ -15,30 +15,11 @@ use std::io::Write;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use common::{Daemon, ROOT, counter, edit, shipped_config};
+use common::{Daemon, ROOT, bench, counter, edit, shipped_config};
 use hvac_setpoint::can::candump;
 
 const VEHICLE: &str = "throughput-bench-bus";
 const RATE_HZ: u64 = 8000;
-
-fn proc_cpu_s(pid: u32) -> f64 {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
-    let after = &stat[stat.rfind(')').unwrap() + 2..];
-    let f: Vec<&str> = after.split_whitespace().collect();
-    // Fields 14 and 15 (utime, stime) are 11 and 12 after the state field.
-    let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
-    ticks / 100.0
-}
-
-fn proc_rss_kb(pid: u32, key: &str) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    status
-        .lines()
-        .find(|l| l.starts_with(key))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0)
-}
 
 fn main() {
     let seconds: u64 = std::env::var("HVAC_BENCH_SECONDS")
@@ -71,7 +52,7 @@ fn main() {
     let pid = d.child.id();
     let mut stdin = d.child.stdin.take().unwrap();
     std::thread::sleep(Duration::from_millis(1500));
-    let cpu0 = proc_cpu_s(pid);
+    let cpu0 = bench::cpu_s(pid);
     let t0 = Instant::now();
     let total = RATE_HZ * seconds;
     let mut sent = 0u64;
@@ -92,8 +73,8 @@ fn main() {
     stdin.flush().unwrap();
     let wall = t0.elapsed().as_secs_f64();
     std::thread::sleep(Duration::from_millis(500));
-    let cpu = proc_cpu_s(pid) - cpu0;
-    let rss_kb = proc_rss_kb(pid, "VmHWM:");
+    let cpu = bench::cpu_s(pid) - cpu0;
+    let rss_mb = bench::peak_rss_mb(pid);
     // Ask the daemon how many frames it counted.
     let st = d.status(&s);
     let (counted, decoded) = (counter(&st, "frames"), counter(&st, "frames_decoded"));
@@ -105,7 +86,7 @@ fn main() {
         sent as f64 / wall,
         sent - counted,
         100.0 * cpu / wall,
-        rss_kb as f64 / 1024.0
+        rss_mb
     );
     assert_eq!(counted, sent, "frames lost");
 }

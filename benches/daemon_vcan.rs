@@ -23,37 +23,16 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use common::bench::LatencyProbe;
 use common::vcan::{Bus, Dbc, backlog_drops, iface};
-use common::{Daemon, counter, edit, quantile, shipped_config};
+use common::{Daemon, bench, counter, edit, quantile, shipped_config};
 use hvac_setpoint::can::{LogFrame, RawFrame, candump};
-use zenoh::Wait;
 
 const VEHICLE: &str = "vcan-bench-bus";
 const RATE_HZ: u64 = 8000;
 const LATENCY_SAMPLES: usize = 500;
-
-fn proc_cpu_s(pid: u32) -> f64 {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
-    let after = &stat[stat.rfind(')').unwrap() + 2..];
-    let f: Vec<&str> = after.split_whitespace().collect();
-    // utime and stime (fields 14 and 15) are 11 and 12 after the state.
-    let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
-    ticks / 100.0
-}
-
-fn proc_hwm_kb(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0)
-}
 
 fn iface_stat(name: &str) -> u64 {
     std::fs::read_to_string(format!("/sys/class/net/{}/statistics/{name}", iface()))
@@ -79,26 +58,12 @@ fn latency() {
     let s = d.session();
     // Sent time by ambient value (the decoded values are exact multiples
     // of the signal's step, so they round-trip).
-    let sent: Arc<Mutex<HashMap<u64, Instant>>> = Arc::default();
-    let lat: Arc<Mutex<Vec<f64>>> = Arc::default();
-    let (s2, l2) = (sent.clone(), lat.clone());
-    let _sub = s
-        .declare_subscriber(d.key("hvac/setpoint"))
-        .callback(move |sample| {
-            let now = Instant::now();
-            let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
-            if let Some(a) = v["inputs"]["t_amb_c"]["value"].as_f64()
-                && let Some(t) = s2.lock().unwrap().remove(&a.to_bits())
-            {
-                l2.lock().unwrap().push((now - t).as_secs_f64() * 1e3);
-            }
-        })
-        .wait()
-        .unwrap();
+    let probe = LatencyProbe::default();
+    let _sub = probe.subscribe(&s, &d.key("hvac/setpoint"));
     let mut bus = Bus::open();
     let put = |bus: &mut Bus, v: f64| {
         let frame = dbc.frame("AMB", &[("AmbientAirTemp", v)]);
-        sent.lock().unwrap().insert(v.to_bits(), Instant::now());
+        probe.sent(v);
         bus.send(&frame);
     };
     // A triangle wave around −5 °C in steps of one bit: consecutive values
@@ -110,7 +75,7 @@ fn latency() {
     // Warm up until the daemon answers.
     let t0 = Instant::now();
     let mut i = 0;
-    while lat.lock().unwrap().is_empty() {
+    while probe.answered() == 0 {
         put(&mut bus, wave(i));
         i += 1;
         std::thread::sleep(Duration::from_millis(100));
@@ -118,16 +83,14 @@ fn latency() {
         assert!(t0.elapsed() < common::SLOW, "the daemon does not answer\n{}", d.log());
     }
     std::thread::sleep(Duration::from_millis(200));
-    lat.lock().unwrap().clear();
-    sent.lock().unwrap().clear();
+    probe.reset();
     for j in 0..LATENCY_SAMPLES {
         put(&mut bus, wave(i + j));
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(500));
     d.assert_running();
-    let mut l = lat.lock().unwrap().clone();
-    l.sort_by(f64::total_cmp);
+    let l = probe.sorted_ms();
     assert!(
         l.len() * 10 >= LATENCY_SAMPLES * 9,
         "only {} of {LATENCY_SAMPLES} samples answered\n{}",
@@ -169,7 +132,7 @@ fn throughput(seconds: u64) -> bool {
     let pid = d.child.id();
     let mut bus = Bus::open();
     let (drops0, rx0) = (backlog_drops(), iface_stat("rx_packets"));
-    let cpu0 = proc_cpu_s(pid);
+    let cpu0 = bench::cpu_s(pid);
     let t0 = Instant::now();
     let total = RATE_HZ * seconds;
     // 80 frames every 10 ms.
@@ -202,7 +165,7 @@ fn throughput(seconds: u64) -> bool {
         std::thread::sleep(Duration::from_millis(100));
         st = d.status(&s);
     }
-    let cpu = proc_cpu_s(pid) - cpu0;
+    let cpu = bench::cpu_s(pid) - cpu0;
     let (counted, socket_drops) = (counter(&st, "frames"), counter(&st, "can_kernel_drops"));
     println!(
         "daemon_vcan throughput on {}: {written} frames written in {wall:.1} s ({:.0} frames/s; {} looped back by vcan), \
@@ -214,7 +177,7 @@ fn throughput(seconds: u64) -> bool {
         counter(&st, "frames_decoded"),
         delivered as i64 - counted as i64,
         100.0 * cpu / wall,
-        proc_hwm_kb(pid) as f64 / 1024.0
+        bench::peak_rss_mb(pid)
     );
     d.assert_running();
     counted == delivered && socket_drops == 0

@@ -10,6 +10,7 @@
 
 #![allow(dead_code)] // each test crate uses a part
 
+pub mod bench;
 pub mod vcan;
 
 use std::path::{Path, PathBuf};
