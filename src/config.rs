@@ -178,23 +178,33 @@ pub struct BusConfig {
     pub hvac: Hvac,
 }
 
+/// Read a config file; the error names it.
+pub fn read_file(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Parse config-file text (strictly: the structs deny unknown keys); the
+/// error names the file, and toml's message gives the line and column.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Parse {
+        path: path.to_owned(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
 impl BusConfig {
     /// Read, parse and validate a bus file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&read_file(path)?, path)
     }
 
     /// Parse and validate bus-file text; `path` is only used in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: BusConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: path.to_owned(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let cfg: BusConfig = parse_toml(text, path)?;
         cfg.validate(path)?;
         Ok(cfg)
     }

@@ -138,19 +138,12 @@ impl StudyConfig {
     /// Read, parse and validate a study file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&crate::config::read_file(path)?, path)
     }
 
     /// Parse and validate study-file text; `path` is only used in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: StudyConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            path: path.to_owned(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let cfg: StudyConfig = crate::config::parse_toml(text, path)?;
         cfg.validate(path)?;
         Ok(cfg)
     }

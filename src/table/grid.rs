@@ -231,12 +231,9 @@ impl GridConfig {
         })?;
         let grid = Self::from_toml_str(&grid_toml, path)?;
         let bus_path = path.parent().unwrap_or(Path::new(".")).join(&grid.bus);
-        let bus_toml = std::fs::read_to_string(&bus_path).map_err(|source| GridError::Bus {
+        let bus_toml = crate::config::read_file(&bus_path).map_err(|source| GridError::Bus {
             grid: path.to_owned(),
-            source: ConfigError::Read {
-                path: bus_path.clone(),
-                source,
-            },
+            source,
         })?;
         let bus = BusConfig::from_toml_str(&bus_toml, &bus_path).map_err(|source| GridError::Bus {
             grid: path.to_owned(),
