@@ -163,8 +163,8 @@ fn daemon_serves_checks_recovers_and_stops() {
         heard.push_str(&String::from_utf8_lossy(&buf[..n]));
         heard.push('\n');
     }
-    // Keep reading, as systemd does: a full datagram queue would block the
-    // daemon's notify calls.
+    // Keep reading, as systemd does (a full datagram queue would make the
+    // daemon drop notes; see the next test).
     let drain = notify.try_clone().unwrap();
     std::thread::spawn(move || {
         let mut buf = [0u8; 512];
@@ -283,4 +283,53 @@ fn daemon_serves_checks_recovers_and_stops() {
         alive.recv_timeout(Duration::from_secs(2)).ok().flatten().is_none(),
         "token still there after stop"
     );
+}
+
+/// A notify socket that nobody reads: its datagram queue fills up within a
+/// second (watchdog pings every 50 ms), and then every send to it blocks.
+/// The daemon must go on publishing, answer its status, and stop on SIGTERM.
+#[test]
+fn a_notify_socket_nobody_reads_does_not_stall_the_daemon() {
+    let mut keep = None;
+    let mut d = Daemon::spawn(
+        "zenoh-notify",
+        "test-bus",
+        |dir, port| {
+            std::fs::copy(format!("{ROOT}/lookup/default.table"), dir.join("default.table")).unwrap();
+            config(dir, port)
+        },
+        |dir, cmd| {
+            let path = dir.join("notify.sock");
+            keep = Some(std::os::unix::net::UnixDatagram::bind(&path).unwrap());
+            cmd.env("NOTIFY_SOCKET", &path).env("WATCHDOG_USEC", "100000");
+        },
+    );
+    let s = d.session();
+    let sub = s.declare_subscriber("bus/test-bus/hvac/setpoint").wait().unwrap();
+    // 3 s: some 60 watchdog pings, far more than the socket queues.
+    std::thread::sleep(Duration::from_secs(3));
+    d.assert_running();
+    while sub.try_recv().ok().flatten().is_some() {}
+    let t0 = Instant::now();
+    let mut got = 0;
+    while t0.elapsed() < Duration::from_secs(2) {
+        if let Ok(Some(_)) = sub.recv_timeout(Duration::from_millis(100)) {
+            got += 1;
+        }
+    }
+    // period_ms = 200: about 10 in 2 s.
+    assert!(
+        got >= 5,
+        "only {got} setpoints in 2 s with a stalled notify socket\n{}",
+        d.log()
+    );
+    assert!(d.status(&s)["counters"]["publishes"].as_u64().unwrap() > 10);
+    let t0 = Instant::now();
+    d.terminate();
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "SIGTERM took {:?} with a stalled notify socket",
+        t0.elapsed()
+    );
+    drop(keep);
 }

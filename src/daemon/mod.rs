@@ -10,6 +10,7 @@
 //! - `message`: the published JSON;
 //! - `counters`: every frame and sample accounted for;
 //! - `can_input`: DBC mapping and the SocketCAN reader;
+//! - `notify`: systemd notifications, from a thread that may block;
 //! - `serve`: the tokio/Zenoh daemon; `replay`: the log player.
 
 pub mod can_input;
@@ -17,6 +18,7 @@ pub mod condition;
 pub mod config;
 pub mod counters;
 pub mod message;
+pub mod notify;
 pub mod pipeline;
 pub mod replay;
 pub mod serve;

@@ -18,6 +18,7 @@ use super::can_input::{self, CanMapping};
 use super::config::{DaemonConfig, Source};
 use super::counters::Counters;
 use super::message::{SCHEMA, SetpointMessage, StatusReply};
+use super::notify::{Note, Notifier};
 use super::pipeline::{InputId, Pipeline, Reading};
 use crate::table::Table;
 
@@ -95,12 +96,6 @@ pub fn zenoh_config(cfg: &DaemonConfig) -> Result<zenoh::Config, String> {
     )?;
     set(&mut c, "scouting/multicast/enabled", z.multicast_scouting.to_string())?;
     Ok(c)
-}
-
-fn notify(states: &[sd_notify::NotifyState]) {
-    if let Err(e) = sd_notify::notify(states) {
-        warn!("systemd notify failed: {e}");
-    }
 }
 
 /// Run the daemon until SIGTERM or SIGINT.
@@ -234,7 +229,8 @@ pub async fn serve(config_path: PathBuf) -> Result<(), String> {
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let watchdog = sd_notify::watchdog_enabled();
     let mut dog = tokio::time::interval(watchdog.map_or(Duration::from_secs(3600), |d| d / 2));
-    notify(&[sd_notify::NotifyState::Ready]);
+    let notifier = Notifier::start();
+    notifier.send(Note::Ready);
     info!(key = %out_key, "ready");
 
     let publish = |msg: &SetpointMessage| {
@@ -256,7 +252,7 @@ pub async fn serve(config_path: PathBuf) -> Result<(), String> {
             _ = ticker.tick() => pipeline.poll(now(), unix_now_s()),
             _ = dog.tick() => {
                 if watchdog.is_some() {
-                    notify(&[sd_notify::NotifyState::Watchdog]);
+                    notifier.send(Note::Watchdog);
                 }
                 None
             }
@@ -292,17 +288,17 @@ pub async fn serve(config_path: PathBuf) -> Result<(), String> {
             }
             if last_status != Some(msg.status) {
                 info!(status = %msg.status, reasons = ?msg.reasons, "status");
-                notify(&[sd_notify::NotifyState::Status(&format!(
+                notifier.send(Note::Status(format!(
                     "{}: heat below {:.1} °C, cool above {:.1} °C",
                     msg.status, msg.heating_setpoint_c, msg.cooling_setpoint_c
-                ))]);
+                )));
                 last_status = Some(msg.status);
             }
         }
     }
 
     info!("stopping");
-    notify(&[sd_notify::NotifyState::Stopping]);
+    notifier.send(Note::Stopping);
     let last = pipeline.stopping(now(), unix_now_s());
     let body = publish(&last);
     if let Err(e) = publisher.put(body).await {
@@ -322,6 +318,7 @@ pub async fn serve(config_path: PathBuf) -> Result<(), String> {
     if let Err(e) = publisher.undeclare().await {
         warn!("publisher: {e}");
     }
+    notifier.finish(Duration::from_secs(1));
     session.close().await.map_err(|e| e.to_string())?;
     info!(counters = ?counters.snapshot(), "stopped");
     Ok(())
