@@ -409,9 +409,12 @@ impl Pipeline {
             }
         };
         msg.reasons = reasons;
-        // Rate limit relative to what was last published.
+        // Rate limit relative to what was last published; but not from the
+        // start-up fallback (published before any input arrived, while no
+        // good setpoint exists yet): the first good one goes out at once.
         let (heat, cool) = match self.published {
             None => (target_heat, target_cool),
+            Some(_) if self.last_good.is_none() => (target_heat, target_cool),
             Some((t0, h0, c0)) => {
                 let step = self.cfg.output.rate_limit_k_per_min * (now_s - t0).max(0.0) / 60.0;
                 (
@@ -493,6 +496,37 @@ mod tests {
             (last - expected).abs() < 1e-6,
             "{h0} → {last}, expected {expected} (target {target})"
         );
+    }
+
+    #[test]
+    fn the_first_good_setpoint_is_not_ramped_from_the_start_up_fallback() {
+        let mut p = pipeline(|t| {
+            t.replace("tau_s = 60.0", "tau_s = 0.0")
+                .replace("max_step_per_s = 5.0", "max_step_per_s = 1000.0")
+        });
+        let fallback = p.poll(0.0, 0.0).unwrap();
+        assert_eq!(fallback.status, Status::Fallback, "no input yet");
+        feed(&mut p, 0.8, -10.0);
+        let first = p.poll(0.8, 0.8).unwrap();
+        assert_eq!(first.status, Status::Ok);
+        let mut free = pipeline(|t| {
+            t.replace("tau_s = 60.0", "tau_s = 0.0")
+                .replace("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9")
+        });
+        feed(&mut free, 0.0, -10.0);
+        let target = free.poll(0.0, 0.0).unwrap();
+        assert!(
+            (fallback.heating_setpoint_c - target.heating_setpoint_c).abs() > 0.1,
+            "the step must be large enough to be rate-limited otherwise"
+        );
+        assert_eq!(first.heating_setpoint_c, target.heating_setpoint_c);
+        assert_eq!(first.cooling_setpoint_c, target.cooling_setpoint_c);
+        // From then on the limit holds (2 K/min): a jump to summer 1.2 s
+        // later moves the setpoint by 0.04 K at most.
+        feed(&mut p, 2.0, 30.0);
+        let moved = p.poll(2.0, 2.0).unwrap();
+        let step = (moved.heating_setpoint_c - first.heating_setpoint_c).abs();
+        assert!(step > 0.0 && step <= 2.0 / 60.0 * 1.2 + 1e-9, "moved {step} K");
     }
 
     #[test]
