@@ -56,7 +56,9 @@ fn main() {
     };
     let t0 = Instant::now();
     while probe.answered() == 0 {
-        put(-5.0 - (t0.elapsed().as_millis() % 2) as f64 * 0.05);
+        // Below the measured wave's values (−5 … −4 °C): a measured sample
+        // must never repeat the last warm-up value (no change, no publish).
+        put(-5.1 - (t0.elapsed().as_millis() % 2) as f64 * 0.05);
         std::thread::sleep(Duration::from_millis(50));
         assert!(t0.elapsed() < Duration::from_secs(15), "the daemon does not answer");
     }
