@@ -82,9 +82,9 @@ stale_after_s = 1.0
     )
 }
 
-/// The daemon on its own copy of the table (the test corrupts it), with a
-/// fake systemd notify socket (returned) and a 400 ms watchdog.
-fn start() -> (Daemon, std::os::unix::net::UnixDatagram) {
+/// The daemon on its own copy of the table (the first test corrupts it),
+/// with a fake systemd notify socket (returned) and a watchdog.
+fn start(watchdog_usec: &str) -> (Daemon, std::os::unix::net::UnixDatagram) {
     let mut notify = None;
     let d = Daemon::spawn(
         "zenoh",
@@ -98,7 +98,7 @@ fn start() -> (Daemon, std::os::unix::net::UnixDatagram) {
             let sock = std::os::unix::net::UnixDatagram::bind(&path).unwrap();
             sock.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
             notify = Some(sock);
-            cmd.env("NOTIFY_SOCKET", &path).env("WATCHDOG_USEC", "400000");
+            cmd.env("NOTIFY_SOCKET", &path).env("WATCHDOG_USEC", watchdog_usec);
         },
     );
     (d, notify.unwrap())
@@ -148,7 +148,7 @@ fn table_query(args: &[&str]) -> Value {
 
 #[test]
 fn daemon_serves_checks_recovers_and_stops() {
-    let (mut d, notify) = start();
+    let (mut d, notify) = start("400000");
     // systemd hears READY=1 once the daemon serves, then WATCHDOG=1 at half
     // the watchdog interval, and STATUS lines.
     let mut heard = String::new();
@@ -290,20 +290,8 @@ fn daemon_serves_checks_recovers_and_stops() {
 /// The daemon must go on publishing, answer its status, and stop on SIGTERM.
 #[test]
 fn a_notify_socket_nobody_reads_does_not_stall_the_daemon() {
-    let mut keep = None;
-    let mut d = Daemon::spawn(
-        "zenoh-notify",
-        "test-bus",
-        |dir, port| {
-            std::fs::copy(format!("{ROOT}/lookup/default.table"), dir.join("default.table")).unwrap();
-            config(dir, port)
-        },
-        |dir, cmd| {
-            let path = dir.join("notify.sock");
-            keep = Some(std::os::unix::net::UnixDatagram::bind(&path).unwrap());
-            cmd.env("NOTIFY_SOCKET", &path).env("WATCHDOG_USEC", "100000");
-        },
-    );
+    // Never read.
+    let (mut d, _notify) = start("100000");
     let s = d.session();
     let sub = s.declare_subscriber("bus/test-bus/hvac/setpoint").wait().unwrap();
     // 3 s: some 60 watchdog pings, far more than the socket queues.
@@ -331,5 +319,4 @@ fn a_notify_socket_nobody_reads_does_not_stall_the_daemon() {
         "SIGTERM took {:?} with a stalled notify socket",
         t0.elapsed()
     );
-    drop(keep);
 }
