@@ -18,7 +18,7 @@
 //!   "HVAC_SETPOINT"`, a listener on vcan0 hears the daemon's setpoint
 //!   frames: the first a fallback (no input yet), then frames carrying the
 //!   published Zenoh setpoints signal by signal, to their resolution.
-//! - `frames_the_kernel_drops_are_counted`: 4,000 frames written while the
+//! - `frames_the_kernel_drops_are_counted`: 8,000 frames written while the
 //!   daemon is frozen (SIGSTOP): what its socket queued is counted in
 //!   `frames`, the rest in `can_kernel_drops` (the socket's drop count,
 //!   SO_MEMINFO), and the two add up to what was written.
@@ -819,7 +819,7 @@ fn frames_the_kernel_drops_are_counted() {
     let frames = dbc.frames(&WINTER);
     let backlog0 = backlog_drops();
     d.signal("STOP");
-    for i in 0..4000 {
+    for i in 0..8000 {
         bus.send(&frames[i % frames.len()]);
         if i % 100 == 99 {
             std::thread::sleep(Duration::from_millis(2));

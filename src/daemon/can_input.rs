@@ -279,14 +279,37 @@ const IDLE_CHECK: Duration = Duration::from_secs(1);
 /// when it goes silent).
 const DROPS_EVERY: u32 = 1024;
 
+// Socket options from <asm-generic/socket.h>, the values of all of Linux's
+// CAN platforms but MIPS, SPARC, PA-RISC and Alpha (which the daemon does
+// not target); libc does not export them on every target.
+const SO_RCVBUF: libc::c_int = 8;
+const SO_RCVBUFFORCE: libc::c_int = 33;
+const SO_MEMINFO: libc::c_int = 55;
+
+/// Ask for a receive queue of `bytes` on the socket (`can.receive_buffer_bytes`),
+/// as candump's `-r` does: SO_RCVBUF, which the kernel caps at
+/// net.core.rmem_max, then SO_RCVBUFFORCE past the cap (allowed with
+/// CAP_NET_ADMIN). Returns what the kernel granted; it reports twice the
+/// request, the other half being its bookkeeping.
+fn set_receive_buffer(sock: &CanSocket, bytes: u64) -> std::io::Result<u64> {
+    let want = libc::c_int::try_from(bytes).unwrap_or(libc::c_int::MAX / 2);
+    sock.set_socket_option_int(libc::SOL_SOCKET, SO_RCVBUF, want)?;
+    let mut got = sock.get_socket_option_int(libc::SOL_SOCKET, SO_RCVBUF)?;
+    if i64::from(got) < 2 * i64::from(want)
+        && sock
+            .set_socket_option_int(libc::SOL_SOCKET, SO_RCVBUFFORCE, want)
+            .is_ok()
+    {
+        got = sock.get_socket_option_int(libc::SOL_SOCKET, SO_RCVBUF)?;
+    }
+    Ok(u64::try_from(got).unwrap_or(0))
+}
+
 /// Frames the kernel dropped on this socket since it was opened because
 /// its receive queue was full (`sk_drops`; a reader too slow for the bus).
 /// Read with getsockopt(SO_MEMINFO), which socketcan and nix do not wrap:
 /// hence the one libc call.
 fn kernel_drops(sock: &impl std::os::fd::AsRawFd) -> Option<u64> {
-    // <asm-generic/socket.h>: SO_MEMINFO 55 (all of Linux's CAN platforms
-    // but MIPS, SPARC, PA-RISC and Alpha, which the daemon does not target).
-    const SO_MEMINFO: libc::c_int = 55;
     const N: usize = libc::SK_MEMINFO_DROPS as usize + 1;
     let mut info = [0u32; N];
     let mut len = std::mem::size_of_val(&info) as libc::socklen_t;
@@ -332,6 +355,20 @@ pub async fn run(
                 // that they are counted (`frames_error`).
                 if let Err(e) = sock.set_error_filter_accept_all() {
                     warn!(interface = %cfg.interface, "cannot receive CAN error frames: {e}");
+                }
+                if cfg.receive_buffer_bytes > 0 {
+                    match set_receive_buffer(&sock, cfg.receive_buffer_bytes) {
+                        Ok(got) if got >= 2 * cfg.receive_buffer_bytes => {
+                            info!(interface = %cfg.interface, "CAN receive queue {got} bytes");
+                        }
+                        Ok(got) => warn!(
+                            interface = %cfg.interface,
+                            "CAN receive queue {got} bytes, less than the {} asked for (can.receive_buffer_bytes): \
+                             raise net.core.rmem_max (systemd/60-hvac-setpoint.conf)",
+                            cfg.receive_buffer_bytes
+                        ),
+                        Err(e) => warn!(interface = %cfg.interface, "cannot set the CAN receive queue: {e}"),
+                    }
                 }
                 failures = 0;
                 let mut since_drops = 0u32;

@@ -87,6 +87,9 @@ pub struct CanConfig {
     pub enabled: bool,
     pub interface: String,
     pub reconnect_interval_ms: u64,
+    /// The socket's receive queue, bytes (0: the kernel's default).
+    #[serde(default)]
+    pub receive_buffer_bytes: u64,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
