@@ -180,9 +180,11 @@ pub struct BusConfig {
 
 /// Read a config file; the error names it.
 pub fn read_file(path: &Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-        path: path.to_owned(),
-        source,
+    crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "config").map_err(|source| {
+        ConfigError::Read {
+            path: path.to_owned(),
+            source,
+        }
     })
 }
 

@@ -7,6 +7,7 @@
 //! (0 … width, from the left wall), z up from the floor. The layout and the
 //! placement rule are documented in `config/bus.toml`.
 
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
@@ -67,10 +68,22 @@ pub fn panel_area_m2(panels: &[CeilingRect]) -> f64 {
     panels.iter().map(|p| (p.x1_m - p.x0_m) * (p.y1_m - p.y0_m)).sum()
 }
 
-/// `capacity` passenger positions drawn uniformly over the floor with the
-/// margin and minimum spacing of the config (ChaCha8 with the configured
-/// seed, so the list is the same on every machine), each with its view
-/// fraction to `panels`.
+/// `capacity` passenger positions over the floor with the margin and
+/// minimum spacing of the config, each with its view fraction to `panels`.
+/// Deterministic for a seed (ChaCha8), and bounded:
+///
+/// 1. random sequential placement, as the paper's "pseudo-random
+///    placement strategy": uniform draws, each kept if it is at least the
+///    spacing from all kept ones, at most [`DRAWS_PER_SPOT`] × capacity
+///    draws (the bundled seed places its 160 in 72,805);
+/// 2. if that jams first (random placement fills at most about 55 % of
+///    the plane before no gap is left, so near the capacity some seeds
+///    cannot finish), the spots are drawn instead from a hexagonal lattice
+///    of the spacing laid over the floor, in a random order of the seed:
+///    every count up to the lattice's size is placed.
+///
+/// The error says what the cabin can hold when even the lattice is too
+/// small for the capacity.
 pub fn place_passengers(cfg: &BusConfig, panels: &[CeilingRect]) -> Result<Vec<PassengerSpot>, GeometryError> {
     let p = &cfg.passengers;
     let cab = &cfg.cabin;
@@ -89,21 +102,19 @@ pub fn place_passengers(cfg: &BusConfig, panels: &[CeilingRect]) -> Result<Vec<P
         return Err(fail(0));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(p.placement_seed);
-    let min_d2 = p.placement_min_spacing_m * p.placement_min_spacing_m;
-    let mut xy: Vec<(f64, f64)> = Vec::with_capacity(capacity);
-    let max_attempts = 2_000 * capacity;
-    let mut attempts = 0;
-    while xy.len() < capacity {
-        attempts += 1;
-        if attempts > max_attempts {
-            return Err(fail(xy.len()));
-        }
-        let x = rng.gen_range(x_lo..x_hi);
-        let y = rng.gen_range(y_lo..y_hi);
-        if xy.iter().all(|&(a, b)| (a - x).powi(2) + (b - y).powi(2) >= min_d2) {
-            xy.push((x, y));
-        }
-    }
+    let spacing = p.placement_min_spacing_m;
+    let xy = random_sequential(&mut rng, capacity, (x_lo, x_hi), (y_lo, y_hi), spacing).map_or_else(
+        || {
+            let mut sites = hex_lattice((x_lo, x_hi), (y_lo, y_hi), spacing);
+            if sites.len() < capacity {
+                return Err(fail(sites.len()));
+            }
+            sites.shuffle(&mut rng);
+            sites.truncate(capacity);
+            Ok(sites)
+        },
+        Ok,
+    )?;
     Ok(xy
         .into_iter()
         .map(|(x, y)| {
@@ -121,6 +132,50 @@ pub fn place_passengers(cfg: &BusConfig, panels: &[CeilingRect]) -> Result<Vec<P
             }
         })
         .collect())
+}
+
+/// Draws per passenger that random sequential placement may take.
+pub const DRAWS_PER_SPOT: usize = 2_000;
+
+/// Random sequential placement; None if it jams within its draws.
+fn random_sequential(
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    (x_lo, x_hi): (f64, f64),
+    (y_lo, y_hi): (f64, f64),
+    spacing_m: f64,
+) -> Option<Vec<(f64, f64)>> {
+    let min_d2 = spacing_m * spacing_m;
+    let mut xy: Vec<(f64, f64)> = Vec::with_capacity(n);
+    for _ in 0..DRAWS_PER_SPOT * n {
+        if xy.len() == n {
+            break;
+        }
+        let x = rng.gen_range(x_lo..x_hi);
+        let y = rng.gen_range(y_lo..y_hi);
+        if xy.iter().all(|&(a, b)| (a - x).powi(2) + (b - y).powi(2) >= min_d2) {
+            xy.push((x, y));
+        }
+    }
+    (xy.len() == n).then_some(xy)
+}
+
+/// The sites of a hexagonal lattice with nearest neighbours `spacing_m`
+/// apart inside the rectangle, rows along x, centred across the width.
+fn hex_lattice((x_lo, x_hi): (f64, f64), (y_lo, y_hi): (f64, f64), spacing_m: f64) -> Vec<(f64, f64)> {
+    let row_pitch = spacing_m * 3f64.sqrt() / 2.0;
+    let rows = ((y_hi - y_lo) / row_pitch).floor() as usize + 1;
+    let y0 = y_lo + ((y_hi - y_lo) - (rows - 1) as f64 * row_pitch) / 2.0;
+    let mut sites = Vec::new();
+    for r in 0..rows {
+        let y = y0 + r as f64 * row_pitch;
+        let mut x = x_lo + if r % 2 == 1 { spacing_m / 2.0 } else { 0.0 };
+        while x <= x_hi {
+            sites.push((x, y));
+            x += spacing_m;
+        }
+    }
+    sites
 }
 
 /// The comfort weights of the passengers on board: N passengers are the
@@ -162,6 +217,53 @@ mod tests {
             assert!(s.x_m > 0.0 && s.x_m < c.cabin.length_m && s.y_m > 0.0 && s.y_m < c.cabin.width_m);
             assert!(s.rh_view_fraction > 0.0 && s.rh_view_fraction < 0.5, "{s:?}");
         }
+    }
+
+    #[test]
+    fn placement_succeeds_for_every_seed_at_full_capacity() {
+        // Seed 7731 jammed at 155 of 160 before the lattice fallback; 7730
+        // (the bundled one) must keep its random placement exactly.
+        let base = BusConfig::bundled();
+        let panels = panel_layout(&base.radiant_heaters, &base.cabin, 1.0);
+        let bundled = place_passengers(&base, &panels).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7730);
+        let m = base
+            .passengers
+            .placement_margin_m
+            .max(base.passengers.cuboid_width_m / 2.0);
+        let rsa = random_sequential(
+            &mut rng,
+            160,
+            (m, base.cabin.length_m - m),
+            (m, base.cabin.width_m - m),
+            base.passengers.placement_min_spacing_m,
+        )
+        .expect("seed 7730 places all 160 at random");
+        assert_eq!(bundled.iter().map(|s| (s.x_m, s.y_m)).collect::<Vec<_>>(), rsa);
+        let spacing2 = base.passengers.placement_min_spacing_m.powi(2) - 1e-12;
+        for seed in (7700..7740).chain([0, 1, u64::MAX]) {
+            let mut c = base.clone();
+            c.passengers.placement_seed = seed;
+            let spots = place_passengers(&c, &[]).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert_eq!(spots.len(), 160, "seed {seed}");
+            for (i, a) in spots.iter().enumerate() {
+                assert!(a.x_m >= m && a.x_m <= c.cabin.length_m - m && a.y_m >= m && a.y_m <= c.cabin.width_m - m);
+                for b in &spots[..i] {
+                    assert!(
+                        (a.x_m - b.x_m).powi(2) + (a.y_m - b.y_m).powi(2) >= spacing2,
+                        "seed {seed}"
+                    );
+                }
+            }
+        }
+        // Far more than random placement can take, but what the lattice
+        // holds: placed; more than the lattice holds: a clear error.
+        let mut c = base.clone();
+        c.passengers.capacity = 200;
+        assert_eq!(place_passengers(&c, &[]).unwrap().len(), 200);
+        c.passengers.capacity = 1000;
+        let e = place_passengers(&c, &[]).unwrap_err().to_string();
+        assert!(e.contains("could place only") && e.contains("of 1000"), "{e}");
     }
 
     #[test]

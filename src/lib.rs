@@ -7,6 +7,7 @@
 //! minimum-power solvers (root finding and optimisation, Sec. 3). The
 //! binary `hvac-setpoint` is a thin command-line front over it.
 
+pub mod bounded_io;
 pub mod can;
 pub mod cli;
 pub mod comfort;
@@ -16,6 +17,7 @@ pub mod daemon;
 pub mod geometry;
 pub mod ghi;
 pub mod heat;
+pub mod logging;
 pub mod model;
 pub mod numeric;
 pub mod solar;

@@ -21,7 +21,7 @@
 //! wrong.
 //!
 //! [`CandumpReader`] streams records from any `BufRead` (a long log is
-//! never loaded whole); [`write_record`] writes the same format back, so
+//! never loaded whole, and no line may grow past a candump line's size); [`write_record`] writes the same format back, so
 //! parse → write is the identity on what candump writes.
 
 use std::fmt::Write as _;
@@ -30,6 +30,7 @@ use std::io::{self, BufRead, Write};
 use thiserror::Error;
 
 use super::frame::{EXTENDED_ID_MAX, RawFrame, STANDARD_ID_MAX};
+use crate::bounded_io::{Line, LineReader, caps};
 
 /// `CAN_ERR_FLAG` in the 8-digit id of an error frame.
 pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
@@ -373,27 +374,27 @@ pub fn write_record<W: Write>(w: &mut W, timestamp: Timestamp, interface: &str, 
     )
 }
 
-/// Streams [`CandumpRecord`]s from a log, one line at a time.
+/// Streams [`CandumpRecord`]s from a log, one line at a time, with
+/// bounded memory: a line longer than any candump line
+/// ([`caps::CANDUMP_LINE_BYTES`]) or one that is not UTF-8 is an error for
+/// that line only, and reading goes on with the next one. Only an I/O
+/// error of the input ends the stream (after it is returned).
 pub struct CandumpReader<R> {
-    input: R,
-    line: String,
-    line_no: usize,
+    lines: LineReader<R>,
     done: bool,
 }
 
 impl<R: BufRead> CandumpReader<R> {
     pub fn new(input: R) -> CandumpReader<R> {
         CandumpReader {
-            input,
-            line: String::with_capacity(64),
-            line_no: 0,
+            lines: LineReader::new(input, caps::CANDUMP_LINE_BYTES),
             done: false,
         }
     }
 
     /// The number of lines read so far.
     pub fn lines_read(&self) -> usize {
-        self.line_no
+        self.lines.line_no() as usize
     }
 }
 
@@ -402,26 +403,47 @@ impl<R: BufRead> Iterator for CandumpReader<R> {
 
     fn next(&mut self) -> Option<Self::Item> {
         while !self.done {
-            self.line.clear();
-            self.line_no += 1;
-            match self.input.read_line(&mut self.line) {
-                Ok(0) => {
+            let (line_no, line) = match self.lines.next_line() {
+                Ok(Some(line)) => line,
+                Ok(None) => {
                     self.done = true;
                     return None;
                 }
-                Ok(_) => match parse_line(&self.line, self.line_no) {
-                    Ok(Some(record)) => return Some(Ok(record)),
-                    Ok(None) => continue,
-                    Err(e) => return Some(Err(e)),
-                },
-                Err(e) => {
-                    // Invalid UTF-8 or a read error: report it and stop.
+                Err(source) => {
+                    // A read error of the input itself: report it and stop.
                     self.done = true;
-                    return Some(Err(CandumpError::Io {
-                        line: self.line_no,
-                        source: e,
+                    let line = self.lines.line_no() as usize + 1;
+                    return Some(Err(CandumpError::Io { line, source }));
+                }
+            };
+            let line_no = line_no as usize;
+            let text = match line {
+                Line::Complete(bytes) => match std::str::from_utf8(bytes) {
+                    Ok(text) => text,
+                    Err(e) => {
+                        return Some(Err(CandumpError::Malformed {
+                            line: line_no,
+                            reason: format!(
+                                "not UTF-8 text (bad byte at column {}); a candump line is ASCII",
+                                e.valid_up_to() + 1
+                            ),
+                        }));
+                    }
+                },
+                Line::TooLong { len } => {
+                    return Some(Err(CandumpError::Malformed {
+                        line: line_no,
+                        reason: format!(
+                            "{len} bytes, longer than any candump line ({} at most): skipped",
+                            caps::CANDUMP_LINE_BYTES
+                        ),
                     }));
                 }
+            };
+            match parse_line(text, line_no) {
+                Ok(Some(record)) => return Some(Ok(record)),
+                Ok(None) => continue,
+                Err(e) => return Some(Err(e)),
             }
         }
         None

@@ -73,11 +73,14 @@ impl Decoder {
     pub fn from_dbc_file(path: impl AsRef<Path>) -> Result<Decoder, DbcError> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| DbcError {
-            path: shown.clone(),
-            line: None,
-            message: format!("cannot read the DBC file: {e}"),
-        })?;
+        let bytes =
+            crate::bounded_io::read_capped(path, crate::bounded_io::caps::DBC_BYTES, "DBC file").map_err(|e| {
+                DbcError {
+                    path: shown.clone(),
+                    line: None,
+                    message: format!("cannot read the DBC file: {e}"),
+                }
+            })?;
         match String::from_utf8(bytes) {
             Ok(text) => Decoder::from_dbc_str(&text, &shown),
             Err(e) => {

@@ -1,5 +1,13 @@
 //! Command-line interface: the argument definitions (clap) and the dispatch
 //! to one module per subcommand. The `--help` texts are the user manual.
+//!
+//! Errors: the library's typed errors (thiserror) reach `main` through
+//! `anyhow`, which prints their chain. Exit status: 0 success (also when
+//! the reader of our output went away: a broken pipe ends the command
+//! quietly, as in ripgrep); 1 the command ran to its end but skipped bad
+//! input ([`Incomplete`], e.g. `replay` with malformed lines); 2 it could
+//! not do its work (bad arguments, files or configs; clap's usage errors
+//! are 2 too).
 
 mod pmv;
 mod replay;
@@ -17,7 +25,15 @@ use clap::{Parser, Subcommand};
 /// EN ISO 7730, and the minimum electric power that keeps the passengers'
 /// mean PMV inside a window (Widmer et al., ETH Zürich).
 #[derive(Debug, Parser)]
-#[command(name = "hvac-setpoint", version, about, long_about)]
+#[command(
+    name = "hvac-setpoint",
+    version,
+    about,
+    long_about,
+    after_long_help = "Exit status: 0 success (a closed output pipe counts as success); 1 the command \
+ran to its end but skipped bad input (e.g. `replay` with malformed log lines); 2 an error (bad \
+arguments, a file or config that cannot be used)."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -52,14 +68,60 @@ pub enum Command {
     Study(study::StudyArgs),
 }
 
+/// The command ran to its end but skipped or doubted some of its input:
+/// exit status 1.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Incomplete(pub String);
+
+/// Exit status of a command's result (see the module comment).
+pub fn exit_code(result: &anyhow::Result<()>) -> u8 {
+    match result {
+        Ok(()) => 0,
+        Err(e) if is_broken_pipe(e) => 0,
+        Err(e) if e.downcast_ref::<Incomplete>().is_some() => 1,
+        Err(_) => 2,
+    }
+}
+
+/// An error and its causes on one line, each cause once: the library's
+/// errors name their cause in their own message already, `context` ones
+/// do not.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+/// The error is (caused by) writing to a pipe nobody reads any more.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Standard output for a command's results. Writes return their error
+/// (a closed pipe then ends the command quietly, see [`exit_code`]) where
+/// `println!` would panic.
+pub(crate) fn stdout() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
+    std::io::BufWriter::new(std::io::stdout().lock())
+}
+
 /// Run a parsed command line.
-pub fn run(cli: Cli) -> Result<(), String> {
+pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Solve(args) => solve::run(args),
         Command::Pmv => pmv::run(),
         Command::Serve(args) => serve::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Table(cmd) => table::run(cmd),
-        Command::Study(args) => study::run(args),
+        Command::Study(args) => study::run(args).map_err(anyhow::Error::msg),
     }
 }

@@ -2,10 +2,8 @@
 
 use crate::comfort::batch::run_pmv_batch;
 
-pub fn run() -> Result<(), String> {
-    let stdin = std::io::stdin();
-    let stdout = std::io::stdout();
-    let summary = run_pmv_batch(stdin.lock(), stdout.lock()).map_err(|e| e.to_string())?;
+pub fn run() -> anyhow::Result<()> {
+    let summary = run_pmv_batch(std::io::stdin().lock(), std::io::stdout().lock())?;
     if summary.outside_iso_ranges > 0 {
         eprintln!(
             "hvac-setpoint: note: {} of {} rows lie outside the ranges of EN ISO 7730 Clause 4 (computed anyway)",

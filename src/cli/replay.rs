@@ -3,16 +3,29 @@
 use std::io::{BufReader, Write};
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
 
-use crate::daemon::replay::{Speed, replay, timeline_line};
+use super::Incomplete;
+use crate::daemon::replay::{LogProblem, ReplayOptions, Speed, replay, timeline_line};
+
+/// Problems of the log printed one by one; the rest are counted.
+const SHOWN_PROBLEMS: u64 = 20;
 
 #[derive(Debug, Args)]
 #[command(after_long_help = "\
 The log is what `candump -L` writes: `(sec.usec) iface ID#DATA` per line.
 Frames go through the DBC and the pipeline of the daemon config, and the
-daemon's period timer ticks on the log's own clock. A malformed line is
-reported with its line number and skipped; the exit status is then 1.
+daemon's publish deadline runs on the log's own clock.
+
+Problems of the log are reported with their line numbers (the first 20,
+then counted): a malformed line (too long, not UTF-8, not a frame) is
+skipped; a timestamp that goes back is taken at the previous time; a gap
+longer than --max-gap-s is bridged without period ticks.
+
+Exit status: 0; 1 if lines were skipped or timestamps went back (the
+timeline is complete for the rest); 2 if the config or the log cannot be
+used.
 
 Example:
   hvac-setpoint replay data/service-day.log --speed max")]
@@ -25,24 +38,37 @@ pub struct ReplayArgs {
     /// Pace: a factor of log speed (1 = real time) or `max`.
     #[arg(long, default_value = "max")]
     pub speed: Speed,
+    /// A step between frames longer than this (s) is a gap in the log:
+    /// reported, and not filled with period ticks.
+    #[arg(long, default_value_t = 600.0)]
+    pub max_gap_s: f64,
     /// One JSON object per published setpoint (the Zenoh payload schema).
     #[arg(long)]
     pub json: bool,
 }
 
-pub fn run(a: ReplayArgs) -> Result<(), String> {
-    let file = std::fs::File::open(&a.log).map_err(|e| format!("cannot open {}: {e}", a.log.display()))?;
+pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
+    if !(a.max_gap_s.is_finite() && a.max_gap_s > 0.0) {
+        anyhow::bail!("--max-gap-s {} must be a positive number of seconds", a.max_gap_s);
+    }
+    let file = std::fs::File::open(&a.log).with_context(|| format!("cannot open {}", a.log.display()))?;
     let name = a.log.display().to_string();
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut out = super::stdout();
     let mut t0 = None;
     let mut io_err = None;
+    let mut problems = 0u64;
+    let opts = ReplayOptions {
+        speed: a.speed,
+        max_gap_s: a.max_gap_s,
+    };
     let summary = replay(
         BufReader::new(file),
-        &name,
         &a.config,
-        a.speed,
+        opts,
         |m| {
+            if io_err.is_some() {
+                return;
+            }
             let r = if a.json {
                 serde_json::to_writer(&mut out, m)
                     .map_err(std::io::Error::other)
@@ -52,14 +78,25 @@ pub fn run(a: ReplayArgs) -> Result<(), String> {
                 timeline_line(m, t, &mut out)
             };
             if let Err(e) = r {
-                io_err.get_or_insert(e);
+                io_err = Some(e);
             }
         },
-        |w| eprintln!("hvac-setpoint: warning: {w}"),
+        |p: &LogProblem| {
+            problems += 1;
+            if problems <= SHOWN_PROBLEMS {
+                eprintln!("hvac-setpoint: warning: {name}: {p}");
+            }
+        },
     )?;
-    out.flush().map_err(|e| e.to_string())?;
     if let Some(e) = io_err {
-        return Err(format!("cannot write the timeline: {e}"));
+        return Err(e).context("cannot write the timeline");
+    }
+    out.flush().context("cannot write the timeline")?;
+    if problems > SHOWN_PROBLEMS {
+        eprintln!(
+            "hvac-setpoint: warning: {name}: {} more problems not shown",
+            problems - SHOWN_PROBLEMS
+        );
     }
     let c = &summary.counters;
     eprintln!(
@@ -74,11 +111,18 @@ pub fn run(a: ReplayArgs) -> Result<(), String> {
         c.frames_unsupported,
         summary.messages
     );
-    if summary.malformed_lines > 0 {
-        return Err(format!(
-            "{} malformed line(s) in {name} were skipped",
-            summary.malformed_lines
-        ));
+    if summary.gaps > 0 {
+        eprintln!(
+            "hvac-setpoint: note: {name}: {} gap(s) longer than {} s",
+            summary.gaps, a.max_gap_s
+        );
+    }
+    if summary.malformed_lines > 0 || summary.backwards > 0 {
+        return Err(Incomplete(format!(
+            "{name}: {} malformed line(s) skipped, {} timestamp(s) going back",
+            summary.malformed_lines, summary.backwards
+        ))
+        .into());
     }
     Ok(())
 }

@@ -2,42 +2,45 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::Args;
+
+use crate::daemon::{server, shutdown};
 
 #[derive(Debug, Args)]
 #[command(after_long_help = "\
-Signals: SIGHUP reloads the config and the table (a bad new file is logged
-and the old one keeps serving); SIGTERM or SIGINT stop cleanly (a final
-\"stopped\" setpoint is published and the liveliness token withdrawn).
-Logs go to stderr (journald under systemd); RUST_LOG=debug for more.
-Under systemd (Type=notify) the daemon reports READY, WATCHDOG and STATUS.")]
+Signals: SIGHUP reloads the config and the table: everything is read and
+checked first, then applied as a whole; a bad file, a table whose data
+fail their checks, or a change of a key only a restart can apply (vehicle,
+[zenoh], [can] interface and socket settings, the output keys, an input's
+source or Zenoh key) is refused, logged, counted in `reloads_failed`, and
+the old configuration keeps serving. SIGTERM or SIGINT stop within about
+a second: a final \"stopped\" setpoint (and CAN frame) is published and
+the liveliness token withdrawn.
+
+Logs go to stderr (journald under systemd), colour only on a terminal;
+each place in the code logs at most 5 lines per 10 s, the rest is counted
+in one summary line. RUST_LOG=debug for more. Under systemd (Type=notify)
+the daemon reports READY, WATCHDOG and STATUS.
+
+Exit status: 0 after a clean stop; 2 if it cannot start (the error names
+the file or key).")]
 pub struct ServeArgs {
     /// Daemon config: inputs, conditioning, table, outputs.
     #[arg(long, default_value = "config/daemon.toml")]
     pub config: PathBuf,
 }
 
-/// Logs through `tracing` to stderr; without timestamps under journald,
-/// which adds its own.
-pub fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr);
-    let _ = if std::env::var_os("JOURNAL_STREAM").is_some() {
-        builder.without_time().with_ansi(false).try_init()
-    } else {
-        builder.try_init()
-    };
-}
-
-pub fn run(a: ServeArgs) -> Result<(), String> {
-    init_logging();
+pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
-        .map_err(|e| format!("cannot start the runtime: {e}"))?;
-    rt.block_on(crate::daemon::serve::serve(a.config))
+        .context("cannot start the runtime")?;
+    rt.block_on(async {
+        crate::logging::init();
+        let stop = shutdown::on_signals().context("cannot install the SIGTERM/SIGINT handlers")?;
+        server::run(a.config, stop).await?;
+        Ok(())
+    })
 }

@@ -1,8 +1,10 @@
 //! `hvac-setpoint solve`: one scenario from the command line, printed as a
 //! readable heat-flow table or as one JSON object.
 
+use std::io::Write;
 use std::path::PathBuf;
 
+use anyhow::{Context, anyhow, bail};
 use chrono::{DateTime, Utc};
 use clap::Args;
 use serde::Serialize;
@@ -109,9 +111,9 @@ struct Report<'a> {
     rh_on_p_tot_w: Option<f64>,
 }
 
-pub fn run(a: SolveArgs) -> Result<(), String> {
-    let cfg = BusConfig::load(&a.bus).map_err(|e| e.to_string())?;
-    let mut model = BusModel::new(cfg).map_err(|e| format!("{}: {e}", a.bus.display()))?;
+pub fn run(a: SolveArgs) -> anyhow::Result<()> {
+    let cfg = BusConfig::load(&a.bus)?;
+    let mut model = BusModel::new(cfg).with_context(|| a.bus.display().to_string())?;
     if let Some(h) = a.hvac {
         model = model.with_heating(match h {
             HvacArg::Hp => Heating::Hp,
@@ -123,25 +125,25 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
         _ if a.ghi.is_some() => {
             let ghi = a.ghi.unwrap_or_default();
             if !ghi.is_finite() || ghi < 0.0 {
-                return Err(format!("--ghi {ghi} must be a finite irradiance ≥ 0 W/m²"));
+                bail!("--ghi {ghi} must be a finite irradiance ≥ 0 W/m²");
             }
-            let grid = crate::table::grid::GridConfig::load(&a.grid).map_err(|e| e.to_string())?;
+            let grid = crate::table::grid::GridConfig::load(&a.grid)?;
             let irr = grid.grid.ghi.decompose(ghi, None);
             (dni, dhi) = (irr.dni_w_m2, irr.dhi_w_m2);
             (irr.sun_altitude_deg, None)
         }
         (Some(t), _) => {
             let time: DateTime<Utc> = DateTime::parse_from_rfc3339(t)
-                .map_err(|e| format!("--time {t:?} is not an RFC 3339 time ({e}); write e.g. 2024-07-01T14:00:00Z"))?
+                .map_err(|e| anyhow!("--time {t:?} is not an RFC 3339 time ({e}); write e.g. 2024-07-01T14:00:00Z"))?
                 .with_timezone(&Utc);
             let (lat, lon) = (a.lat.unwrap_or_default(), a.lon.unwrap_or_default());
-            let pos = solar::sun_position(&time, lat, lon).map_err(|e| e.to_string())?;
+            let pos = solar::sun_position(&time, lat, lon)?;
             (pos.altitude_deg, Some(solar::month_of(&time)))
         }
         (None, Some(alt)) => (alt, None),
         (None, None) => {
             if a.dni > 0.0 {
-                return Err("--dni needs the sun's altitude: give --sun-altitude, or --time with --lat/--lon".into());
+                bail!("--dni needs the sun's altitude: give --sun-altitude, or --time with --lat/--lon");
             }
             (0.0, None)
         }
@@ -155,7 +157,7 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
         door_open_frac: a.door,
         zeta_sh: a.shade.unwrap_or_else(|| model.zeta_sh(month)),
     };
-    let window = PmvWindow::new(a.pmv_min, a.pmv_max).map_err(|e| format!("{e} (--pmv-min/--pmv-max)"))?;
+    let window = PmvWindow::new(a.pmv_min, a.pmv_max).context("--pmv-min/--pmv-max")?;
     let sol = solver::solve(
         &model,
         &scenario,
@@ -164,8 +166,8 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
             method: a.method,
             radiant: a.radiant,
         },
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
+    let mut out = super::stdout();
     if a.json {
         let report = Report {
             state: &sol.best,
@@ -177,10 +179,12 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
             rh_off_p_tot_w: sol.rh_off.map(|s| s.p_tot_w),
             rh_on_p_tot_w: sol.rh_on.map(|s| s.p_tot_w),
         };
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
     } else {
-        print!("{}", table(&sol, &scenario, window, model.cop.heating));
+        write!(out, "{}", table(&sol, &scenario, window, model.cop.heating))?;
     }
+    out.flush()?;
     Ok(())
 }
 

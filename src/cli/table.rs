@@ -1,8 +1,10 @@
 //! `hvac-setpoint table build|query|inspect`: the offline setpoint table.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use anyhow::{Context, anyhow, bail};
 use clap::{Args, Subcommand};
 use serde::Serialize;
 
@@ -37,7 +39,9 @@ pub struct BuildArgs {
     /// Grid config (axes, windows, the bus file).
     #[arg(long, default_value = "config/grid.toml")]
     pub grid: PathBuf,
-    /// Output table file.
+    /// Output table file. Its folder must exist; an existing file there is
+    /// replaced atomically (a reader sees the old or the new table, never
+    /// half of one). Anything but a regular file is refused.
     #[arg(long, default_value = DEFAULT_TABLE)]
     pub out: PathBuf,
 }
@@ -98,20 +102,16 @@ pub fn outside_axes(table: &Table, sp: &Setpoint) -> Vec<&'static str> {
         .collect()
 }
 
-pub fn run(cmd: TableCommand) -> Result<(), String> {
+pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
     match cmd {
         TableCommand::Build(a) => {
             let t0 = Instant::now();
-            let loaded = GridConfig::load(&a.grid).map_err(|e| e.to_string())?;
-            let table = build::build(&loaded, true).map_err(|e| e.to_string())?;
+            let loaded = GridConfig::load(&a.grid)?;
+            let table = build::build(&loaded, true)?;
             let bytes = file::encode(&table);
-            if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            }
-            // Write beside and rename, so a reader never sees half a table.
-            let tmp = a.out.with_extension("table.partial");
-            std::fs::write(&tmp, &bytes).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
-            std::fs::rename(&tmp, &a.out).map_err(|e| format!("{}: cannot write: {e}", a.out.display()))?;
+            // Never write a table the daemon would refuse.
+            Table::from_bytes(&bytes).context("the table just built fails its own checks (a bug: please report it)")?;
+            write_atomically(&a.out, &bytes)?;
             eprintln!(
                 "wrote {} ({} grid points × {} windows, {:.1} MB) in {:.1} s",
                 a.out.display(),
@@ -122,109 +122,177 @@ pub fn run(cmd: TableCommand) -> Result<(), String> {
             );
             Ok(())
         }
-        TableCommand::Query(a) => {
-            let table = Table::load(&a.table).map_err(|e| e.to_string())?;
-            if let Some(g) = &a.grid {
-                let loaded = GridConfig::load(g).map_err(|e| e.to_string())?;
-                table
-                    .check_matches(&loaded, &a.table.display().to_string())
-                    .map_err(|e| e.to_string())?;
-            }
-            let window = match &a.window {
-                Some(n) => table.window_index(n).map_err(|e| e.to_string())?,
-                None => 0,
-            };
-            let inputs = TableInputs {
-                t_amb_c: a.ambient,
-                ghi_w_m2: a.ghi,
-                passengers: a.passengers,
-                door_open_frac: a.door,
-                sun_altitude_deg: a.sun_altitude,
-                zeta_sh: a.shade,
-            };
-            for (name, v) in [
-                ("--ambient", a.ambient),
-                ("--ghi", a.ghi),
-                ("--passengers", a.passengers),
-                ("--door", a.door),
-            ] {
-                if !v.is_finite() {
-                    return Err(format!("{name} {v} is not a finite number"));
-                }
-            }
-            let sp = table.query(&inputs, window);
-            let wname = &table.header.windows[window].name;
-            let outside = outside_axes(&table, &sp);
-            if a.json {
-                let report = QueryReport {
-                    setpoint: &sp,
-                    window: wname,
-                    inputs,
-                    outside_grid: outside,
-                    table_identity: &table.identity,
-                };
-                println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
-            } else {
-                println!(
-                    "window {wname}: {} , cabin {:.2} °C (heat below {:.2}, cool above {:.2}, passive {:.2}), radiant heaters {}",
-                    sp.mode,
-                    sp.t_cab_c,
-                    sp.heating_setpoint_c,
-                    sp.cooling_setpoint_c,
-                    sp.passive_t_cab_c,
-                    if sp.rh_on { "on" } else { "off" }
-                );
-                println!(
-                    "power {:.0} W (HVAC {:.0} W for {:.0} W of heat, panels {:.0} W); PMV {:+.2}, PPD {:.1} %",
-                    sp.p_tot_w, sp.p_hvac_w, sp.q_hvac_w, sp.p_rh_w, sp.pmv, sp.ppd
-                );
-                if !outside.is_empty() {
-                    println!("outside the grid (clamped): {}", outside.join(", "));
-                }
-            }
-            Ok(())
-        }
-        TableCommand::Inspect { file } => {
-            let t0 = Instant::now();
-            let table = Table::load(&file).map_err(|e| e.to_string())?;
-            let load_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let size = std::fs::metadata(&file).map(|m| m.len()).unwrap_or(0);
-            let h = &table.header;
-            println!("{}: setpoint table, format {}", file.display(), file::FORMAT_VERSION);
-            println!("  identity      sha256 {}", table.identity);
-            println!("  built by      hvac-setpoint {}", h.tool_version);
-            println!("  heating       {:?}; radiant branches {:?}", h.heating, h.branches);
-            println!(
-                "  size          {:.2} MB, {} points × {} fields (f32), loaded in {load_ms:.1} ms",
-                size as f64 / 1e6,
-                table.points(),
-                h.fields.len()
-            );
-            println!("  axes");
-            for a in &h.axes {
-                println!(
-                    "    {:<17} {:>3} breakpoints {:?} {}",
-                    a.name.as_str(),
-                    a.breakpoints.len(),
-                    a.breakpoints,
-                    a.unit
-                );
-            }
-            println!("  windows");
-            for w in &h.windows {
-                println!("    {:<10} PMV {:+} … {:+}", w.name, w.pmv_min, w.pmv_max);
-            }
-            println!(
-                "  fields per branch (window-independent): {}",
-                crate::table::POINT_FIELDS.map(|f| f.0).join(", ")
-            );
-            println!(
-                "  fields per window and branch: {}",
-                crate::table::WINDOW_FIELDS.map(|f| f.0).join(", ")
-            );
-            println!("  bus config    sha256 {}", h.bus_sha256);
-            println!("  grid config   sha256 {}", h.grid_sha256);
-            Ok(())
+        TableCommand::Query(a) => query(a),
+        TableCommand::Inspect { file } => inspect(&file),
+    }
+}
+
+/// Write `bytes` to `out` so that a reader (the daemon on SIGHUP) sees
+/// the old file or the whole new one, never half of it, and a crash or a
+/// power cut leaves one of the two: a temporary file with a unique name
+/// in the target's folder (`tempfile`; removed if anything fails), synced,
+/// renamed over the target, and the folder synced. The folder must exist,
+/// and an existing target must be a regular file (never a device, a FIFO
+/// or a folder, which a rename would replace).
+pub fn write_atomically(out: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let shown = out.display();
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "--out {shown}: the folder {} does not exist; create it first (mkdir -p) or choose another path",
+            dir.display()
+        );
+    }
+    match std::fs::symlink_metadata(out) {
+        Ok(m) if !m.file_type().is_file() => bail!(
+            "--out {shown} exists and is not a regular file (a device, FIFO, folder or link); \
+             refusing to replace it: choose a file path"
+        ),
+        _ => {}
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".hvac-table-")
+        .suffix(".partial")
+        .tempfile_in(dir)
+        .with_context(|| format!("--out {shown}: cannot create a temporary file in {}", dir.display()))?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("--out {shown}: cannot write {}", tmp.path().display()))?;
+    tmp.persist(out)
+        .map_err(|e| anyhow!("--out {shown}: cannot rename the new table into place: {}", e.error))?;
+    std::fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .with_context(|| format!("--out {shown}: cannot sync the folder {}", dir.display()))?;
+    Ok(())
+}
+
+fn query(a: QueryArgs) -> anyhow::Result<()> {
+    let table = Table::load(&a.table)?;
+    if let Some(g) = &a.grid {
+        let loaded = GridConfig::load(g)?;
+        table.check_matches(&loaded, &a.table.display().to_string())?;
+    }
+    let window = match &a.window {
+        Some(n) => table.window_index(n)?,
+        None => 0,
+    };
+    let inputs = TableInputs {
+        t_amb_c: a.ambient,
+        ghi_w_m2: a.ghi,
+        passengers: a.passengers,
+        door_open_frac: a.door,
+        sun_altitude_deg: a.sun_altitude,
+        zeta_sh: a.shade,
+    };
+    for (name, v) in [
+        ("--ambient", a.ambient),
+        ("--ghi", a.ghi),
+        ("--passengers", a.passengers),
+        ("--door", a.door),
+    ] {
+        if !v.is_finite() {
+            bail!("{name} {v} is not a finite number");
         }
     }
+    let sp = table.query(&inputs, window);
+    let wname = &table.header.windows[window].name;
+    let outside = outside_axes(&table, &sp);
+    let mut out = super::stdout();
+    if a.json {
+        let report = QueryReport {
+            setpoint: &sp,
+            window: wname,
+            inputs,
+            outside_grid: outside,
+            table_identity: &table.identity,
+        };
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        writeln!(
+            out,
+            "window {wname}: {} , cabin {:.2} °C (heat below {:.2}, cool above {:.2}, passive {:.2}), radiant heaters {}",
+            sp.mode,
+            sp.t_cab_c,
+            sp.heating_setpoint_c,
+            sp.cooling_setpoint_c,
+            sp.passive_t_cab_c,
+            if sp.rh_on { "on" } else { "off" }
+        )?;
+        writeln!(
+            out,
+            "power {:.0} W (HVAC {:.0} W for {:.0} W of heat, panels {:.0} W); PMV {:+.2}, PPD {:.1} %",
+            sp.p_tot_w, sp.p_hvac_w, sp.q_hvac_w, sp.p_rh_w, sp.pmv, sp.ppd
+        )?;
+        if !outside.is_empty() {
+            writeln!(out, "outside the grid (clamped): {}", outside.join(", "))?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn inspect(file: &Path) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let table = Table::load(file)?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let size = std::fs::metadata(file).map(|m| m.len()).unwrap_or(0);
+    let h = &table.header;
+    let mut out = super::stdout();
+    writeln!(
+        out,
+        "{}: setpoint table, format {}",
+        file.display(),
+        file::FORMAT_VERSION
+    )?;
+    writeln!(out, "  identity      sha256 {}", table.identity)?;
+    writeln!(out, "  built by      hvac-setpoint {}", h.tool_version)?;
+    writeln!(
+        out,
+        "  heating       {:?}; radiant branches {:?}",
+        h.heating, h.branches
+    )?;
+    writeln!(
+        out,
+        "  size          {:.2} MB, {} points × {} fields (f32), loaded and checked in {load_ms:.1} ms",
+        size as f64 / 1e6,
+        table.points(),
+        h.fields.len()
+    )?;
+    writeln!(out, "  axes")?;
+    for a in &h.axes {
+        writeln!(
+            out,
+            "    {:<17} {:>3} breakpoints {:?} {}",
+            a.name.as_str(),
+            a.breakpoints.len(),
+            a.breakpoints,
+            a.unit
+        )?;
+    }
+    writeln!(out, "  windows")?;
+    for w in &h.windows {
+        writeln!(out, "    {:<10} PMV {:+} … {:+}", w.name, w.pmv_min, w.pmv_max)?;
+    }
+    writeln!(
+        out,
+        "  fields per branch (window-independent): {}",
+        crate::table::POINT_FIELDS.map(|f| f.0).join(", ")
+    )?;
+    writeln!(
+        out,
+        "  fields per window and branch: {}",
+        crate::table::WINDOW_FIELDS.map(|f| f.0).join(", ")
+    )?;
+    writeln!(
+        out,
+        "  data          every value checked: finite, in its physical range, monotone in the PMV window"
+    )?;
+    writeln!(out, "  bus config    sha256 {}", h.bus_sha256)?;
+    writeln!(out, "  grid config   sha256 {}", h.grid_sha256)?;
+    out.flush()?;
+    Ok(())
 }

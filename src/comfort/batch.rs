@@ -17,6 +17,7 @@ use std::io::{BufRead, BufWriter, Write};
 use thiserror::Error;
 
 use super::pmv::{PmvInputs, pmv_ppd, within_iso_ranges};
+use crate::bounded_io::{Line, LineReader, caps};
 
 /// The input fields, in order.
 pub const INPUT_FIELDS: [&str; 6] = ["ta", "tr", "vel", "rh", "met", "clo"];
@@ -61,6 +62,8 @@ pub enum LineProblem {
     BadHeader { text: String },
     #[error("the line is not valid UTF-8 text; save the file as plain UTF-8/ASCII CSV")]
     NotUtf8,
+    #[error("the line is {len} bytes long, more than a row of six numbers can be ({max} at most)")]
+    TooLong { len: u64, max: usize },
     #[error(
         "the PMV model gives no finite result for these inputs ({detail}); check units \
          (°C, °C, m/s, %, met, clo)"
@@ -147,25 +150,33 @@ fn header_kind(text: &str) -> Option<bool> {
 
 /// Read CSV rows `ta,tr,vel,rh,met,clo` from `input`, write `pmv,ppd` rows
 /// to `output` (see the module doc). Returns how many rows were processed.
-pub fn run_pmv_batch<R: BufRead, W: Write>(mut input: R, output: W) -> Result<BatchSummary, BatchError> {
+pub fn run_pmv_batch<R: BufRead, W: Write>(input: R, output: W) -> Result<BatchSummary, BatchError> {
     let mut out = BufWriter::new(output);
     let mut summary = BatchSummary::default();
+    let mut lines = LineReader::new(input, caps::CSV_LINE_BYTES);
     let result = (|| {
         writeln!(out, "pmv,ppd").map_err(BatchError::Write)?;
-        let mut buf = Vec::new();
-        let mut line_no = 0usize;
         let mut seen_content = false;
         loop {
-            buf.clear();
-            line_no += 1;
-            let n = input
-                .read_until(b'\n', &mut buf)
+            let line_no = lines.line_no() as usize + 1;
+            let next = lines
+                .next_line()
                 .map_err(|source| BatchError::Read { line: line_no, source })?;
-            if n == 0 {
+            let Some((line_no, line)) = next else {
                 break;
-            }
+            };
+            let line_no = line_no as usize;
             let bad = |problem| BatchError::Line { line: line_no, problem };
-            let text = std::str::from_utf8(&buf).map_err(|_| bad(LineProblem::NotUtf8))?;
+            let bytes = match line {
+                Line::Complete(b) => b,
+                Line::TooLong { len } => {
+                    return Err(bad(LineProblem::TooLong {
+                        len,
+                        max: caps::CSV_LINE_BYTES,
+                    }));
+                }
+            };
+            let text = std::str::from_utf8(bytes).map_err(|_| bad(LineProblem::NotUtf8))?;
             let text = if line_no == 1 {
                 text.trim_start_matches('\u{feff}')
             } else {

@@ -3,10 +3,15 @@
 //! time constant is tens of minutes, disturbances last seconds or hours).
 //!
 //! - [`ScalarInput`]: a measured value (ambient temperature, irradiance,
-//!   passenger count). Implausible samples (non-finite, or a change faster
-//!   than `max_step_per_s`) are rejected and counted; out-of-range samples
-//!   are clamped and flagged; accepted samples pass a first-order low-pass
-//!   filter with time constant `tau_s` (0: none, i.e. hold the last value).
+//!   passenger count). Implausible samples are rejected and counted: not
+//!   finite; a change against the last accepted sample faster than
+//!   `max_step_per_s` over the time between them (however long ago that
+//!   was: after a gap the allowed change grows with the gap, it is never
+//!   waived); or absurdly out of range (beyond `[min, max]` by more than
+//!   the range's own width: a sensor fault, not a hot day). Samples
+//!   slightly out of range are clamped and flagged; accepted samples pass
+//!   a first-order low-pass filter with time constant `tau_s` (0: none,
+//!   i.e. hold the last value).
 //! - [`DoorInput`]: door open/closed events, turned into the fraction of
 //!   time open over a sliding window (eq. 6's ζ_door).
 //!
@@ -45,6 +50,8 @@ pub struct ScalarInput {
     last_sample_s: f64,
     /// The last accepted sample was clamped.
     pub clamped: bool,
+    /// When the last sample was rejected as implausible (−∞: never).
+    pub last_rejected_s: f64,
 }
 
 impl ScalarInput {
@@ -55,24 +62,17 @@ impl ScalarInput {
             last_raw: None,
             last_sample_s: f64::NEG_INFINITY,
             clamped: false,
+            last_rejected_s: f64::NEG_INFINITY,
         }
     }
 
     /// Feed one sample taken at `t_s`.
     pub fn sample(&mut self, t_s: f64, raw: f64) -> SampleOutcome {
-        if !raw.is_finite() || !t_s.is_finite() {
-            return SampleOutcome::Rejected;
-        }
-        // Plausibility against the last accepted raw sample: the change may
-        // not exceed max_step_per_s over the elapsed time (at least 0.1 s,
-        // so two samples in the same instant can still differ a little).
-        if let Some((t0, x0)) = self.last_raw
-            && t_s - t0 < self.spec.stale_after_s
-        {
-            let dt = (t_s - t0).max(0.1);
-            if (raw - x0).abs() > self.spec.max_step_per_s * dt {
-                return SampleOutcome::Rejected;
+        if !self.plausible(t_s, raw) {
+            if t_s.is_finite() {
+                self.last_rejected_s = t_s;
             }
+            return SampleOutcome::Rejected;
         }
         let clamped = raw < self.spec.min || raw > self.spec.max;
         let x = raw.clamp(self.spec.min, self.spec.max);
@@ -94,6 +94,28 @@ impl ScalarInput {
         } else {
             SampleOutcome::Accepted
         }
+    }
+
+    /// Finite, not absurdly out of range, and within `max_step_per_s` of
+    /// the last accepted sample over the time since it (at least 0.1 s, so
+    /// that two samples in the same instant can still differ a little).
+    fn plausible(&self, t_s: f64, raw: f64) -> bool {
+        if !raw.is_finite() || !t_s.is_finite() {
+            return false;
+        }
+        let span = self.spec.max - self.spec.min;
+        if span.is_finite() && (raw < self.spec.min - span || raw > self.spec.max + span) {
+            return false;
+        }
+        match self.last_raw {
+            Some((t0, x0)) => (raw - x0).abs() <= self.spec.max_step_per_s * (t_s - t0).max(0.1),
+            None => true,
+        }
+    }
+
+    /// The sample rejected last was at most `within_s` before `now_s`.
+    pub fn rejected_within(&self, now_s: f64, within_s: f64) -> bool {
+        now_s - self.last_rejected_s <= within_s
     }
 
     /// The conditioned value, if any sample was ever accepted.
@@ -232,8 +254,19 @@ mod tests {
         assert_eq!(s.sample(1.0, f64::NAN), SampleOutcome::Rejected);
         assert_eq!(s.sample(1.0, f64::INFINITY), SampleOutcome::Rejected);
         assert_eq!(s.value(), Some(5.0));
-        // After a long gap any value is plausible again.
+        assert!(s.rejected_within(1.0, 0.0) && !s.rejected_within(12.0, 10.0));
+        // After a long gap a large change is plausible …
         assert_eq!(s.sample(100.0, 35.0), SampleOutcome::Accepted);
+        // … but never an absurd value, not even after staleness (10 s) …
+        assert_eq!(s.sample(1000.0, 1e308), SampleOutcome::Rejected);
+        assert_eq!(s.sample(2000.0, -1e6), SampleOutcome::Rejected);
+        // … nor as the very first sample.
+        let mut fresh = ScalarInput::new(spec());
+        assert_eq!(fresh.sample(0.0, 1e308), SampleOutcome::Rejected);
+        assert_eq!(fresh.value(), None);
+        // Just beyond the range is a hot sensor: clamped, not rejected.
+        assert_eq!(fresh.sample(1.0, 70.0), SampleOutcome::Clamped);
+        assert_eq!(s.value(), Some(35.0));
     }
 
     #[test]

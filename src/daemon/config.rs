@@ -8,6 +8,7 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use super::condition::ScalarSpec;
+use super::event::InputName;
 
 #[derive(Debug, Error)]
 pub enum DaemonConfigError {
@@ -81,6 +82,23 @@ pub struct Inputs {
     pub doors: InputSpec,
 }
 
+impl Inputs {
+    /// The spec of one input.
+    pub fn get(&self, name: InputName) -> &InputSpec {
+        match name {
+            InputName::Ambient => &self.ambient,
+            InputName::Irradiance => &self.irradiance,
+            InputName::Passengers => &self.passengers,
+            InputName::Doors => &self.doors,
+        }
+    }
+
+    /// All four, in [`InputName::ALL`] order.
+    pub fn all(&self) -> [(InputName, &InputSpec); 4] {
+        InputName::ALL.map(|n| (n, self.get(n)))
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CanConfig {
@@ -101,6 +119,65 @@ pub struct ZenohConfig {
     pub multicast_scouting: bool,
     #[serde(default)]
     pub config_file: Option<PathBuf>,
+    /// Zenoh's `transport/unicast/accept_timeout` (ms): an incoming peer
+    /// must finish the Zenoh handshake within this.
+    #[serde(default = "defaults::accept_timeout_ms")]
+    pub accept_timeout_ms: u64,
+    /// Zenoh's `transport/unicast/accept_pending`: incoming handshakes at
+    /// once; more are closed at once.
+    #[serde(default = "defaults::accept_pending")]
+    pub accept_pending: u64,
+    /// Zenoh's `transport/unicast/max_sessions`.
+    #[serde(default = "defaults::max_sessions")]
+    pub max_sessions: u64,
+    /// Zenoh's `transport/unicast/max_links` (per session).
+    #[serde(default = "defaults::max_links")]
+    pub max_links: u64,
+    #[serde(default)]
+    pub guard: GuardConfig,
+}
+
+/// The daemon's own guard in front of Zenoh's TLS listeners (see
+/// `daemon::guard`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuardConfig {
+    pub enabled: bool,
+    /// A connection must send its TLS ClientHello within this (ms).
+    pub hello_timeout_ms: u64,
+    /// Connections accepted that have not sent their ClientHello yet; a
+    /// new one beyond this closes the oldest.
+    pub max_pending: u64,
+    /// Connections passed on to Zenoh at once; more are refused.
+    pub max_connections: u64,
+}
+
+impl Default for GuardConfig {
+    fn default() -> Self {
+        GuardConfig {
+            enabled: true,
+            hello_timeout_ms: 1000,
+            max_pending: 32,
+            max_connections: 64,
+        }
+    }
+}
+
+/// Defaults of the keys added after the first release, so that an older
+/// `daemon.toml` still loads (the shipped file sets them all).
+mod defaults {
+    pub fn accept_timeout_ms() -> u64 {
+        2000
+    }
+    pub fn accept_pending() -> u64 {
+        16
+    }
+    pub fn max_sessions() -> u64 {
+        32
+    }
+    pub fn max_links() -> u64 {
+        1
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -165,10 +242,11 @@ pub struct DaemonConfig {
 impl DaemonConfig {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, DaemonConfigError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| DaemonConfigError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "daemon config")
+            .map_err(|source| DaemonConfigError::Read {
+                path: path.to_owned(),
+                source,
+            })?;
         let mut cfg = Self::from_toml_str(&text, path)?;
         let dir = path.parent().unwrap_or(Path::new("."));
         cfg.table = dir.join(&cfg.table);
@@ -231,12 +309,21 @@ impl DaemonConfig {
                 "fallback: values must be finite with heating ≤ cooling setpoint".into(),
             ));
         }
-        for (name, s) in [
-            ("ambient", &cfg.inputs.ambient),
-            ("irradiance", &cfg.inputs.irradiance),
-            ("passengers", &cfg.inputs.passengers),
-            ("doors", &cfg.inputs.doors),
+        let z = &cfg.zenoh;
+        for (k, v) in [
+            ("zenoh.accept_timeout_ms", z.accept_timeout_ms),
+            ("zenoh.accept_pending", z.accept_pending),
+            ("zenoh.max_sessions", z.max_sessions),
+            ("zenoh.max_links", z.max_links),
+            ("zenoh.guard.hello_timeout_ms", z.guard.hello_timeout_ms),
+            ("zenoh.guard.max_pending", z.guard.max_pending),
+            ("zenoh.guard.max_connections", z.guard.max_connections),
         ] {
+            if v == 0 {
+                return Err(invalid(format!("{k} must be at least 1")));
+            }
+        }
+        for (name, s) in cfg.inputs.all() {
             let key = |k: &str| format!("inputs.{name}.{k}");
             match s.source {
                 Source::Can => {
@@ -302,6 +389,77 @@ impl DaemonConfig {
     pub fn key(&self, template: &str) -> String {
         template.replace("{vehicle}", &self.vehicle)
     }
+
+    /// The keys whose change a reload (SIGHUP) cannot apply, because they
+    /// shaped what was set up at start (the Zenoh session, its keys and
+    /// subscriptions, the CAN socket): those that differ in `new`, by their
+    /// dotted name. Everything else (table, window, DBC and signal names,
+    /// conditioning, output period and limits, the CAN output message, the
+    /// fallback) a reload applies.
+    pub fn restart_only_changes(&self, new: &DaemonConfig) -> Vec<String> {
+        let mut changed = Vec::new();
+        let mut check = |name: String, differs: bool| {
+            if differs {
+                changed.push(name);
+            }
+        };
+        let (a, b) = (self, new);
+        check("vehicle".into(), a.vehicle != b.vehicle);
+        check("can.enabled".into(), a.can.enabled != b.can.enabled);
+        check("can.interface".into(), a.can.interface != b.can.interface);
+        check(
+            "can.reconnect_interval_ms".into(),
+            a.can.reconnect_interval_ms != b.can.reconnect_interval_ms,
+        );
+        check(
+            "can.receive_buffer_bytes".into(),
+            a.can.receive_buffer_bytes != b.can.receive_buffer_bytes,
+        );
+        let (za, zb) = (&a.zenoh, &b.zenoh);
+        check("zenoh.mode".into(), za.mode != zb.mode);
+        check("zenoh.listen".into(), za.listen != zb.listen);
+        check("zenoh.connect".into(), za.connect != zb.connect);
+        check(
+            "zenoh.multicast_scouting".into(),
+            za.multicast_scouting != zb.multicast_scouting,
+        );
+        check("zenoh.config_file".into(), za.config_file != zb.config_file);
+        check(
+            "zenoh.accept_timeout_ms".into(),
+            za.accept_timeout_ms != zb.accept_timeout_ms,
+        );
+        check("zenoh.accept_pending".into(), za.accept_pending != zb.accept_pending);
+        check("zenoh.max_sessions".into(), za.max_sessions != zb.max_sessions);
+        check("zenoh.max_links".into(), za.max_links != zb.max_links);
+        check("zenoh.guard".into(), za.guard != zb.guard);
+        check("output.key".into(), a.output.key != b.output.key);
+        check("output.status_key".into(), a.output.status_key != b.output.status_key);
+        check(
+            "output.liveliness_key".into(),
+            a.output.liveliness_key != b.output.liveliness_key,
+        );
+        for ((name, x), (_, y)) in a.inputs.all().into_iter().zip(b.inputs.all()) {
+            check(format!("inputs.{name}.source"), x.source != y.source);
+            check(
+                format!("inputs.{name}.key"),
+                x.source == Source::Zenoh && x.key != y.key,
+            );
+        }
+        changed
+    }
+}
+
+/// The bundled `config/daemon.toml` with each `(from, to)` replaced;
+/// panics if a `from` is not in it, so that a unit test never silently
+/// tests the unedited file after a key is renamed.
+#[cfg(test)]
+pub(crate) fn edit_bundled(edits: &[(&str, &str)]) -> String {
+    let mut text = include_str!("../../config/daemon.toml").to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "config/daemon.toml has no {from:?}");
+        text = text.replace(from, to);
+    }
+    text
 }
 
 #[cfg(test)]
@@ -309,6 +467,51 @@ mod tests {
     use super::*;
 
     const BUNDLED: &str = include_str!("../../config/daemon.toml");
+
+    /// The bundled file with `from` replaced by `to`; fails if `from` is
+    /// not in it (a test must never silently test the unedited file).
+    fn edited(from: &str, to: &str) -> String {
+        edit_bundled(&[(from, to)])
+    }
+
+    fn parse(text: &str) -> DaemonConfig {
+        DaemonConfig::from_toml_str(text, Path::new("daemon.toml")).unwrap()
+    }
+
+    #[test]
+    fn reload_sees_which_keys_need_a_restart() {
+        let old = parse(BUNDLED);
+        assert!(old.restart_only_changes(&old.clone()).is_empty());
+        // Live keys: no restart needed.
+        let live = parse(&edited("period_ms = 1000", "period_ms = 250").replace("grace_s = 300.0", "grace_s = 5.0"));
+        assert!(old.restart_only_changes(&live).is_empty());
+        // Restart-only keys are named.
+        let new = parse(
+            &edited("vehicle = \"bus-4201\"", "vehicle = \"bus-9\"")
+                .replace("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"tcp/127.0.0.1:7448\"]"),
+        );
+        assert_eq!(old.restart_only_changes(&new), ["vehicle", "zenoh.listen"]);
+        let new = parse(&edited("interface = \"vcan0\"", "interface = \"can0\""));
+        assert_eq!(old.restart_only_changes(&new), ["can.interface"]);
+    }
+
+    #[test]
+    fn zenoh_limits_are_required_positive_and_default_when_absent() {
+        let c = parse(BUNDLED);
+        assert_eq!(
+            (c.zenoh.accept_timeout_ms, c.zenoh.accept_pending, c.zenoh.max_sessions),
+            (2000, 16, 32)
+        );
+        let e = DaemonConfig::from_toml_str(
+            &edited("accept_pending = 16", "accept_pending = 0"),
+            Path::new("d.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("zenoh.accept_pending"), "{e}");
+        let old_style = edited("accept_pending = 16\n", "");
+        assert_eq!(parse(&old_style).zenoh.accept_pending, 16);
+    }
 
     #[test]
     fn bundled_config_loads() {
@@ -321,7 +524,7 @@ mod tests {
 
     #[test]
     fn errors_name_the_key_and_file() {
-        let bad = BUNDLED.replace("stale_after_s = 10.0\nmin = -40.0", "stale_after_s = -1.0\nmin = -40.0");
+        let bad = edited("stale_after_s = 10.0\nmin = -40.0", "stale_after_s = -1.0\nmin = -40.0");
         let e = DaemonConfig::from_toml_str(&bad, Path::new("x/daemon.toml"))
             .unwrap_err()
             .to_string();
@@ -329,7 +532,7 @@ mod tests {
             e.contains("inputs.ambient.stale_after_s") && e.contains("x/daemon.toml"),
             "{e}"
         );
-        let bad = BUNDLED.replace("period_ms = 1000", "period_ms = 1000\nperiod = 3");
+        let bad = edited("period_ms = 1000", "period_ms = 1000\nperiod = 3");
         let e = DaemonConfig::from_toml_str(&bad, Path::new("daemon.toml"))
             .unwrap_err()
             .to_string();

@@ -6,18 +6,23 @@
 use serde::Serialize;
 
 use super::counters::CounterSnapshot;
+use super::event::InputName;
 use crate::solver::Mode;
 
 pub const SCHEMA: &str = "hvac-setpoint/setpoint/1";
 
-/// Health of a published setpoint.
+/// Health of a published setpoint (the README's "Status" section says the
+/// same).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Status {
-    /// Every required input fresh; the table's optimum.
+    /// Every input fresh and plausible; the table's optimum.
     Ok,
-    /// An optional input is stale (its default is used), or a required one
-    /// is stale and the last good setpoint is held (grace period).
+    /// The table's setpoint from less than fresh inputs: an optional input
+    /// is stale (its configured default stands in), a required input had a
+    /// sample rejected as implausible lately, or the needed heat exceeds
+    /// the unit's capacity; or a required input is stale and the last good
+    /// setpoint is held (grace period). `reasons` says which.
     Degraded,
     /// A required input has been stale for longer than the grace period:
     /// the conservative curve of the config applies.
@@ -52,6 +57,9 @@ pub struct InputUsed {
     pub defaulted: bool,
     /// The table clamped it to its grid.
     pub outside_grid: bool,
+    /// A sample was rejected as implausible within the input's
+    /// `stale_after_s` (the value used is the last plausible one).
+    pub rejected_recently: bool,
 }
 
 /// The four model inputs.
@@ -61,6 +69,27 @@ pub struct InputsUsed {
     pub ghi_w_m2: InputUsed,
     pub passengers: InputUsed,
     pub door_open_frac: InputUsed,
+}
+
+impl InputsUsed {
+    /// From the four inputs in [`InputName::ALL`] order.
+    pub fn from_list([t_amb_c, ghi_w_m2, passengers, door_open_frac]: [InputUsed; 4]) -> Self {
+        InputsUsed {
+            t_amb_c,
+            ghi_w_m2,
+            passengers,
+            door_open_frac,
+        }
+    }
+
+    pub fn get_mut(&mut self, name: InputName) -> &mut InputUsed {
+        match name {
+            InputName::Ambient => &mut self.t_amb_c,
+            InputName::Irradiance => &mut self.ghi_w_m2,
+            InputName::Passengers => &mut self.passengers,
+            InputName::Doors => &mut self.door_open_frac,
+        }
+    }
 }
 
 /// Which table produced it.

@@ -1,24 +1,46 @@
 //! The online half of the product: `hvac-setpoint serve` reads the bus's
-//! signals (SocketCAN through a DBC, or Zenoh), conditions them to the
-//! steady state the model assumes, interpolates the setpoint table and
-//! publishes setpoints on Zenoh; `hvac-setpoint replay` runs the same
-//! pipeline over a candump log on the log's own clock.
+//! signals (SocketCAN through a DBC, candump lines on stdin, or Zenoh),
+//! conditions them to the steady state the model assumes, interpolates the
+//! setpoint table and publishes setpoints on Zenoh (and optionally CAN);
+//! `hvac-setpoint replay` runs the same pipeline over a candump log on the
+//! log's own clock.
 //!
-//! - `config`: `config/daemon.toml`;
+//! Pure parts (no I/O, tested on injected clocks):
+//! - `config`: `config/daemon.toml`, and which keys a reload can apply;
+//! - `event`: the inputs and the readings that flow to the pipeline;
 //! - `condition`: filters, plausibility, staleness, the door-open fraction;
 //! - `pipeline`: inputs → table → status/fallback → rate limit → publish?;
-//! - `message`: the published JSON;
-//! - `counters`: every frame and sample accounted for;
-//! - `can_input`: DBC mapping and the SocketCAN reader;
+//! - `message`: the published JSON; `counters`: everything accounted for;
+//! - `can_mapping`: DBC signals → inputs, every frame in one bucket.
+//!
+//! I/O and the running daemon:
+//! - `load`: a config with its table and mapping, all or nothing;
+//! - `can_socket`, `stdin_source`: the CAN readers and the frame writer;
+//! - `zenoh_io`: the session, the input subscribers, the status queryable;
+//! - `guard`: the daemon's own guard in front of Zenoh's TLS listeners;
+//! - `fd_limit`: descriptors for the connection limits and a reserve;
+//! - `tasks`: the supervised tasks; `shutdown`: cancellation and stop;
 //! - `notify`: systemd notifications, from a thread that may block;
-//! - `serve`: the tokio/Zenoh daemon; `replay`: the log player.
+//! - `server`: the daemon type, one method per event; `error`: why it
+//!   cannot start or reload; `replay`: the log player; `clock`.
 
-pub mod can_input;
+pub mod can_mapping;
+pub mod can_socket;
+pub mod clock;
 pub mod condition;
 pub mod config;
 pub mod counters;
+pub mod error;
+pub mod event;
+pub mod fd_limit;
+pub mod guard;
+pub mod load;
 pub mod message;
 pub mod notify;
 pub mod pipeline;
 pub mod replay;
-pub mod serve;
+pub mod server;
+pub mod shutdown;
+pub mod stdin_source;
+pub mod tasks;
+pub mod zenoh_io;

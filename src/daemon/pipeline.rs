@@ -2,35 +2,37 @@
 //! conditioned inputs, a table query, status and fallback, rate limiting,
 //! and the decision when to publish. `serve` drives it on the monotonic
 //! clock, `replay` on a log's own clock, so both give the same setpoints.
+//!
+//! The publish contract: a message at least every `output.period_ms`
+//! after the previous one (the caller asks [`Pipeline::next_due_s`] when
+//! to poll next), and at once when a setpoint moves by more than
+//! `output.on_change_k` or the mode or status changes.
 
 use std::sync::Arc;
 
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
-use super::config::DaemonConfig;
+use super::config::{DaemonConfig, InputSpec, Source};
 use super::counters::Counters;
+pub use super::event::{InputId, InputName, Reading};
 use super::message::{InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
 use crate::table::grid::AxisName;
-use crate::table::{Table, TableInputs};
+use crate::table::{Table, TableError, TableInputs};
 
-/// The model inputs a reading can be for. `IrradianceMax` is the solar
-/// sensor's maximum (AMB2 SPN 2611), combined with the intensity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum InputId {
-    Ambient,
-    /// Irradiance in W/m² (Zenoh) or solar intensity in % (CAN AMB2).
-    Irradiance,
-    IrradianceMax,
-    Passengers,
-    /// A door state report: the raw value, compared with `open_values`.
-    Doors,
+/// What was last published, and when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Published {
+    t_s: f64,
+    heating_setpoint_c: f64,
+    cooling_setpoint_c: f64,
 }
 
-/// A reading of an input.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Reading {
-    Value(f64),
-    /// The sender says it has no value (J1939 "not available"/"error").
-    Missing,
+/// One input's state at an evaluation.
+#[derive(Debug, Clone, Copy)]
+struct InputState {
+    used: InputUsed,
+    /// The value given to the table (conditioned, or the default).
+    value: Option<f64>,
+    age_s: f64,
 }
 
 /// The pipeline state.
@@ -45,14 +47,13 @@ pub struct Pipeline {
     doors: DoorInput,
     /// Irradiance from CAN: the latest sensor maximum (W/m²).
     irradiance_max_w_m2: Option<f64>,
-    irradiance_from_can: bool,
     started_s: f64,
-    /// Inputs stale at the last evaluation (to count stale events).
+    /// Inputs stale at the last evaluation (to count stale events), in
+    /// [`InputName::ALL`] order.
     stale_before: [bool; 4],
     /// The last setpoint computed with every required input fresh.
     last_good: Option<SetpointMessage>,
-    /// The last published (rate-limited) setpoints and when.
-    published: Option<(f64, f64, f64)>,
+    published: Option<Published>,
     last_published: Option<SetpointMessage>,
     seq: u64,
 }
@@ -60,8 +61,13 @@ pub struct Pipeline {
 impl Pipeline {
     /// A pipeline for `cfg` and `table`; fails if the configured window is
     /// not in the table.
-    pub fn new(cfg: Arc<DaemonConfig>, table: Arc<Table>, counters: Arc<Counters>, now_s: f64) -> Result<Self, String> {
-        let window = table.window_index(&cfg.window).map_err(|e| e.to_string())?;
+    pub fn new(
+        cfg: Arc<DaemonConfig>,
+        table: Arc<Table>,
+        counters: Arc<Counters>,
+        now_s: f64,
+    ) -> Result<Self, TableError> {
+        let window = table.window_index(&cfg.window)?;
         let i = &cfg.inputs;
         Ok(Pipeline {
             window,
@@ -70,7 +76,6 @@ impl Pipeline {
             passengers: ScalarInput::new(i.passengers.scalar_spec()),
             doors: DoorInput::new(i.doors.window_s.unwrap_or(600.0), i.doors.stale_after_s),
             irradiance_max_w_m2: None,
-            irradiance_from_can: i.irradiance.source == super::config::Source::Can,
             started_s: now_s,
             stale_before: [false; 4],
             last_good: None,
@@ -85,15 +90,14 @@ impl Pipeline {
 
     /// Swap in a new configuration and table (SIGHUP), keeping the
     /// conditioned inputs where their configuration allows.
-    pub fn reload(&mut self, cfg: Arc<DaemonConfig>, table: Arc<Table>) -> Result<(), String> {
-        let window = table.window_index(&cfg.window).map_err(|e| e.to_string())?;
+    pub fn reload(&mut self, cfg: Arc<DaemonConfig>, table: Arc<Table>) -> Result<(), TableError> {
+        let window = table.window_index(&cfg.window)?;
         let i = &cfg.inputs;
         self.ambient.spec = i.ambient.scalar_spec();
         self.irradiance.spec = i.irradiance.scalar_spec();
         self.passengers.spec = i.passengers.scalar_spec();
         self.doors.window_s = i.doors.window_s.unwrap_or(600.0);
         self.doors.stale_after_s = i.doors.stale_after_s;
-        self.irradiance_from_can = i.irradiance.source == super::config::Source::Can;
         self.window = window;
         self.cfg = cfg;
         self.table = table;
@@ -110,6 +114,16 @@ impl Pipeline {
 
     pub fn latest(&self) -> Option<&SetpointMessage> {
         self.last_published.as_ref()
+    }
+
+    /// When the next message is due at the latest (the period after the
+    /// last one; now, before the first).
+    pub fn next_due_s(&self) -> f64 {
+        self.published.map_or(f64::NEG_INFINITY, |p| p.t_s + self.period_s())
+    }
+
+    fn period_s(&self) -> f64 {
+        self.cfg.output.period_ms as f64 / 1000.0
     }
 
     fn count(&self, outcome: SampleOutcome) {
@@ -140,7 +154,7 @@ impl Pipeline {
                 }
             }
             InputId::Irradiance => {
-                if self.irradiance_from_can {
+                if self.cfg.inputs.irradiance.source == Source::Can {
                     match self.irradiance_max_w_m2 {
                         // Intensity (%) of the sensor's maximum.
                         Some(max) if v.is_finite() && v >= 0.0 => self.irradiance.sample(t_s, v / 100.0 * max),
@@ -172,19 +186,20 @@ impl Pipeline {
     }
 
     /// Evaluate at `now_s` and return a message if one is due: the period
-    /// elapsed, a setpoint moved by more than `on_change_k`, or the mode or
-    /// status changed. `unix_s` stamps it.
+    /// elapsed (see [`Pipeline::next_due_s`]), a setpoint moved by more
+    /// than `on_change_k`, or the mode or status changed. `unix_s` stamps
+    /// it.
     pub fn poll(&mut self, now_s: f64, unix_s: f64) -> Option<SetpointMessage> {
         let msg = self.evaluate(now_s, unix_s);
-        let period_s = self.cfg.output.period_ms as f64 / 1000.0;
         let due = match &self.last_published {
             None => true,
             Some(last) => {
-                let since = self.published.map_or(f64::INFINITY, |p| now_s - p.0);
-                // (1 ms of slack: timer ticks jitter around the period.)
-                since + 1e-3 >= period_s
-                    || (msg.heating_setpoint_c - last.heating_setpoint_c).abs() > self.cfg.output.on_change_k
-                    || (msg.cooling_setpoint_c - last.cooling_setpoint_c).abs() > self.cfg.output.on_change_k
+                let on_change = self.cfg.output.on_change_k;
+                // (1 ms of slack: a timer set for the deadline may read the
+                // clock a hair before it.)
+                now_s + 1e-3 >= self.next_due_s()
+                    || (msg.heating_setpoint_c - last.heating_setpoint_c).abs() > on_change
+                    || (msg.cooling_setpoint_c - last.cooling_setpoint_c).abs() > on_change
                     || msg.mode != last.mode
                     || msg.status != last.status
             }
@@ -195,7 +210,11 @@ impl Pipeline {
         self.seq += 1;
         let mut msg = msg;
         msg.seq = self.seq;
-        self.published = Some((now_s, msg.heating_setpoint_c, msg.cooling_setpoint_c));
+        self.published = Some(Published {
+            t_s: now_s,
+            heating_setpoint_c: msg.heating_setpoint_c,
+            cooling_setpoint_c: msg.cooling_setpoint_c,
+        });
         self.last_published = Some(msg.clone());
         Counters::inc(&self.counters.publishes);
         Some(msg)
@@ -212,116 +231,117 @@ impl Pipeline {
         msg
     }
 
-    fn used(
-        value: Option<f64>,
-        age_s: f64,
-        stale: bool,
-        clamped: bool,
-        default: Option<f64>,
-    ) -> (InputUsed, Option<f64>) {
-        let defaulted = stale && default.is_some();
-        let v = if stale { default } else { value };
-        (
-            InputUsed {
-                value: v,
+    /// The state of one input at `now_s`.
+    fn input_state(&self, name: InputName, now_s: f64) -> InputState {
+        let spec: &InputSpec = self.cfg.inputs.get(name);
+        let (value, age_s, stale, clamped, rejected) = match name {
+            InputName::Doors => (
+                self.doors.open_fraction(now_s),
+                self.doors.age_s(now_s),
+                self.doors.is_stale(now_s),
+                false,
+                false,
+            ),
+            _ => {
+                let s = match name {
+                    InputName::Ambient => &self.ambient,
+                    InputName::Irradiance => &self.irradiance,
+                    _ => &self.passengers,
+                };
+                (
+                    s.value(),
+                    s.age_s(now_s),
+                    s.is_stale(now_s),
+                    s.clamped,
+                    s.rejected_within(now_s, spec.stale_after_s),
+                )
+            }
+        };
+        let defaulted = stale && spec.default.is_some();
+        let value = if stale { spec.default } else { value };
+        InputState {
+            used: InputUsed {
+                value,
                 age_s: age_s.is_finite().then_some(age_s),
                 stale,
                 clamped,
                 defaulted,
                 outside_grid: false,
+                rejected_recently: rejected,
             },
-            v,
-        )
+            value,
+            age_s,
+        }
     }
 
     /// The setpoint the inputs call for now, before publishing decisions.
     fn evaluate(&mut self, now_s: f64, unix_s: f64) -> SetpointMessage {
-        let ic = &self.cfg.inputs;
-        let stale = [
-            self.ambient.is_stale(now_s),
-            self.irradiance.is_stale(now_s),
-            self.passengers.is_stale(now_s),
-            self.doors.is_stale(now_s),
-        ];
-        for (was, is) in self.stale_before.iter_mut().zip(stale) {
-            if is && !*was {
+        let states = InputName::ALL.map(|n| self.input_state(n, now_s));
+        for (was, st) in self.stale_before.iter_mut().zip(&states) {
+            if st.used.stale && !*was {
                 Counters::inc(&self.counters.stale_events);
             }
-            *was = is;
+            *was = st.used.stale;
         }
-        let specs = [&ic.ambient, &ic.irradiance, &ic.passengers, &ic.doors];
-        let (u_amb, amb) = Self::used(
-            self.ambient.value(),
-            self.ambient.age_s(now_s),
-            stale[0],
-            self.ambient.clamped,
-            ic.ambient.default,
-        );
-        let (u_irr, irr) = Self::used(
-            self.irradiance.value(),
-            self.irradiance.age_s(now_s),
-            stale[1],
-            self.irradiance.clamped,
-            ic.irradiance.default,
-        );
-        let (u_pas, pas) = Self::used(
-            self.passengers.value(),
-            self.passengers.age_s(now_s),
-            stale[2],
-            self.passengers.clamped,
-            ic.passengers.default,
-        );
-        let (u_door, door) = Self::used(
-            self.doors.open_fraction(now_s),
-            self.doors.age_s(now_s),
-            stale[3],
-            false,
-            ic.doors.default,
-        );
-        let mut inputs = InputsUsed {
-            t_amb_c: u_amb,
-            ghi_w_m2: u_irr,
-            passengers: u_pas,
-            door_open_frac: u_door,
-        };
-        let names = ["ambient", "irradiance", "passengers", "doors"];
         let mut reasons = Vec::new();
         let mut required_stale_since: Option<f64> = None;
-        for i in 0..4 {
-            if !stale[i] {
+        let mut suspect = false;
+        for (name, st) in InputName::ALL.into_iter().zip(&states) {
+            let spec = self.cfg.inputs.get(name);
+            if st.used.rejected_recently {
+                reasons.push(format!(
+                    "{name}: implausible sample rejected (the last plausible value is used)"
+                ));
+                suspect |= spec.required;
+            }
+            if !st.used.stale {
                 continue;
             }
-            let age = [
-                self.ambient.age_s(now_s),
-                self.irradiance.age_s(now_s),
-                self.passengers.age_s(now_s),
-                self.doors.age_s(now_s),
-            ][i];
-            if specs[i].required {
+            if spec.required {
                 // Stale since its last sample aged out, or since start.
-                let since = if age.is_finite() {
-                    now_s - age + specs[i].stale_after_s
+                let since = if st.age_s.is_finite() {
+                    now_s - st.age_s + spec.stale_after_s
                 } else {
                     self.started_s
                 };
-                required_stale_since = Some(required_stale_since.map_or(since, |s: f64| s.min(since)));
-                reasons.push(format!("{} stale (required)", names[i]));
+                required_stale_since = Some(required_stale_since.map_or(since, |s| s.min(since)));
+                reasons.push(format!("{name} stale (required)"));
             } else {
                 reasons.push(format!(
-                    "{} stale: default {} used",
-                    names[i],
-                    specs[i].default.unwrap_or(f64::NAN)
+                    "{name} stale: default {} used",
+                    spec.default.unwrap_or(f64::NAN)
                 ));
             }
         }
-        let win = &self.table.header.windows[self.window];
-        let table_id = TableId {
-            identity: self.table.identity.clone(),
-            window: win.name.clone(),
-            pmv_min: win.pmv_min,
-            pmv_max: win.pmv_max,
+        let mut msg = self.blank_message(unix_s, states.map(|s| s.used));
+        let (target_heat, target_cool) = match required_stale_since {
+            None => {
+                let [amb, irr, pas, door] = states.map(|s| s.value.unwrap_or(0.0));
+                let (heat, cool) = self.table_setpoint(&mut msg, &mut reasons, [amb, irr, pas, door]);
+                if !reasons.is_empty() || suspect {
+                    msg.status = Status::Degraded;
+                }
+                (heat, cool)
+            }
+            Some(since) => self.held_or_fallback(&mut msg, &mut reasons, now_s - since, &states),
         };
-        let mut msg = SetpointMessage {
+        msg.reasons = reasons;
+        let (heat, cool) = self.rate_limited(now_s, target_heat, target_cool);
+        msg.heating_setpoint_c = heat;
+        msg.cooling_setpoint_c = cool;
+        if required_stale_since.is_none() {
+            let mut good = msg.clone();
+            good.heating_setpoint_c = target_heat;
+            good.cooling_setpoint_c = target_cool;
+            self.last_good = Some(good);
+        }
+        msg
+    }
+
+    /// A message with no setpoint yet.
+    fn blank_message(&self, unix_s: f64, inputs: [InputUsed; 4]) -> SetpointMessage {
+        let win = &self.table.header.windows[self.window];
+        SetpointMessage {
             schema: SCHEMA,
             vehicle: self.cfg.vehicle.clone(),
             seq: 0,
@@ -339,99 +359,99 @@ impl Pipeline {
             p_tot_w: None,
             pmv: None,
             ppd: None,
-            inputs,
-            table: table_id,
+            inputs: InputsUsed::from_list(inputs),
+            table: TableId {
+                identity: self.table.identity.clone(),
+                window: win.name.clone(),
+                pmv_min: win.pmv_min,
+                pmv_max: win.pmv_max,
+            },
+        }
+    }
+
+    /// The table's setpoint at the inputs (ambient, irradiance,
+    /// passengers, door fraction), filled into `msg`; returns the target
+    /// (heating, cooling) setpoints.
+    fn table_setpoint(&self, msg: &mut SetpointMessage, reasons: &mut Vec<String>, x: [f64; 4]) -> (f64, f64) {
+        let q = TableInputs {
+            t_amb_c: x[0],
+            ghi_w_m2: x[1],
+            passengers: x[2],
+            door_open_frac: x[3],
+            sun_altitude_deg: None,
+            zeta_sh: None,
         };
-        let (target_heat, target_cool) = match required_stale_since {
+        let sp = self.table.query(&q, self.window);
+        for (d, axis) in self.table.axes().enumerate() {
+            let name = match axis {
+                AxisName::TAmbC => InputName::Ambient,
+                AxisName::GhiWM2 => InputName::Irradiance,
+                AxisName::Passengers => InputName::Passengers,
+                AxisName::DoorOpenFrac => InputName::Doors,
+                _ => continue,
+            };
+            if sp.outside[d] {
+                msg.inputs.get_mut(name).outside_grid = true;
+            }
+        }
+        msg.t_cab_c = Some(sp.t_cab_c);
+        msg.mode = Some(sp.mode);
+        msg.rh_on = Some(sp.rh_on);
+        msg.q_hvac_w = Some(sp.q_hvac_w);
+        msg.p_hvac_w = Some(sp.p_hvac_w);
+        msg.p_rh_w = Some(sp.p_rh_w);
+        msg.p_tot_w = Some(sp.p_tot_w);
+        msg.pmv = Some(sp.pmv);
+        msg.ppd = Some(sp.ppd);
+        if sp.exceeds_capacity {
+            reasons.push("needed heat exceeds the unit's capacity".into());
+        }
+        (sp.heating_setpoint_c, sp.cooling_setpoint_c)
+    }
+
+    /// A required input has been stale for `stale_for_s`: hold the last
+    /// good setpoint for the grace period, then the fallback curve.
+    fn held_or_fallback(
+        &self,
+        msg: &mut SetpointMessage,
+        reasons: &mut Vec<String>,
+        stale_for_s: f64,
+        states: &[InputState; 4],
+    ) -> (f64, f64) {
+        let grace_s = self.cfg.fallback.grace_s;
+        match self.last_good.as_ref().filter(|_| stale_for_s <= grace_s) {
+            Some(good) => {
+                msg.status = Status::Degraded;
+                reasons.push(format!("holding the last good setpoint (grace {grace_s} s)"));
+                msg.t_cab_c = good.t_cab_c;
+                msg.mode = good.mode;
+                msg.rh_on = good.rh_on;
+                (good.heating_setpoint_c, good.cooling_setpoint_c)
+            }
             None => {
-                let q = TableInputs {
-                    t_amb_c: amb.unwrap_or(0.0),
-                    ghi_w_m2: irr.unwrap_or(0.0),
-                    passengers: pas.unwrap_or(0.0),
-                    door_open_frac: door.unwrap_or(0.0),
-                    sun_altitude_deg: None,
-                    zeta_sh: None,
-                };
-                let sp = self.table.query(&q, self.window);
-                for (d, axis) in self.table.axes().enumerate() {
-                    if sp.outside[d] {
-                        match axis {
-                            AxisName::TAmbC => inputs.t_amb_c.outside_grid = true,
-                            AxisName::GhiWM2 => inputs.ghi_w_m2.outside_grid = true,
-                            AxisName::Passengers => inputs.passengers.outside_grid = true,
-                            AxisName::DoorOpenFrac => inputs.door_open_frac.outside_grid = true,
-                            _ => {}
-                        }
-                    }
-                }
-                msg.inputs = inputs;
-                msg.t_cab_c = Some(sp.t_cab_c);
-                msg.mode = Some(sp.mode);
-                msg.rh_on = Some(sp.rh_on);
-                msg.q_hvac_w = Some(sp.q_hvac_w);
-                msg.p_hvac_w = Some(sp.p_hvac_w);
-                msg.p_rh_w = Some(sp.p_rh_w);
-                msg.p_tot_w = Some(sp.p_tot_w);
-                msg.pmv = Some(sp.pmv);
-                msg.ppd = Some(sp.ppd);
-                if sp.exceeds_capacity {
-                    reasons.push("needed heat exceeds the unit's capacity".into());
-                }
-                if !reasons.is_empty() {
-                    msg.status = Status::Degraded;
-                }
-                (sp.heating_setpoint_c, sp.cooling_setpoint_c)
+                msg.status = Status::Fallback;
+                reasons.push("conservative fallback curve".into());
+                let ambient = &states[0];
+                let t_amb = (!ambient.used.stale).then_some(self.ambient.value()).flatten();
+                self.cfg.fallback.setpoints(t_amb)
             }
-            Some(since) => {
-                let held = self
-                    .last_good
-                    .as_ref()
-                    .filter(|_| now_s - since <= self.cfg.fallback.grace_s);
-                match held {
-                    Some(good) => {
-                        msg.status = Status::Degraded;
-                        reasons.push(format!(
-                            "holding the last good setpoint (grace {} s)",
-                            self.cfg.fallback.grace_s
-                        ));
-                        msg.t_cab_c = good.t_cab_c;
-                        msg.mode = good.mode;
-                        msg.rh_on = good.rh_on;
-                        (good.heating_setpoint_c, good.cooling_setpoint_c)
-                    }
-                    None => {
-                        msg.status = Status::Fallback;
-                        reasons.push("conservative fallback curve".into());
-                        let t_amb = (!stale[0]).then(|| self.ambient.value()).flatten();
-                        self.cfg.fallback.setpoints(t_amb)
-                    }
-                }
-            }
-        };
-        msg.reasons = reasons;
-        // Rate limit relative to what was last published; but not from the
-        // start-up fallback (published before any input arrived, while no
-        // good setpoint exists yet): the first good one goes out at once.
-        let (heat, cool) = match self.published {
-            None => (target_heat, target_cool),
-            Some(_) if self.last_good.is_none() => (target_heat, target_cool),
-            Some((t0, h0, c0)) => {
-                let step = self.cfg.output.rate_limit_k_per_min * (now_s - t0).max(0.0) / 60.0;
+        }
+    }
+
+    /// Limit the change against what was last published; but not from the
+    /// start-up fallback (published before any input arrived, while no good
+    /// setpoint exists yet): the first good one goes out at once.
+    fn rate_limited(&self, now_s: f64, heat_c: f64, cool_c: f64) -> (f64, f64) {
+        match self.published {
+            Some(p) if self.last_good.is_some() => {
+                let step = self.cfg.output.rate_limit_k_per_min * (now_s - p.t_s).max(0.0) / 60.0;
                 (
-                    h0 + (target_heat - h0).clamp(-step, step),
-                    c0 + (target_cool - c0).clamp(-step, step),
+                    p.heating_setpoint_c + (heat_c - p.heating_setpoint_c).clamp(-step, step),
+                    p.cooling_setpoint_c + (cool_c - p.cooling_setpoint_c).clamp(-step, step),
                 )
             }
-        };
-        msg.heating_setpoint_c = heat;
-        msg.cooling_setpoint_c = cool;
-        if msg.status == Status::Ok || (msg.status == Status::Degraded && required_stale_since.is_none()) {
-            let mut good = msg.clone();
-            good.heating_setpoint_c = target_heat;
-            good.cooling_setpoint_c = target_cool;
-            self.last_good = Some(good);
+            _ => (heat_c, cool_c),
         }
-        msg
     }
 }
 
@@ -440,8 +460,9 @@ mod tests {
     use super::*;
     use std::path::Path;
 
-    fn pipeline(edit: impl Fn(String) -> String) -> Pipeline {
-        let text = edit(include_str!("../../config/daemon.toml").to_string());
+    /// The bundled config with edits (each must match: see `edit_bundled`).
+    fn pipeline(edits: &[(&str, &str)]) -> Pipeline {
+        let text = crate::daemon::config::edit_bundled(edits);
         let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
         let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table")).unwrap();
         Pipeline::new(Arc::new(cfg), Arc::new(table), Arc::new(Counters::default()), 0.0).unwrap()
@@ -458,10 +479,10 @@ mod tests {
     #[test]
     fn setpoint_changes_are_rate_limited() {
         // 2 K/min, no filter: start in the cold, then jump to summer.
-        let mut p = pipeline(|t| {
-            t.replace("tau_s = 60.0", "tau_s = 0.0")
-                .replace("max_step_per_s = 5.0", "max_step_per_s = 1000.0")
-        });
+        let mut p = pipeline(&[
+            ("tau_s = 60.0", "tau_s = 0.0"),
+            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+        ]);
         feed(&mut p, 0.0, -10.0);
         let first = p.poll(0.0, 0.0).unwrap();
         assert_eq!(first.status, Status::Ok);
@@ -480,10 +501,10 @@ mod tests {
         }
         // By its last message it has moved 2 K/min towards summer's (or
         // reached it).
-        let mut free = pipeline(|t| {
-            t.replace("tau_s = 60.0", "tau_s = 0.0")
-                .replace("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9")
-        });
+        let mut free = pipeline(&[
+            ("tau_s = 60.0", "tau_s = 0.0"),
+            ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
+        ]);
         feed(&mut free, 0.0, 30.0);
         let target = free.poll(0.0, 0.0).unwrap().heating_setpoint_c;
         let step = 2.0 / 60.0 * t_last;
@@ -500,19 +521,19 @@ mod tests {
 
     #[test]
     fn the_first_good_setpoint_is_not_ramped_from_the_start_up_fallback() {
-        let mut p = pipeline(|t| {
-            t.replace("tau_s = 60.0", "tau_s = 0.0")
-                .replace("max_step_per_s = 5.0", "max_step_per_s = 1000.0")
-        });
+        let mut p = pipeline(&[
+            ("tau_s = 60.0", "tau_s = 0.0"),
+            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+        ]);
         let fallback = p.poll(0.0, 0.0).unwrap();
         assert_eq!(fallback.status, Status::Fallback, "no input yet");
         feed(&mut p, 0.8, -10.0);
         let first = p.poll(0.8, 0.8).unwrap();
         assert_eq!(first.status, Status::Ok);
-        let mut free = pipeline(|t| {
-            t.replace("tau_s = 60.0", "tau_s = 0.0")
-                .replace("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9")
-        });
+        let mut free = pipeline(&[
+            ("tau_s = 60.0", "tau_s = 0.0"),
+            ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
+        ]);
         feed(&mut free, 0.0, -10.0);
         let target = free.poll(0.0, 0.0).unwrap();
         assert!(
@@ -531,7 +552,7 @@ mod tests {
 
     #[test]
     fn publishes_on_period_and_on_change_only() {
-        let mut p = pipeline(|t| t.replace("tau_s = 60.0", "tau_s = 0.0"));
+        let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
         feed(&mut p, 0.0, -10.0);
         assert!(p.poll(0.0, 0.0).is_some());
         // Same inputs 0.3 s later: nothing new, period 1 s not elapsed.
@@ -543,11 +564,90 @@ mod tests {
 
     #[test]
     fn missing_signals_are_counted_not_used() {
-        let mut p = pipeline(|t| t);
+        let mut p = pipeline(&[]);
         p.on_reading(0.0, InputId::Ambient, Reading::Missing);
         assert_eq!(p.counters.snapshot().signals_not_available, 1);
         let m = p.poll(0.0, 0.0).unwrap();
         assert_eq!(m.status, Status::Fallback);
         assert_eq!((m.heating_setpoint_c, m.cooling_setpoint_c), (19.0, 26.0));
+    }
+
+    #[test]
+    fn the_period_restarts_at_every_message() {
+        // An on-change message at 0.5 s: the next periodic one is due 1 s
+        // later (1.5 s), not at the old tick (2 s).
+        let mut p = pipeline(&[
+            ("tau_s = 60.0", "tau_s = 0.0"),
+            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+        ]);
+        feed(&mut p, 0.0, -10.0);
+        assert!(p.poll(0.0, 0.0).is_some());
+        assert_eq!(p.next_due_s(), 1.0);
+        feed(&mut p, 0.5, 20.0);
+        assert!(p.poll(0.5, 0.5).is_some(), "a large change goes out at once");
+        assert_eq!(p.next_due_s(), 1.5);
+        assert!(p.poll(1.2, 1.2).is_none());
+        assert!(p.poll(1.5, 1.5).is_some());
+    }
+
+    #[test]
+    fn a_rejected_step_of_a_required_input_is_a_reason() {
+        let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+        feed(&mut p, 0.0, -10.0);
+        assert_eq!(p.poll(0.0, 0.0).unwrap().status, Status::Ok);
+        // 30 K in a second: implausible (max_step_per_s = 5).
+        p.on_reading(1.0, InputId::Ambient, Reading::Value(20.0));
+        assert_eq!(p.counters.snapshot().samples_rejected, 1);
+        feed(&mut p, 1.0, -10.0);
+        let m = p.poll(1.0, 1.0).unwrap();
+        assert_eq!(m.status, Status::Degraded, "{m:?}");
+        assert!(
+            m.reasons.iter().any(|r| r.contains("ambient: implausible")),
+            "{:?}",
+            m.reasons
+        );
+        assert!(m.inputs.t_amb_c.rejected_recently);
+        assert_eq!(m.inputs.t_amb_c.value, Some(-10.0));
+        // Once the rejection is older than stale_after_s (10 s): ok again.
+        for t in 2..=12 {
+            feed(&mut p, t as f64, -10.0);
+        }
+        let m = p.poll(12.0, 12.0).unwrap();
+        assert_eq!(m.status, Status::Ok, "{:?}", m.reasons);
+    }
+
+    #[test]
+    fn an_absurd_value_after_staleness_is_rejected_not_clamped() {
+        let mut p = pipeline(&[]);
+        feed(&mut p, 0.0, -10.0);
+        p.poll(0.0, 0.0);
+        // 100 s later (stale after 10 s), 1e308 °C.
+        p.on_reading(100.0, InputId::Ambient, Reading::Value(1e308));
+        let m = p.poll(100.0, 100.0).unwrap();
+        assert_eq!(m.inputs.t_amb_c.value, None, "stale: no value, {m:?}");
+        assert_eq!(m.status, Status::Degraded);
+        assert!(
+            m.reasons.iter().any(|r| r.contains("ambient: implausible")),
+            "{:?}",
+            m.reasons
+        );
+        assert_eq!(p.counters.snapshot().samples_clamped, 0);
+    }
+
+    #[test]
+    fn optional_inputs_on_their_default_degrade_with_a_reason() {
+        // The README's "Status" section: an optional input on its default
+        // is `degraded`, with the reason naming it.
+        let mut p = pipeline(&[]);
+        p.on_reading(0.0, InputId::Ambient, Reading::Value(5.0));
+        let m = p.poll(0.0, 0.0).unwrap();
+        assert_eq!(m.status, Status::Degraded);
+        assert!(
+            m.reasons.iter().any(|r| r == "passengers stale: default 30 used"),
+            "{:?}",
+            m.reasons
+        );
+        assert!(m.inputs.passengers.defaulted && m.inputs.passengers.value == Some(30.0));
+        assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
     }
 }

@@ -1,19 +1,27 @@
 //! `hvac-setpoint replay`: the daemon's whole pipeline over a candump log,
 //! without a bus, on the log's own clock: the frames go through the same
-//! DBC mapping and pipeline as in `serve`, and the period timer ticks in
-//! log time, so the timeline is what the daemon would have published.
+//! DBC mapping and pipeline as in `serve`, and the publish deadline runs
+//! in log time, so the timeline is what the daemon would have published.
 //! `--speed` paces it (1 = log speed, 10 = ten times faster, max = as fast
 //! as possible).
+//!
+//! A log's clock can be broken: a timestamp that goes back (logs joined,
+//! a clock set back) is reported with its line and held at the previous
+//! time; a gap longer than `max_gap_s` (a parked bus, or one absurd
+//! timestamp) is reported with its line and not filled with period ticks,
+//! so the output stays bounded by the log, never by its timestamps.
 
 use std::io::{BufRead, Write};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use super::can_mapping::CanMapping;
 use super::counters::{CounterSnapshot, Counters};
+use super::error::DaemonError;
+use super::load::load_all;
 use super::message::SetpointMessage;
 use super::pipeline::Pipeline;
-use super::serve::load_all;
 use crate::can::{CandumpReader, LogFrame};
 
 /// How fast to replay.
@@ -37,35 +45,78 @@ impl std::str::FromStr for Speed {
     }
 }
 
+/// The replay's options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplayOptions {
+    pub speed: Speed,
+    /// A longer step between two frames is a gap: reported, and bridged
+    /// without period ticks.
+    pub max_gap_s: f64,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        ReplayOptions {
+            speed: Speed::Max,
+            max_gap_s: 600.0,
+        }
+    }
+}
+
+/// Something wrong with the log, reported with its line.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LogProblem {
+    /// A line that is not a candump frame (skipped).
+    Malformed { line: usize, reason: String },
+    /// A timestamp earlier than the one before (held at that time).
+    Backwards { line: usize, back_s: f64 },
+    /// A step forward longer than `max_gap_s` (no ticks across it).
+    Gap { line: usize, gap_s: f64 },
+}
+
+impl std::fmt::Display for LogProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LogProblem::Malformed { line, reason } => write!(f, "line {line}: {reason}; line skipped"),
+            LogProblem::Backwards { line, back_s } => write!(
+                f,
+                "line {line}: the timestamp goes back {back_s:.6} s; the frame is taken at the previous time"
+            ),
+            LogProblem::Gap { line, gap_s } => write!(
+                f,
+                "line {line}: a gap of {gap_s:.0} s in the log; no period ticks are simulated across it"
+            ),
+        }
+    }
+}
+
 /// What a replay did.
 #[derive(Debug, Clone)]
 pub struct ReplaySummary {
     pub messages: u64,
     pub malformed_lines: u64,
+    pub backwards: u64,
+    pub gaps: u64,
     pub counters: CounterSnapshot,
+    /// Log time covered (s), gaps included, reversals not.
     pub log_span_s: f64,
 }
 
-/// Replay `input` (named `log_name` in messages) with the daemon config
-/// `config`, calling `emit` for each published setpoint. Malformed lines
-/// are reported to `warn` with their line number and skipped.
+/// Replay `input` with the daemon config `config`, calling `emit` for
+/// each published setpoint and `problem` for each problem of the log.
 pub fn replay<R: BufRead>(
     input: R,
-    log_name: &str,
     config: &Path,
-    speed: Speed,
+    opts: ReplayOptions,
     mut emit: impl FnMut(&SetpointMessage),
-    mut warn: impl FnMut(&str),
-) -> Result<ReplaySummary, String> {
+    mut problem: impl FnMut(&LogProblem),
+) -> Result<ReplaySummary, DaemonError> {
     let loaded = load_all(config)?;
     let counters = Arc::new(Counters::default());
-    let period_s = loaded.cfg.output.period_ms as f64 / 1000.0;
     let mut pipeline: Option<Pipeline> = None;
     let mut t_first: Option<f64> = None;
-    let mut next_tick = 0.0;
     let mut last_t = 0.0;
-    let mut messages = 0u64;
-    let mut malformed = 0u64;
+    let (mut messages, mut malformed, mut backwards, mut gaps) = (0u64, 0u64, 0u64, 0u64);
     let wall = Instant::now();
     let mut out = |m: Option<SetpointMessage>| {
         if let Some(m) = m {
@@ -78,32 +129,64 @@ pub fn replay<R: BufRead>(
             Ok(r) => r,
             Err(e) => {
                 malformed += 1;
-                warn(&format!("{log_name}: {e}; line skipped"));
+                let reason = e.to_string();
+                let reason = reason.split_once(": ").map_or(reason.as_str(), |(_, r)| r).to_string();
+                problem(&LogProblem::Malformed { line: e.line(), reason });
                 continue;
             }
         };
         let unix = rec.timestamp.as_secs_f64();
         let t0 = *t_first.get_or_insert(unix);
-        let t = (unix - t0).max(last_t);
+        let raw_t = unix - t0;
+        let mut gap = false;
+        let t = if raw_t < last_t {
+            backwards += 1;
+            problem(&LogProblem::Backwards {
+                line: rec.line,
+                back_s: last_t - raw_t,
+            });
+            last_t
+        } else {
+            if raw_t - last_t > opts.max_gap_s {
+                gaps += 1;
+                gap = true;
+                problem(&LogProblem::Gap {
+                    line: rec.line,
+                    gap_s: raw_t - last_t,
+                });
+            }
+            raw_t
+        };
         last_t = t;
-        if let Speed::Factor(f) = speed {
-            let due = Duration::from_secs_f64(t / f);
+        if let Speed::Factor(f) = opts.speed
+            && !gap
+        {
+            let due = Duration::from_secs_f64((t / f).min(1e9));
             if let Some(wait) = due.checked_sub(wall.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
         let p = match &mut pipeline {
             Some(p) => p,
-            None => pipeline.insert(Pipeline::new(
-                loaded.cfg.clone(),
-                loaded.table.clone(),
-                counters.clone(),
-                0.0,
-            )?),
+            None => pipeline.insert(
+                Pipeline::new(loaded.cfg.clone(), loaded.table.clone(), counters.clone(), 0.0).map_err(|source| {
+                    DaemonError::Window {
+                        config: config.to_owned(),
+                        source,
+                    }
+                })?,
+            ),
         };
-        while next_tick <= t {
-            out(p.poll(next_tick, t0 + next_tick));
-            next_tick += period_s;
+        // The period deadlines up to this frame (none across a gap: the
+        // next poll, at the frame's time, is due anyway).
+        if !gap {
+            loop {
+                let due = p.next_due_s();
+                if !(due.is_finite() && due <= t) {
+                    break;
+                }
+                out(p.poll(due, t0 + due));
+            }
         }
         match rec.frame {
             LogFrame::Can(frame) => {
@@ -111,16 +194,15 @@ pub fn replay<R: BufRead>(
                     .mapping
                     .on_frame(&frame, &counters, |input, reading| p.on_reading(t, input, reading));
             }
-            LogFrame::Fd(_) => {
-                Counters::inc(&counters.frames);
-                Counters::inc(&counters.frames_unsupported);
-            }
+            LogFrame::Fd(_) => CanMapping::on_unsupported_frame(&counters),
         }
-        out(p.poll(t, unix));
+        out(p.poll(t, t0 + t));
     }
     Ok(ReplaySummary {
         messages,
         malformed_lines: malformed,
+        backwards,
+        gaps,
         counters: counters.snapshot(),
         log_span_s: last_t,
     })

@@ -58,10 +58,11 @@ pub struct Weather {
 
 /// Read a PVGIS CSV file.
 pub fn load(path: &Path) -> Result<Weather, WeatherError> {
-    let text = std::fs::read_to_string(path).map_err(|source| WeatherError::Read {
-        path: path.to_owned(),
-        source,
-    })?;
+    let text = crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::WEATHER_BYTES, "weather file")
+        .map_err(|source| WeatherError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
     parse(&text, path)
 }
 

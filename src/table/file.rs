@@ -11,8 +11,9 @@
 //! ```
 //!
 //! Loading checks, in this order, the magic, the version, the length (a
-//! truncated or padded file), the checksum (any flipped bit), and then the
-//! decoded header against the data (see `Table::from_file`).
+//! truncated or padded file), the checksum (any flipped bit), the decoded
+//! header against the data (see `Table::from_file`), and then every value
+//! of the data against physics (`table::validate`).
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -88,6 +89,10 @@ pub enum FileError {
     Decode(String),
     #[error("inconsistent table: {0}")]
     Inconsistent(String),
+    #[error(
+        "table data fail their checks: {0}; the file is no usable table: rebuild it with `hvac-setpoint table build`"
+    )]
+    Data(String),
 }
 
 /// Hex SHA-256 of some bytes.

@@ -225,10 +225,11 @@ impl GridConfig {
     /// Load a grid file and the bus file it names.
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedGrid, GridError> {
         let path = path.as_ref();
-        let grid_toml = std::fs::read_to_string(path).map_err(|source| GridError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let grid_toml = crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "grid config")
+            .map_err(|source| GridError::Read {
+                path: path.to_owned(),
+                source,
+            })?;
         let grid = Self::from_toml_str(&grid_toml, path)?;
         let bus_path = path.parent().unwrap_or(Path::new(".")).join(&grid.bus);
         let bus_toml = crate::config::read_file(&bus_path).map_err(|source| GridError::Bus {

@@ -18,6 +18,7 @@ pub mod build;
 pub mod file;
 pub mod grid;
 pub mod interp;
+pub mod validate;
 
 use std::path::Path;
 
@@ -44,7 +45,7 @@ pub const WINDOW_FIELDS: [(&str, &str); 6] = [
     ("q_cool_w", "W"),
     ("p_rh_cool_w", "W"),
 ];
-const NP: usize = POINT_FIELDS.len();
+pub(crate) const NP: usize = POINT_FIELDS.len();
 const NW: usize = WINDOW_FIELDS.len();
 /// Values per branch in a record.
 pub(crate) const NB: usize = NP + NW;
@@ -140,10 +141,11 @@ impl Table {
     /// Load and check a table file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, TableError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| TableError::Read {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let bytes = crate::bounded_io::read_capped(path, crate::bounded_io::caps::TABLE_BYTES, "setpoint table")
+            .map_err(|source| TableError::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
         Self::from_bytes(&bytes).map_err(|source| TableError::File {
             path: path.display().to_string(),
             source,
@@ -202,6 +204,7 @@ impl Table {
             heat_pump: bus.hvac.heat_pump.clone(),
             air_conditioner: bus.hvac.air_conditioner.clone(),
         };
+        validate::check(&header, &grid, &data).map_err(FileError::Data)?;
         let limits = [
             bus.hvac.q_heat_max_w.unwrap_or(f64::INFINITY),
             bus.hvac.q_cool_max_w.unwrap_or(f64::INFINITY),
@@ -383,12 +386,13 @@ impl Table {
         } else if q_cool < 0.0 {
             (Mode::Cooling, cool_sp, q_cool, p_rh_cool, pmv_max)
         } else {
+            // (max/min, not clamp: never a panic, whatever the numbers.)
             (
                 Mode::Passive,
-                passive_t.clamp(heat_sp.min(cool_sp), cool_sp.max(heat_sp)),
+                passive_t.max(heat_sp.min(cool_sp)).min(cool_sp.max(heat_sp)),
                 0.0,
                 passive_p_rh,
-                passive_pmv.clamp(pmv_min, pmv_max),
+                passive_pmv.max(pmv_min).min(pmv_max),
             )
         };
         let p_hvac = self.cop.electric_power_w(q, t_cab - t_amb_c);

@@ -22,6 +22,45 @@ use zenoh::Wait;
 
 pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 pub const BIN: &str = env!("CARGO_BIN_EXE_hvac-setpoint");
+
+/// The binary under test: this build's, or the one `HVAC_SETPOINT_BIN`
+/// names (to run the black-box tests against another build, e.g. to see a
+/// test fail on the code before a fix).
+pub fn bin() -> PathBuf {
+    std::env::var_os("HVAC_SETPOINT_BIN").map_or_else(|| PathBuf::from(BIN), PathBuf::from)
+}
+
+/// Edits of the shipped config that move every input to Zenoh, on
+/// `bus/{vehicle}/in/{ambient,ghi,passengers,doors}`, with CAN off.
+pub fn zenoh_inputs() -> Vec<Edit> {
+    let mut e = vec![edit("can.enabled", false)];
+    for (input, key) in [
+        ("ambient", "ambient"),
+        ("irradiance", "ghi"),
+        ("passengers", "passengers"),
+        ("doors", "doors"),
+    ] {
+        e.push(edit(format!("inputs.{input}.source"), "zenoh"));
+        e.push(edit(
+            format!("+inputs.{input}.key"),
+            format!("bus/{{vehicle}}/in/{key}"),
+        ));
+        e.push(edit(format!("-inputs.{input}.message"), ""));
+        e.push(edit(format!("-inputs.{input}.signal"), ""));
+    }
+    e.push(edit("-inputs.irradiance.max_signal", ""));
+    e
+}
+
+/// Peak resident memory (VmHWM, kB) of a running process.
+pub fn peak_rss_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0)
+}
 /// The test VM emulates the CPU about 10× slower than the host: generous
 /// limits for anything that is not itself a measured figure.
 pub const SLOW: Duration = Duration::from_secs(30);
@@ -144,7 +183,7 @@ impl Daemon {
         let path = dir.0.join("daemon.toml");
         std::fs::write(&path, config(&dir.0, port)).unwrap();
         let log = dir.0.join("daemon.log");
-        let mut cmd = Command::new(BIN);
+        let mut cmd = Command::new(bin());
         cmd.args(["serve", "--config"])
             .arg(&path)
             .stdout(Stdio::null())

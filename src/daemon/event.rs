@@ -1,0 +1,97 @@
+//! The pipeline's input vocabulary: which model input a reading is for,
+//! what the reading says, and the timestamped event that carries it from
+//! a source (the CAN reader, the stdin reader, a Zenoh subscriber, a log
+//! in replay) to the pipeline. Sources depend on this module and the
+//! pipeline does too; neither depends on the other.
+
+/// The four model inputs, in the one order every list of them uses (the
+/// config's `[inputs.*]` tables, the pipeline's conditioned inputs, the
+/// published `inputs` object).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InputName {
+    Ambient,
+    Irradiance,
+    Passengers,
+    Doors,
+}
+
+impl InputName {
+    pub const ALL: [InputName; 4] = [
+        InputName::Ambient,
+        InputName::Irradiance,
+        InputName::Passengers,
+        InputName::Doors,
+    ];
+
+    /// The name of its `[inputs.*]` table in `daemon.toml`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            InputName::Ambient => "ambient",
+            InputName::Irradiance => "irradiance",
+            InputName::Passengers => "passengers",
+            InputName::Doors => "doors",
+        }
+    }
+}
+
+impl std::fmt::Display for InputName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What a reading is for. `IrradianceMax` is the solar sensor's maximum
+/// (AMB2 SPN 2611), combined with the intensity into the irradiance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InputId {
+    Ambient,
+    /// Irradiance in W/m² (Zenoh) or solar intensity in % (CAN AMB2).
+    Irradiance,
+    IrradianceMax,
+    Passengers,
+    /// A door state report: the raw value, compared with `open_values`.
+    Doors,
+}
+
+impl InputId {
+    /// The model input it feeds.
+    pub fn input(self) -> InputName {
+        match self {
+            InputId::Ambient => InputName::Ambient,
+            InputId::Irradiance | InputId::IrradianceMax => InputName::Irradiance,
+            InputId::Passengers => InputName::Passengers,
+            InputId::Doors => InputName::Doors,
+        }
+    }
+
+    /// The reading of a model input's main signal.
+    pub fn of(input: InputName) -> InputId {
+        match input {
+            InputName::Ambient => InputId::Ambient,
+            InputName::Irradiance => InputId::Irradiance,
+            InputName::Passengers => InputId::Passengers,
+            InputName::Doors => InputId::Doors,
+        }
+    }
+}
+
+/// A reading of an input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reading {
+    Value(f64),
+    /// The sender says it has no value (J1939 "not available"/"error").
+    Missing,
+}
+
+/// One reading, stamped with the time it arrived (seconds on the
+/// daemon's monotonic clock, or on a log's own clock in replay).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    pub t_s: f64,
+    pub input: InputId,
+    pub reading: Reading,
+}
+
+/// The most readings one CAN frame carries for the pipeline (the AMB2
+/// intensity and maximum, and headroom).
+pub const MAX_READINGS_PER_FRAME: usize = 4;

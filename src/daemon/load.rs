@@ -1,0 +1,76 @@
+//! Loading what a daemon config brings, all of it checked together so that
+//! a start or a reload (SIGHUP) is all or nothing: the config file, the
+//! table it names (its bytes and its data, see `Table::load`), the window
+//! it serves, and the CAN mapping through the DBC. Used by `serve` and by
+//! `replay`.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use super::can_mapping::{CanMapping, MappingError};
+use super::config::DaemonConfig;
+use super::error::DaemonError;
+use crate::bounded_io::{caps, read_text_capped};
+use crate::table::Table;
+
+/// A loaded configuration.
+pub struct Loaded {
+    pub cfg: Arc<DaemonConfig>,
+    pub table: Arc<Table>,
+    pub mapping: Arc<CanMapping>,
+    /// The text of `zenoh.config_file`, if any (a reload compares it: the
+    /// Zenoh session is configured at start only).
+    pub zenoh_file: Option<String>,
+}
+
+/// Load and check the daemon config at `path` with everything it names.
+pub fn load_all(path: &Path) -> Result<Loaded, DaemonError> {
+    let cfg = DaemonConfig::load(path)?;
+    let config = || path.to_owned();
+    let table = Table::load(&cfg.table).map_err(|source| DaemonError::Table {
+        config: config(),
+        source,
+    })?;
+    table.window_index(&cfg.window).map_err(|source| DaemonError::Window {
+        config: config(),
+        source,
+    })?;
+    let mapping = CanMapping::new(&cfg).map_err(|e| match e {
+        MappingError::Dbc(source) => DaemonError::Dbc {
+            config: config(),
+            source,
+        },
+        MappingError::Signal(message) => DaemonError::Mapping {
+            config: config(),
+            message,
+        },
+    })?;
+    let zenoh_file = match &cfg.zenoh.config_file {
+        Some(f) => Some(
+            read_text_capped(f, caps::CONFIG_BYTES, "Zenoh config").map_err(|source| DaemonError::ZenohFile {
+                path: f.clone(),
+                source,
+            })?,
+        ),
+        None => None,
+    };
+    Ok(Loaded {
+        cfg: Arc::new(cfg),
+        table: Arc::new(table),
+        mapping: Arc::new(mapping),
+        zenoh_file,
+    })
+}
+
+impl Loaded {
+    /// The restart-only keys that `new` changes against `self` (see
+    /// `DaemonConfig::restart_only_changes`), the Zenoh file's contents
+    /// included.
+    pub fn restart_only_changes(&self, new: &Loaded) -> Vec<String> {
+        let mut keys = self.cfg.restart_only_changes(&new.cfg);
+        if self.zenoh_file != new.zenoh_file && !keys.iter().any(|k| k == "zenoh.config_file") {
+            keys.push("zenoh.config_file (its contents)".into());
+        }
+        keys
+    }
+}

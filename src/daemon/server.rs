@@ -1,0 +1,415 @@
+//! `hvac-setpoint serve`: the online daemon as one type with one method
+//! per event. [`run`] starts it and drives it until its shutdown future
+//! resolves:
+//!
+//! - an input event (CAN reader, stdin reader or Zenoh subscriber, all
+//!   through one queue) → [`Daemon::on_input`]: the pipeline, then a
+//!   message if one is due;
+//! - the publish deadline (the period after the last message: at least
+//!   one message every `output.period_ms`) → [`Daemon::on_tick`];
+//! - SIGHUP → [`Daemon::on_reload`]: everything reloaded and checked, then
+//!   applied as a whole, or refused as a whole (also when it changes a key
+//!   only a restart can apply);
+//! - a supervised task that ended → [`Daemon::on_task_exit`];
+//! - the watchdog and the log-summary timers;
+//! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
+//!   frame), the tasks cancelled and joined within a deadline, the
+//!   liveliness token withdrawn.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use tokio::signal::unix::{SignalKind, signal};
+use tokio::sync::mpsc;
+use tracing::{error, info, warn};
+
+use super::can_mapping::{SharedMapping, current};
+use super::clock::{Clock, unix_now_s};
+use super::counters::Counters;
+use super::error::DaemonError;
+use super::event::Event;
+use super::guard::{self, GuardedEndpoint};
+use super::load::{Loaded, load_all};
+use super::message::{SetpointMessage, Status};
+use super::notify::{Note, Notifier};
+use super::pipeline::Pipeline;
+use super::shutdown::CancellationToken;
+use super::tasks::{Action, Exit, TaskEnd, TaskKind, Tasks};
+use super::zenoh_io::{self, Latest};
+use super::{can_socket, fd_limit, stdin_source};
+use crate::can::RawFrame;
+
+/// Queued input events at most (a burst of about 1 s of a saturated bus).
+const EVENT_QUEUE: usize = 8192;
+/// Queued setpoint frames for the CAN writer at most.
+const CAN_OUT_QUEUE: usize = 16;
+/// Events taken from the queue before the pipeline is evaluated once.
+const DRAIN_MAX: usize = 4096;
+/// How long the tasks get to stop after the final message.
+const STOP_DEADLINE: Duration = Duration::from_secs(1);
+
+/// The running daemon.
+pub struct Daemon {
+    config_path: PathBuf,
+    loaded: Loaded,
+    pipeline: Pipeline,
+    counters: Arc<Counters>,
+    clock: Clock,
+    session: zenoh::Session,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    token: zenoh::liveliness::LivelinessToken,
+    _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
+    latest: Latest,
+    mapping: SharedMapping,
+    events_tx: mpsc::Sender<Event>,
+    events_rx: mpsc::Receiver<Event>,
+    can_out: Option<mpsc::Sender<RawFrame>>,
+    tasks: Tasks,
+    cancel: CancellationToken,
+    notifier: Notifier,
+    guarded: Vec<GuardedEndpoint>,
+    last_status: Option<Status>,
+}
+
+/// Run the daemon for the config at `config_path` until `shutdown`
+/// resolves (the command line passes SIGTERM/SIGINT; tests their own).
+pub async fn run(config_path: PathBuf, shutdown: impl Future<Output = ()>) -> Result<(), DaemonError> {
+    let mut hup = signal(SignalKind::hangup()).map_err(|source| DaemonError::Os {
+        what: "SIGHUP handler",
+        source,
+    })?;
+    let mut d = Daemon::start(config_path).await?;
+    let watchdog = sd_notify::watchdog_enabled();
+    let mut dog = tokio::time::interval(watchdog.map_or(Duration::from_secs(3600), |w| w / 2));
+    // Summaries of held-back log lines: due per call site an interval
+    // after its first line, looked for every second.
+    let mut log_flush = tokio::time::interval(Duration::from_secs(1));
+    tokio::pin!(shutdown);
+    loop {
+        let due = tokio::time::Instant::from_std(d.clock.instant_at(d.pipeline.next_due_s()));
+        tokio::select! {
+            biased;
+            _ = &mut shutdown => break,
+            _ = tokio::time::sleep_until(due) => d.on_tick().await,
+            _ = hup.recv() => d.on_reload(),
+            _ = dog.tick() => {
+                if watchdog.is_some() {
+                    d.notifier.send(Note::Watchdog);
+                }
+            }
+            Some((kind, exit)) = d.tasks.next_exit() => d.on_task_exit(kind, exit),
+            _ = log_flush.tick() => {
+                crate::logging::flush_suppressed();
+            }
+            Some(ev) = d.events_rx.recv() => d.on_input(ev).await,
+        }
+    }
+    d.shutdown().await
+}
+
+impl Daemon {
+    /// Load everything, open the Zenoh session, declare the outputs and
+    /// inputs, and start the tasks.
+    pub async fn start(config_path: PathBuf) -> Result<Daemon, DaemonError> {
+        let loaded = load_all(&config_path)?;
+        let cfg = loaded.cfg.clone();
+        let counters = Arc::new(Counters::default());
+        let clock = Clock::start();
+        let pipeline =
+            Pipeline::new(cfg.clone(), loaded.table.clone(), counters.clone(), clock.now_s()).map_err(|source| {
+                DaemonError::Window {
+                    config: config_path.clone(),
+                    source,
+                }
+            })?;
+        info!(
+            config = %config_path.display(),
+            table = %cfg.table.display(),
+            identity = %loaded.table.identity,
+            window = %cfg.window,
+            "starting"
+        );
+        let (listen, guarded) = guard::plan(&cfg.zenoh.listen, &cfg.zenoh.guard, guard::free_loopback_port)
+            .map_err(|(endpoint, message)| DaemonError::Guard { endpoint, message })?;
+        fd_limit::raise_and_check(fd_limit::needed(&cfg.zenoh, guarded.len()));
+
+        let zenoh_err = |what: String| {
+            move |e: zenoh::Error| DaemonError::Zenoh {
+                what,
+                message: e.to_string(),
+            }
+        };
+        let session = zenoh::open(zenoh_io::zenoh_config(&cfg, &listen)?)
+            .await
+            .map_err(zenoh_err("cannot open the Zenoh session".into()))?;
+        let out_key = cfg.key(&cfg.output.key);
+        let publisher = session
+            .declare_publisher(out_key.clone())
+            // Express: no batching delay; setpoints are small and latency counts.
+            .express(true)
+            .await
+            .map_err(zenoh_err(format!("cannot declare the publisher on {out_key}")))?;
+        let token = session
+            .liveliness()
+            .declare_token(cfg.key(&cfg.output.liveliness_key))
+            .await
+            .map_err(zenoh_err("cannot declare the liveliness token".into()))?;
+        let (events_tx, events_rx) = mpsc::channel(EVENT_QUEUE);
+        let subscribers = zenoh_io::subscribe_inputs(&session, &cfg, &events_tx, &counters, clock).await?;
+
+        let mut d = Daemon {
+            mapping: Arc::new(std::sync::RwLock::new(loaded.mapping.clone())),
+            config_path,
+            loaded,
+            pipeline,
+            counters,
+            clock,
+            session,
+            publisher,
+            token,
+            _subscribers: subscribers,
+            latest: Latest::default(),
+            events_tx,
+            events_rx,
+            can_out: None,
+            tasks: Tasks::default(),
+            cancel: CancellationToken::new(),
+            notifier: Notifier::start(),
+            guarded,
+            last_status: None,
+        };
+        for i in 0..d.guarded.len() {
+            let ep = d.guarded[i].clone();
+            let listener = guard::bind(&ep).await.map_err(|e| DaemonError::Guard {
+                endpoint: ep.configured.clone(),
+                message: format!("cannot listen on {}: {e}", ep.public),
+            })?;
+            let task = d.guard_task(ep, Some(listener));
+            d.tasks.spawn(TaskKind::Guard(i), Duration::ZERO, task);
+        }
+        let mut kinds = vec![TaskKind::StatusQueryable];
+        if cfg.can.enabled {
+            if cfg.can.interface == "-" {
+                kinds.push(TaskKind::StdinReader);
+            } else {
+                kinds.extend([TaskKind::CanReader, TaskKind::CanWriter]);
+            }
+        }
+        for kind in kinds {
+            d.spawn_task(kind, Duration::ZERO);
+        }
+        d.notifier.send(Note::Ready);
+        info!(key = %out_key, "ready");
+        Ok(d)
+    }
+
+    /// Start (or restart) a task of `kind` after `delay`.
+    fn spawn_task(&mut self, kind: TaskKind, delay: Duration) {
+        let cfg = self.loaded.cfg.clone();
+        let (mapping, tx, counters, clock) = (
+            self.mapping.clone(),
+            self.events_tx.clone(),
+            self.counters.clone(),
+            self.clock,
+        );
+        let cancel = self.cancel.child_token();
+        match kind {
+            TaskKind::CanReader => self.tasks.spawn(kind, delay, async move {
+                can_socket::run_reader(cfg.can.clone(), mapping, tx, counters, clock, cancel).await;
+                TaskEnd::Done
+            }),
+            TaskKind::CanWriter => {
+                let (out_tx, out_rx) = mpsc::channel(CAN_OUT_QUEUE);
+                self.can_out = Some(out_tx);
+                self.tasks.spawn(kind, delay, async move {
+                    can_socket::run_writer(cfg.can.clone(), out_rx, counters).await;
+                    TaskEnd::Done
+                });
+            }
+            TaskKind::StdinReader => {
+                let reader = stdin_source::spawn(mapping, tx, counters, clock);
+                self.tasks.spawn(kind, delay, async move {
+                    // At stop nobody waits for the thread (see stdin_source).
+                    tokio::select! {
+                        _ = cancel.cancelled() => TaskEnd::Done,
+                        end = reader => match end {
+                            Ok(stdin_source::StdinEnd::ReadError(e)) | Err(e) => TaskEnd::Failed(e),
+                            Ok(_) => TaskEnd::Done,
+                        },
+                    }
+                });
+            }
+            TaskKind::StatusQueryable => {
+                let task = zenoh_io::run_status_queryable(
+                    self.session.clone(),
+                    cfg.key(&cfg.output.status_key),
+                    self.latest.clone(),
+                    counters,
+                    clock,
+                    self.config_path.display().to_string(),
+                    cancel,
+                );
+                self.tasks.spawn(kind, delay, async move {
+                    match task.await {
+                        Ok(()) => TaskEnd::Done,
+                        Err(e) => TaskEnd::Failed(e),
+                    }
+                });
+            }
+            TaskKind::Guard(i) => {
+                let task = self.guard_task(self.guarded[i].clone(), None);
+                self.tasks.spawn(kind, delay, task);
+            }
+        }
+    }
+
+    /// A guard's task; it binds its listener itself when not given one.
+    fn guard_task(
+        &self,
+        ep: GuardedEndpoint,
+        listener: Option<tokio::net::TcpListener>,
+    ) -> impl Future<Output = TaskEnd> + Send + 'static {
+        let (cfg, counters, cancel) = (
+            self.loaded.cfg.zenoh.guard.clone(),
+            self.counters.clone(),
+            self.cancel.child_token(),
+        );
+        async move {
+            let listener = match listener {
+                Some(l) => l,
+                None => match guard::bind(&ep).await {
+                    Ok(l) => l,
+                    Err(e) => return TaskEnd::Failed(format!("cannot listen on {}: {e}", ep.public)),
+                },
+            };
+            guard::run(listener, ep, cfg, counters, cancel).await;
+            TaskEnd::Done
+        }
+    }
+
+    /// One input event, with whatever else is queued, then a message if
+    /// one is due.
+    pub async fn on_input(&mut self, ev: Event) {
+        self.pipeline.on_reading(ev.t_s, ev.input, ev.reading);
+        for _ in 0..DRAIN_MAX {
+            match self.events_rx.try_recv() {
+                Ok(ev) => self.pipeline.on_reading(ev.t_s, ev.input, ev.reading),
+                Err(_) => break,
+            }
+        }
+        if let Some(msg) = self.pipeline.poll(self.clock.now_s(), unix_now_s()) {
+            self.publish(msg).await;
+        }
+    }
+
+    /// The publish deadline: the period since the last message is over.
+    pub async fn on_tick(&mut self) {
+        // The timer fires at or after the deadline; never judge it early.
+        let now_s = self.clock.now_s().max(self.pipeline.next_due_s());
+        if let Some(msg) = self.pipeline.poll(now_s, unix_now_s()) {
+            self.publish(msg).await;
+        }
+    }
+
+    /// SIGHUP: reload and check everything; apply it all, or refuse it all.
+    pub fn on_reload(&mut self) {
+        let result = load_all(&self.config_path).and_then(|new| {
+            let keys = self.loaded.restart_only_changes(&new);
+            if !keys.is_empty() {
+                return Err(DaemonError::RestartOnly {
+                    config: self.config_path.clone(),
+                    keys: keys.join(", "),
+                });
+            }
+            self.pipeline
+                .reload(new.cfg.clone(), new.table.clone())
+                .map_err(|source| DaemonError::Window {
+                    config: self.config_path.clone(),
+                    source,
+                })?;
+            Ok(new)
+        });
+        match result {
+            Ok(new) => {
+                *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
+                Counters::inc(&self.counters.reloads_ok);
+                info!(identity = %new.table.identity, window = %new.cfg.window, "reloaded configuration and table");
+                self.loaded = new;
+            }
+            Err(e) => {
+                Counters::inc(&self.counters.reloads_failed);
+                error!(error = %e, "reload refused, the old configuration keeps serving (reloads_failed)");
+            }
+        }
+    }
+
+    /// A supervised task ended while the daemon runs.
+    pub fn on_task_exit(&mut self, kind: TaskKind, exit: Exit) {
+        match (&exit, super::tasks::action(kind, &exit)) {
+            (Exit::Returned(TaskEnd::Done), Action::Leave) => info!(task = %kind, "task finished"),
+            (_, Action::Leave) => warn!(task = %kind, exit = ?exit, "task ended; not restarted"),
+            (_, Action::Restart { after }) => {
+                Counters::inc(&self.counters.task_restarts);
+                error!(task = %kind, exit = ?exit, restart_in = ?after, "task ended unexpectedly, restarting (task_restarts)");
+                self.spawn_task(kind, after);
+            }
+        }
+    }
+
+    /// Send a message: the CAN frame (if configured), the latest for the
+    /// status queryable, the Zenoh sample, and a status note on changes.
+    async fn publish(&mut self, msg: SetpointMessage) {
+        if let Some(out) = &self.can_out
+            && let Some(frame) = current(&self.mapping).setpoint_frame(&msg)
+            && out.try_send(frame).is_err()
+        {
+            Counters::inc(&self.counters.can_out_dropped);
+        }
+        let body = serde_json::to_string(&msg).unwrap_or_default();
+        let status_changed = self.last_status != Some(msg.status);
+        if status_changed {
+            info!(status = %msg.status, reasons = ?msg.reasons, "status");
+            self.notifier.send(Note::Status(format!(
+                "{}: heat below {:.1} °C, cool above {:.1} °C",
+                msg.status, msg.heating_setpoint_c, msg.cooling_setpoint_c
+            )));
+            self.last_status = Some(msg.status);
+        }
+        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = Some(msg);
+        if let Err(e) = self.publisher.put(body).await {
+            Counters::inc(&self.counters.publish_errors);
+            warn!(error = %e, "publish failed (publish_errors)");
+        }
+    }
+
+    /// Stop: the final message, then the tasks, then Zenoh.
+    pub async fn shutdown(mut self) -> Result<(), DaemonError> {
+        info!("stopping");
+        self.notifier.send(Note::Stopping);
+        let last = self.pipeline.stopping(self.clock.now_s(), unix_now_s());
+        self.publish(last).await;
+        // The writer sends what is queued (the final frame) and ends when
+        // its queue's sender is gone; the others stop on cancellation.
+        self.can_out = None;
+        self.cancel.cancel();
+        let aborted = self.tasks.join_within(STOP_DEADLINE).await;
+        if aborted > 0 {
+            warn!(aborted, "tasks aborted at stop");
+        }
+        drop(self._subscribers);
+        if let Err(e) = self.token.undeclare().await {
+            warn!(error = %e, "liveliness token");
+        }
+        if let Err(e) = self.publisher.undeclare().await {
+            warn!(error = %e, "publisher");
+        }
+        self.notifier.finish(STOP_DEADLINE);
+        self.session.close().await.map_err(|e| DaemonError::Zenoh {
+            what: "closing the Zenoh session".into(),
+            message: e.to_string(),
+        })?;
+        info!(counters = ?self.counters.snapshot(), "stopped");
+        Ok(())
+    }
+}

@@ -1,0 +1,94 @@
+//! `can.interface = "-"`: CAN frames as `candump -L` lines on standard
+//! input, for a host without SocketCAN (`candump -L can0 | ssh edge
+//! hvac-setpoint serve`) and for the throughput bench.
+//!
+//! The lines are read on a thread of the daemon's own, not on tokio's
+//! blocking pool: a read from a quiet pipe can block for ever, and a
+//! runtime waits for its blocking pool at shutdown, so SIGTERM would wait
+//! for the pipe. Nothing waits for this thread: at stop the process ends
+//! with it blocked in `read`. Lines are bytes of at most a candump line's
+//! length ([`crate::bounded_io`]); a line that is too long, not UTF-8 or
+//! not a candump frame is counted (`stdin_lines_malformed`), logged
+//! (rate-limited) and skipped, and reading goes on. Only the end of the
+//! input or a read error ends it.
+
+use std::sync::Arc;
+
+use tokio::sync::{mpsc, oneshot};
+use tracing::{info, warn};
+
+use super::can_mapping::{CanMapping, SharedMapping, current};
+use super::clock::Clock;
+use super::counters::Counters;
+use super::event::Event;
+use crate::can::{CandumpError, CandumpReader, LogFrame};
+
+/// Why the reader stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StdinEnd {
+    /// End of input: nobody will write more.
+    Closed,
+    /// The pipeline is gone (the daemon is stopping).
+    PipelineGone,
+    /// Reading failed.
+    ReadError(String),
+}
+
+/// Start the reader thread; the returned future resolves when it ends (an
+/// error if the thread panicked or could not start).
+pub fn spawn(
+    mapping: SharedMapping,
+    tx: mpsc::Sender<Event>,
+    counters: Arc<Counters>,
+    clock: Clock,
+) -> impl Future<Output = Result<StdinEnd, String>> + Send + 'static {
+    let (done_tx, done_rx) = oneshot::channel();
+    let started = std::thread::Builder::new().name("stdin-candump".into()).spawn(move || {
+        let end = read_all(std::io::stdin().lock(), &mapping, &tx, &counters, clock);
+        let _ = done_tx.send(end);
+    });
+    async move {
+        started.map_err(|e| format!("cannot start the stdin reader thread: {e}"))?;
+        done_rx
+            .await
+            .map_err(|_| "the stdin reader thread panicked".to_string())
+    }
+}
+
+/// Read candump lines from `input` until it ends (blocking).
+pub fn read_all(
+    input: impl std::io::BufRead,
+    mapping: &SharedMapping,
+    tx: &mpsc::Sender<Event>,
+    counters: &Counters,
+    clock: Clock,
+) -> StdinEnd {
+    for rec in CandumpReader::new(input) {
+        match rec {
+            Ok(rec) => match rec.frame {
+                LogFrame::Can(raw) => {
+                    let m = current(mapping);
+                    let t_s = clock.now_s();
+                    let mut gone = false;
+                    m.on_frame(&raw, counters, |input, reading| {
+                        gone |= tx.blocking_send(Event { t_s, input, reading }).is_err();
+                    });
+                    if gone {
+                        return StdinEnd::PipelineGone;
+                    }
+                }
+                LogFrame::Fd(_) => CanMapping::on_unsupported_frame(counters),
+            },
+            Err(CandumpError::Io { line, source }) => {
+                warn!(line, error = %source, "stdin: cannot read standard input; no more CAN frames");
+                return StdinEnd::ReadError(source.to_string());
+            }
+            Err(CandumpError::Malformed { line, reason }) => {
+                Counters::inc(&counters.stdin_lines_malformed);
+                warn!(line, %reason, "stdin: not a candump line, skipped (stdin_lines_malformed)");
+            }
+        }
+    }
+    info!("stdin closed: no more CAN frames");
+    StdinEnd::Closed
+}
