@@ -744,10 +744,11 @@ fn setpoint_frames_go_out_on_the_bus() {
         assert!(t0.elapsed() < SLOW, "no periodic setpoints\n{}", d.log());
     }
     std::thread::sleep(Duration::from_millis(500));
-    done.store(true, std::sync::atomic::Ordering::Relaxed);
-    listen.join().unwrap();
-    let heard = heard.lock().unwrap().clone();
-    let ours: Vec<&RawFrame> = heard.iter().filter(|fr| dbc.0.match_frame(fr) == Some(out)).collect();
+    let heard_so_far = heard.lock().unwrap().clone();
+    let ours: Vec<&RawFrame> = heard_so_far
+        .iter()
+        .filter(|fr| dbc.0.match_frame(fr) == Some(out))
+        .collect();
     let first = ours.first().expect("no HVAC_SETPOINT frame on the bus");
     // Before any input the daemon publishes its fallback.
     assert_eq!(
@@ -801,6 +802,23 @@ fn setpoint_frames_go_out_on_the_bus() {
         "the daemon's own setpoint frames, looped back, are counted too"
     );
     d.assert_running();
+    // At SIGTERM the writer sends what is queued before it stops: the last
+    // frame on the bus says "stopped" (Status 3).
+    drop(s);
+    d.terminate();
+    std::thread::sleep(Duration::from_millis(300));
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
+    listen.join().unwrap();
+    let heard = heard.lock().unwrap().clone();
+    let last = heard
+        .iter()
+        .rfind(|fr| dbc.0.match_frame(fr) == Some(out))
+        .expect("setpoint frames");
+    assert_eq!(
+        dbc.try_value(last, "HVAC_SETPOINT", "Status"),
+        Some(3.0),
+        "the last setpoint frame is the final \"stopped\" one"
+    );
 }
 
 // ---------------------------------------------------------------------------

@@ -37,6 +37,6 @@ else
     # Then the daemon's vcan bench (benches/daemon_vcan.rs): latency, and
     # 8,000 frames/s for 60 s with no delivered frame lost (it fails if one is).
     step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
-    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can" CAN_BENCH_TARGETS=daemon_vcan \
+    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can soak" CAN_BENCH_TARGETS=daemon_vcan \
         VM_TIMEOUT_S="${VM_TIMEOUT_S:-900}" bash tests/vm/can-tests.sh
 fi

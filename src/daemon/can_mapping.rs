@@ -65,17 +65,18 @@ impl CanMapping {
         let decoder = Decoder::from_dbc_file(&cfg.dbc)?;
         let dbc = cfg.dbc.display();
         let mut map = Vec::new();
-        let mut add = |name: &str, message: &Option<String>, signal: &Option<String>, input| -> Result<(), String> {
-            let (m, s) = (
-                message.as_deref().unwrap_or_default(),
-                signal.as_deref().unwrap_or_default(),
-            );
-            let id = decoder.signal(m, s).ok_or_else(|| {
-                format!("inputs.{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
-            })?;
-            map.push((id, input));
-            Ok(())
-        };
+        let mut add =
+            |name: &str, message: &Option<String>, signal: &Option<String>, input| -> Result<(), MappingError> {
+                let (m, s) = (
+                    message.as_deref().unwrap_or_default(),
+                    signal.as_deref().unwrap_or_default(),
+                );
+                let id = decoder.signal(m, s).ok_or_else(|| {
+                    format!("inputs.{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
+                })?;
+                map.push((id, input));
+                Ok(())
+            };
         for (name, spec) in cfg.inputs.all() {
             if spec.source == Source::Can {
                 add(name.as_str(), &spec.message, &spec.signal, InputId::of(name))?;
@@ -132,7 +133,9 @@ impl CanMapping {
             Status::Ok => 0.0,
             Status::Degraded => 1.0,
             Status::Fallback => 2.0,
-            Status::Stopped => 15.0,
+            // (15 is J1939's "not available", which the encoder keeps for
+            // that: a stopped daemon says so with a value of its own.)
+            Status::Stopped => 3.0,
         };
         for (id, v) in [
             (heat, Some(m.heating_setpoint_c)),

@@ -33,6 +33,8 @@ pub enum DaemonError {
     Guard { endpoint: String, message: String },
     #[error("{config}: a reload cannot change {keys}; restart the daemon to apply them")]
     RestartOnly { config: PathBuf, keys: String },
+    #[error("the reload task failed: {0}")]
+    Reload(String),
     #[error("cannot start the daemon: {what}: {source}")]
     Os { what: &'static str, source: std::io::Error },
 }

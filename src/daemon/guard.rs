@@ -40,6 +40,7 @@ use tracing::{info, warn};
 
 use super::config::GuardConfig;
 use super::counters::Counters;
+use super::error::DaemonError;
 
 /// One guarded endpoint: where the daemon listens, and the endpoint Zenoh
 /// listens on instead.
@@ -69,14 +70,16 @@ pub fn plan(
     listen: &[String],
     guard: &GuardConfig,
     mut free_port: impl FnMut() -> std::io::Result<u16>,
-) -> Result<(Vec<String>, Vec<GuardedEndpoint>), (String, String)> {
+) -> Result<(Vec<String>, Vec<GuardedEndpoint>), DaemonError> {
     let mut zenoh = Vec::new();
     let mut guarded = Vec::new();
     for e in listen {
         match split_endpoint(e) {
             Some(("tls", public, rest)) if guard.enabled => {
-                let port =
-                    free_port().map_err(|err| (e.clone(), format!("no free loopback port for the guard: {err}")))?;
+                let port = free_port().map_err(|err| DaemonError::Guard {
+                    endpoint: e.clone(),
+                    message: format!("no free loopback port for the guard: {err}"),
+                })?;
                 let upstream_addr = SocketAddr::from(([127, 0, 0, 1], port));
                 let upstream = format!("tls/{upstream_addr}{rest}");
                 zenoh.push(upstream.clone());

@@ -19,6 +19,7 @@
 //! - `zenoh_io`: the session, the input subscribers, the status queryable;
 //! - `guard`: the daemon's own guard in front of Zenoh's TLS listeners;
 //! - `fd_limit`: descriptors for the connection limits and a reserve;
+//! - `memory`: large blocks returned to the system (reloads of tables);
 //! - `tasks`: the supervised tasks; `shutdown`: cancellation and stop;
 //! - `notify`: systemd notifications, from a thread that may block;
 //! - `server`: the daemon type, one method per event; `error`: why it
@@ -35,6 +36,7 @@ pub mod event;
 pub mod fd_limit;
 pub mod guard;
 pub mod load;
+pub mod memory;
 pub mod message;
 pub mod notify;
 pub mod pipeline;

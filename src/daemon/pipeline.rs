@@ -288,11 +288,14 @@ impl Pipeline {
         let mut suspect = false;
         for (name, st) in InputName::ALL.into_iter().zip(&states) {
             let spec = self.cfg.inputs.get(name);
-            if st.used.rejected_recently {
+            // A required input's rejected sample makes its value suspect
+            // for its stale_after_s (an optional one's only shows in its
+            // `rejected_recently` flag).
+            if st.used.rejected_recently && spec.required {
                 reasons.push(format!(
                     "{name}: implausible sample rejected (the last plausible value is used)"
                 ));
-                suspect |= spec.required;
+                suspect = true;
             }
             if !st.used.stale {
                 continue;

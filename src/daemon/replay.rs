@@ -32,15 +32,20 @@ pub enum Speed {
     Max,
 }
 
+/// A `--speed` that is neither a positive factor nor `max`.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:?}: give a positive factor (1 = log speed) or `max`")]
+pub struct SpeedError(String);
+
 impl std::str::FromStr for Speed {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = SpeedError;
+    fn from_str(s: &str) -> Result<Self, SpeedError> {
         if s == "max" {
             return Ok(Speed::Max);
         }
         match s.parse::<f64>() {
             Ok(f) if f.is_finite() && f > 0.0 => Ok(Speed::Factor(f)),
-            _ => Err(format!("{s:?}: give a positive factor (1 = log speed) or `max`")),
+            _ => Err(SpeedError(s.to_string())),
         }
     }
 }

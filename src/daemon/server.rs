@@ -7,9 +7,12 @@
 //!   message if one is due;
 //! - the publish deadline (the period after the last message: at least
 //!   one message every `output.period_ms`) → [`Daemon::on_tick`];
-//! - SIGHUP → [`Daemon::on_reload`]: everything reloaded and checked, then
-//!   applied as a whole, or refused as a whole (also when it changes a key
-//!   only a restart can apply);
+//! - SIGHUP → [`Daemon::on_reload`]: everything read and checked on a
+//!   blocking thread (a table takes tens of ms to load and check, more on a
+//!   slow CPU, and the publish deadline must not wait for it), then
+//!   [`Daemon::on_reload_loaded`] applies it as a whole, or refuses it as a
+//!   whole (also when it changes a key only a restart can apply); SIGHUPs
+//!   during a reload are coalesced into one more;
 //! - a supervised task that ended → [`Daemon::on_task_exit`];
 //! - the watchdog and the log-summary timers;
 //! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
@@ -70,6 +73,10 @@ pub struct Daemon {
     notifier: Notifier,
     guarded: Vec<GuardedEndpoint>,
     last_status: Option<Status>,
+    /// A reload being read and checked, and whether another was asked for
+    /// meanwhile.
+    reloading: Option<tokio::task::JoinHandle<Result<Loaded, DaemonError>>>,
+    reload_again: bool,
 }
 
 /// Run the daemon for the config at `config_path` until `shutdown`
@@ -93,6 +100,10 @@ pub async fn run(config_path: PathBuf, shutdown: impl Future<Output = ()>) -> Re
             _ = &mut shutdown => break,
             _ = tokio::time::sleep_until(due) => d.on_tick().await,
             _ = hup.recv() => d.on_reload(),
+            loaded = async { d.reloading.as_mut().expect("guarded by the condition").await }, if d.reloading.is_some() => {
+                d.reloading = None;
+                d.on_reload_loaded(loaded.unwrap_or_else(|e| Err(DaemonError::Reload(e.to_string()))));
+            }
             _ = dog.tick() => {
                 if watchdog.is_some() {
                     d.notifier.send(Note::Watchdog);
@@ -130,8 +141,7 @@ impl Daemon {
             window = %cfg.window,
             "starting"
         );
-        let (listen, guarded) = guard::plan(&cfg.zenoh.listen, &cfg.zenoh.guard, guard::free_loopback_port)
-            .map_err(|(endpoint, message)| DaemonError::Guard { endpoint, message })?;
+        let (listen, guarded) = guard::plan(&cfg.zenoh.listen, &cfg.zenoh.guard, guard::free_loopback_port)?;
         fd_limit::raise_and_check(fd_limit::needed(&cfg.zenoh, guarded.len()));
 
         let zenoh_err = |what: String| {
@@ -178,6 +188,8 @@ impl Daemon {
             notifier: Notifier::start(),
             guarded,
             last_status: None,
+            reloading: None,
+            reload_again: false,
         };
         for i in 0..d.guarded.len() {
             let ep = d.guarded[i].clone();
@@ -234,8 +246,10 @@ impl Daemon {
                     tokio::select! {
                         _ = cancel.cancelled() => TaskEnd::Done,
                         end = reader => match end {
-                            Ok(stdin_source::StdinEnd::ReadError(e)) | Err(e) => TaskEnd::Failed(e),
-                            Ok(_) => TaskEnd::Done,
+                            stdin_source::StdinEnd::ReadError(e) => TaskEnd::Failed(e),
+                            // A panic is restarted (reading goes on).
+                            stdin_source::StdinEnd::ThreadFailed(e) => panic!("{e}"),
+                            _ => TaskEnd::Done,
                         },
                     }
                 });
@@ -253,7 +267,7 @@ impl Daemon {
                 self.tasks.spawn(kind, delay, async move {
                     match task.await {
                         Ok(()) => TaskEnd::Done,
-                        Err(e) => TaskEnd::Failed(e),
+                        Err(e) => TaskEnd::Failed(e.to_string()),
                     }
                 });
             }
@@ -312,9 +326,20 @@ impl Daemon {
         }
     }
 
-    /// SIGHUP: reload and check everything; apply it all, or refuse it all.
+    /// SIGHUP: read and check everything on a blocking thread (one at a
+    /// time; a SIGHUP meanwhile asks for one more after it).
     pub fn on_reload(&mut self) {
-        let result = load_all(&self.config_path).and_then(|new| {
+        if self.reloading.is_some() {
+            self.reload_again = true;
+            return;
+        }
+        let path = self.config_path.clone();
+        self.reloading = Some(tokio::task::spawn_blocking(move || load_all(&path)));
+    }
+
+    /// A reload was read and checked: apply it all, or refuse it all.
+    pub fn on_reload_loaded(&mut self, loaded: Result<Loaded, DaemonError>) {
+        let result = loaded.and_then(|new| {
             let keys = self.loaded.restart_only_changes(&new);
             if !keys.is_empty() {
                 return Err(DaemonError::RestartOnly {
@@ -341,6 +366,9 @@ impl Daemon {
                 Counters::inc(&self.counters.reloads_failed);
                 error!(error = %e, "reload refused, the old configuration keeps serving (reloads_failed)");
             }
+        }
+        if std::mem::take(&mut self.reload_again) {
+            self.on_reload();
         }
     }
 

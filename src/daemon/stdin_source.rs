@@ -32,26 +32,29 @@ pub enum StdinEnd {
     PipelineGone,
     /// Reading failed.
     ReadError(String),
+    /// The thread could not start, or it panicked.
+    ThreadFailed(String),
 }
 
-/// Start the reader thread; the returned future resolves when it ends (an
-/// error if the thread panicked or could not start).
+/// Start the reader thread; the returned future resolves when it ends.
 pub fn spawn(
     mapping: SharedMapping,
     tx: mpsc::Sender<Event>,
     counters: Arc<Counters>,
     clock: Clock,
-) -> impl Future<Output = Result<StdinEnd, String>> + Send + 'static {
+) -> impl Future<Output = StdinEnd> + Send + 'static {
     let (done_tx, done_rx) = oneshot::channel();
     let started = std::thread::Builder::new().name("stdin-candump".into()).spawn(move || {
         let end = read_all(std::io::stdin().lock(), &mapping, &tx, &counters, clock);
         let _ = done_tx.send(end);
     });
     async move {
-        started.map_err(|e| format!("cannot start the stdin reader thread: {e}"))?;
+        if let Err(e) = started {
+            return StdinEnd::ThreadFailed(format!("cannot start the stdin reader thread: {e}"));
+        }
         done_rx
             .await
-            .map_err(|_| "the stdin reader thread panicked".to_string())
+            .unwrap_or_else(|_| StdinEnd::ThreadFailed("the stdin reader thread panicked".into()))
     }
 }
 

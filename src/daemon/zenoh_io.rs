@@ -121,15 +121,21 @@ pub async fn run_status_queryable(
     clock: Clock,
     config: String,
     cancel: CancellationToken,
-) -> Result<(), String> {
+) -> Result<(), DaemonError> {
+    let zenoh = |what: String| {
+        move |e: zenoh::Error| DaemonError::Zenoh {
+            what,
+            message: e.to_string(),
+        }
+    };
     let queryable = session
         .declare_queryable(key.clone())
         .await
-        .map_err(|e| format!("cannot declare the queryable on {key}: {e}"))?;
+        .map_err(zenoh(format!("cannot declare the queryable on {key}")))?;
     loop {
         let query = tokio::select! {
             _ = cancel.cancelled() => return Ok(()),
-            q = queryable.recv_async() => q.map_err(|e| format!("status queryable {key} closed: {e}"))?,
+            q = queryable.recv_async() => q.map_err(zenoh(format!("status queryable {key} closed")))?,
         };
         let body = {
             let guard = latest.lock().unwrap_or_else(|p| p.into_inner());

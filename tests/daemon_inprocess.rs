@@ -1,0 +1,73 @@
+//! `serve` started in-process, as a library user (or a test) would: the
+//! daemon runs on the test's own tokio runtime and stops when the shutdown
+//! future it was given resolves, after its final "stopped" message.
+
+mod common;
+
+use std::time::Duration;
+
+use common::{TempDir, edit, free_port, shipped_config, zenoh_inputs};
+use hvac_setpoint::daemon::server;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn serve_runs_in_process_and_stops_on_its_shutdown_future() {
+    let dir = TempDir::new("inprocess");
+    let port = free_port();
+    let mut edits = zenoh_inputs();
+    edits.push(edit("output.period_ms", 200));
+    let config = dir.0.join("daemon.toml");
+    std::fs::write(&config, shipped_config("inproc-bus", port, &edits)).unwrap();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let daemon = tokio::spawn(server::run(config, async {
+        let _ = stop_rx.await;
+    }));
+
+    let session = loop {
+        match zenoh::open(common::client_config(port)).await {
+            Ok(s) => break s,
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    };
+    let sub = session
+        .declare_subscriber("bus/inproc-bus/hvac/setpoint")
+        .await
+        .unwrap();
+    // Inputs until a setpoint from them arrives.
+    let ok = tokio::time::timeout(common::SLOW, async {
+        loop {
+            for (k, v) in [("ambient", "-2"), ("ghi", "0"), ("passengers", "20"), ("doors", "1")] {
+                session.put(format!("bus/inproc-bus/in/{k}"), v).await.unwrap();
+            }
+            if let Ok(Ok(sample)) = tokio::time::timeout(Duration::from_millis(300), sub.recv_async()).await {
+                let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
+                if v["status"] == "ok" {
+                    break v;
+                }
+            }
+        }
+    })
+    .await
+    .expect("an ok setpoint from the in-process daemon");
+    assert_eq!(ok["inputs"]["t_amb_c"]["value"], -2.0);
+
+    // Shutdown: the future resolves, the daemon says "stopped" and returns.
+    stop_tx.send(()).unwrap();
+    let stopped = tokio::time::timeout(Duration::from_secs(5), async {
+        loop {
+            let sample = sub.recv_async().await.unwrap();
+            let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
+            if v["status"] == "stopped" {
+                break v;
+            }
+        }
+    })
+    .await
+    .expect("a stopped message");
+    assert!(stopped["reasons"].to_string().contains("daemon stopping"));
+    let result = tokio::time::timeout(Duration::from_secs(5), daemon)
+        .await
+        .expect("serve returns within 5 s of its shutdown future")
+        .unwrap();
+    assert!(result.is_ok(), "{result:?}");
+    session.close().await.unwrap();
+}
