@@ -5,6 +5,7 @@ use hvac_setpoint::config::Heating;
 use hvac_setpoint::model::{BusModel, Scenario};
 use hvac_setpoint::solver::{
     Method, Mode, PmvWindow, RadiantChoice, SolveError, SolveOptions, State, passive_state, solve, state_at_pmv,
+    state_at_t_cab,
 };
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -40,6 +41,41 @@ fn assert_balanced(s: &State, what: &str) {
     for (row, r) in s.residuals_w.iter().enumerate() {
         assert!(r.abs() < 1e-6, "{what}: eq. (16) row {} residual {r} W", row + 1);
     }
+}
+
+#[test]
+fn a_fixed_cabin_temperature_reproduces_the_passive_and_the_pmv_states() {
+    // The balance at a given T_cab (what a thermostat holding a setpoint
+    // reaches) against the two searches over T_cab: at the passive cabin
+    // temperature it needs no heat, at the temperature of a PMV target it
+    // needs that state's heat and gives its PMV.
+    let mut rng = ChaCha8Rng::seed_from_u64(553);
+    for _ in 0..300 {
+        let sc = random_scenario(&mut rng);
+        let rh_on = rng.gen_bool(0.3);
+        let p = passive_state(model(), &sc, rh_on).unwrap();
+        let held = state_at_t_cab(model(), &sc, p.t_cab_c, rh_on).unwrap();
+        assert_balanced(&held, "held at the passive T_cab");
+        assert!(held.q_hvac_w.abs() < 1e-5, "{sc:?}: {} W", held.q_hvac_w);
+        assert!((held.pmv - p.pmv).abs() < 1e-9);
+        let target: f64 = rng.gen_range(-1.5..1.5);
+        let s = match state_at_pmv(model(), &sc, target, rh_on) {
+            Ok(s) => s,
+            Err(SolveError::RadiantCannotCool { .. }) => continue,
+            Err(e) => panic!("{sc:?}: {e}"),
+        };
+        let held = match state_at_t_cab(model(), &sc, s.t_cab_c, rh_on) {
+            Ok(h) => h,
+            Err(e) => panic!("{sc:?} at {} °C: {e}", s.t_cab_c),
+        };
+        assert_balanced(&held, "held at a PMV's T_cab");
+        assert!((held.pmv - target).abs() < 1e-6, "{sc:?}: PMV {} vs {target}", held.pmv);
+        assert!((held.q_hvac_w - s.q_hvac_w).abs() <= 1e-6 * s.q_hvac_w.abs().max(1.0));
+        assert!((held.p_tot_w - s.p_tot_w).abs() <= 1e-6 * s.p_tot_w.max(1.0));
+        assert_eq!(held.mode, s.mode);
+    }
+    assert!(state_at_t_cab(model(), &winter(0.0, 0.0), f64::NAN, false).is_err());
+    assert!(state_at_t_cab(model(), &winter(0.0, 0.0), 150.0, false).is_err());
 }
 
 #[test]

@@ -18,11 +18,14 @@ Examples:
   hvac-setpoint solve --ambient -10 --passengers 40 --door 0.15
   hvac-setpoint solve --ambient 32 --dni 700 --dhi 120 --sun-altitude 55 --pmv-max 1 --json
   hvac-setpoint solve --ambient 5 --time 2024-01-15T08:00:00Z --lat 47.37 --lon 8.54 --dni 300 --dhi 80
+  hvac-setpoint solve --ambient 30 --dni 600 --dhi 100 --sun-altitude 50 --t-cab 22 --json
 
 The sun's altitude comes from --sun-altitude, or from --time with --lat and
 --lon (NREL SPA). --time also selects the month's shading fraction from the
 bus file; without it the file's zeta_sh_default applies unless --shade is
-given.")]
+given. --t-cab holds the cabin air at a fixed temperature instead, as a
+thermostat would (the state the baselines of `hvac-setpoint study` are
+evaluated at).")]
 pub struct SolveArgs {
     /// Ambient air temperature T∞ (°C).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
@@ -80,6 +83,12 @@ pub struct SolveArgs {
     /// force them on or off.
     #[arg(long, value_enum, default_value_t = RadiantChoice::Auto)]
     pub radiant: RadiantChoice,
+    /// Hold the cabin air at this temperature (°C) instead of minimising the
+    /// power: the state a thermostat holding T_cab reaches, heating or
+    /// cooling as the balance needs, whatever the comfort (the PMV window is
+    /// then not used). The panels are off unless --radiant on.
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "method")]
+    pub t_cab: Option<f64>,
     /// Bus parameter file.
     #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
@@ -104,7 +113,11 @@ struct Report<'a> {
     method: Method,
     hvac: Heating,
     scenario: Scenario,
-    window: PmvWindow,
+    /// The PMV window, or `None` with --t-cab (the cabin held instead).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    window: Option<PmvWindow>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    held_t_cab_c: Option<f64>,
     rh_off_p_tot_w: Option<f64>,
     rh_on_p_tot_w: Option<f64>,
 }
@@ -156,16 +169,28 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
         zeta_sh: a.shade.unwrap_or_else(|| model.zeta_sh(month)),
     };
     let window = PmvWindow::new(a.pmv_min, a.pmv_max).map_err(|e| format!("{e} (--pmv-min/--pmv-max)"))?;
-    let sol = solver::solve(
-        &model,
-        &scenario,
-        window,
-        SolveOptions {
-            method: a.method,
-            radiant: a.radiant,
-        },
-    )
-    .map_err(|e| e.to_string())?;
+    let sol = match a.t_cab {
+        Some(t_cab_c) => {
+            let rh_on = a.radiant == RadiantChoice::On;
+            let s = solver::state_at_t_cab(&model, &scenario, t_cab_c, rh_on).map_err(|e| format!("--t-cab: {e}"))?;
+            Solution {
+                method: Method::Root,
+                best: s,
+                rh_off: (!rh_on).then_some(s),
+                rh_on: rh_on.then_some(s),
+            }
+        }
+        None => solver::solve(
+            &model,
+            &scenario,
+            window,
+            SolveOptions {
+                method: a.method,
+                radiant: a.radiant,
+            },
+        )
+        .map_err(|e| e.to_string())?,
+    };
     if a.json {
         let report = Report {
             state: &sol.best,
@@ -173,18 +198,19 @@ pub fn run(a: SolveArgs) -> Result<(), String> {
             method: a.method,
             hvac: model.cop.heating,
             scenario,
-            window,
+            window: a.t_cab.is_none().then_some(window),
+            held_t_cab_c: a.t_cab,
             rh_off_p_tot_w: sol.rh_off.map(|s| s.p_tot_w),
             rh_on_p_tot_w: sol.rh_on.map(|s| s.p_tot_w),
         };
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
-        print!("{}", table(&sol, &scenario, window, model.cop.heating));
+        print!("{}", table(&sol, &scenario, window, model.cop.heating, a.t_cab));
     }
     Ok(())
 }
 
-fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating) -> String {
+fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating, held_t_cab_c: Option<f64>) -> String {
     let s = &sol.best;
     let f = &s.flows;
     let mut o = String::new();
@@ -202,14 +228,16 @@ fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating) -> Strin
         100.0 * sc.door_open_frac,
         100.0 * sc.zeta_sh
     ));
+    let goal = match held_t_cab_c {
+        Some(t) => format!("cabin air held at {t} °C"),
+        None => format!("PMV window [{}, {}]", w.min, w.max),
+    };
     line(format!(
-        "result     {} ({:?}, heating by {:?}), radiant heaters {}; PMV window [{}, {}]",
+        "result     {} ({:?}, heating by {:?}), radiant heaters {}; {goal}",
         s.mode,
         sol.method,
         heating,
         if s.rh_on { "on" } else { "off" },
-        w.min,
-        w.max
     ));
     line(String::new());
     line("temperatures".into());

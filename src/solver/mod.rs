@@ -216,6 +216,13 @@ pub fn state_at_pmv(model: &BusModel, sc: &Scenario, target: f64, rh_on: bool) -
     ScenarioSolver::new(model, sc)?.at_pmv(target, rh_on)
 }
 
+/// The state at a fixed cabin air temperature `t_cab_c` with the panels on
+/// or off, whatever the heat and the comfort: the balance of eq. (16) at a
+/// given T_cab, as a thermostat holding the cabin at a setpoint reaches it.
+pub fn state_at_t_cab(model: &BusModel, sc: &Scenario, t_cab_c: f64, rh_on: bool) -> Result<State, SolveError> {
+    ScenarioSolver::new(model, sc)?.at_t_cab(t_cab_c, rh_on)
+}
+
 /// The passive state (Q_hvac = 0) with the panels on or off.
 pub fn passive_state(model: &BusModel, sc: &Scenario, rh_on: bool) -> Result<State, SolveError> {
     ScenarioSolver::new(model, sc)?.passive(rh_on)
@@ -264,6 +271,12 @@ impl<'a> ScenarioSolver<'a> {
     pub fn at_pmv(&self, target: f64, rh_on: bool) -> Result<State, SolveError> {
         let p = self.passive(rh_on)?;
         root::state_at_pmv(self.branch(rh_on)?, &p, target)
+    }
+
+    /// The state at a fixed cabin air temperature (°C), whatever Q_hvac it
+    /// takes (no search: the shell and the heat inputs follow from T_cab).
+    pub fn at_t_cab(&self, t_cab_c: f64, rh_on: bool) -> Result<State, SolveError> {
+        root::state_at_t_cab(self.branch(rh_on)?, t_cab_c)
     }
 
     /// Minimum power within `window` (Sec. 3.2). With `prune`, the panels'

@@ -173,6 +173,21 @@ pub(super) fn state_at_pmv(b: &Branch, p: &State, target: f64) -> Result<State, 
     finish_state(b, s.temps, s.q_hvac_w, s.p_rh_w, r.evaluations.get() + p.iterations)
 }
 
+/// The state at a fixed cabin air temperature (°C), whatever Q_hvac it
+/// takes: rows 3–4 of eq. (16) give the shell, row 1 the HVAC heat and row
+/// 2 the panels' power, with no search in T_cab. This is where a
+/// controller that holds the cabin at a setpoint ends up.
+pub(super) fn state_at_t_cab(b: &Branch, t_cab_c: f64) -> Result<State, SolveError> {
+    if !(T_CAB_MIN_C..=T_CAB_MAX_C).contains(&t_cab_c) {
+        return Err(SolveError::Unreachable {
+            what: format!("a cabin temperature of {t_cab_c} °C (searched range {T_CAB_MIN_C}…{T_CAB_MAX_C} °C)"),
+        });
+    }
+    let r = Reducer::new(b);
+    let s = r.at(t_cab_c + KELVIN_OFFSET)?;
+    finish_state(b, s.temps, s.q_hvac_w, s.p_rh_w, r.evaluations.get())
+}
+
 /// Minimum power within the window given the passive state `p`: passive if
 /// it complies, else the state at the violated limit (Sec. 3.2).
 pub(super) fn solve_branch(b: &Branch, p: &State, window: PmvWindow) -> Result<State, SolveError> {
