@@ -1,6 +1,7 @@
 //! Command-line interface: the argument definitions (clap) and the dispatch
 //! to one module per subcommand. The `--help` texts are the user manual.
 
+mod curve;
 mod pmv;
 mod replay;
 mod serve;
@@ -48,8 +49,14 @@ pub enum Command {
     Table(table::TableCommand),
     /// The year-round study (paper Secs. 4–5): scenarios from a weather
     /// year, every HVAC concept and comfort window, monthly demand, Pareto
-    /// fronts, sensitivity, and a summary beside the paper's claims.
+    /// fronts, sensitivity, the savings against today's setpoint curves,
+    /// and a summary beside the paper's claims.
     Study(study::StudyArgs),
+    /// A setpoint curve of the ambient temperature alone (heating and
+    /// cooling setpoint per ambient breakpoint) for HVAC controllers that
+    /// take only a curve, derived from the year's hourly optimal states;
+    /// as CSV and as a [fallback] table for the daemon.
+    Curve(curve::CurveArgs),
 }
 
 /// Run a parsed command line.
@@ -61,5 +68,6 @@ pub fn run(cli: Cli) -> Result<(), String> {
         Command::Replay(args) => replay::run(args),
         Command::Table(cmd) => table::run(cmd),
         Command::Study(args) => study::run(args),
+        Command::Curve(args) => curve::run(args),
     }
 }

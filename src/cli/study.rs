@@ -24,6 +24,15 @@ What it does:
   3. Sensitivity: every listed bus parameter ±1 % (HP-AC, PMV ±1).
   4. Averages as in the paper's Sec. 4.3 (monthly means, then the mean of
      the months; PPD, not PMV).
+  5. Savings against today's setpoint curves (config/baselines.toml, or
+     --baselines FILE with your own curves): each baseline curve held by a
+     thermostat in every hour, for PTC-AC, HP-AC and each with radiant
+     panels; the savings of the optimal setpoints at equal annual mean PPD
+     (read off the Pareto front) and with no hour less comfortable (each
+     hour's optimum within the baseline's |PMV|), in % and kWh per bus and
+     year; side by side at the comparison window: the exact optimum, the
+     setpoint table queried hour by hour, a single-input curve derived from
+     the optimal states (see `hvac-setpoint curve`) and the baselines.
 
 Outputs in --out DIR:
   scenarios.csv          the scenario set
@@ -34,10 +43,19 @@ Outputs in --out DIR:
   sensitivity.csv        Fig. 9 data          fig9_sensitivity.svg
   fig3_scenarios.svg     scenario overview
   failures.csv           solves that failed (header only when none)
+  baselines.csv          every baseline × concept: power, PPD, hours outside
+                         PMV ±0.5 / ±1, savings at equal PPD and with no
+                         hour worse (% and kWh per bus-year)
+  baselines_monthly.csv  heating and cooling energy per month (kWh)
+  side_by_side.csv       optimum, table, derived curve, baselines
+  derived_curve.csv      t_amb_c,heating_setpoint_c,cooling_setpoint_c
+  fig10_baselines.svg    the curves over the optimal hourly setpoints, and
+                         the baselines as points on the Pareto plot
   summary.md             headline numbers beside the paper's, and why they differ
   summary.json           the same numbers (scenarios, hp_vs_ptc_saving_pct,
                          rh_with_ptc_saving_pct, rh_with_hp_saving_pct,
-                         heating_to_cooling_heat_ratio, sensitivity, runtime_s, …)
+                         heating_to_cooling_heat_ratio, sensitivity, baselines,
+                         comparison, runtime_s, …)
 
 --quick runs the documented subset of the study file's [quick] table
 (every 20th scenario, 5 windows, one radiant configuration per concept,
@@ -82,6 +100,13 @@ pub struct StudyArgs {
     /// Bus parameter file.
     #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
+    /// Baseline setpoint curves to measure the savings against (format:
+    /// config/baselines.toml).
+    #[arg(long, default_value = crate::study::baselines::DEFAULT_BASELINES_FILE)]
+    pub baselines: PathBuf,
+    /// Leave the savings against the baselines out.
+    #[arg(long, conflicts_with = "baselines")]
+    pub no_baselines: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -116,6 +141,7 @@ pub fn run(a: StudyArgs) -> Result<(), String> {
         dst: a.dst,
         quick: a.quick,
         scenarios_only: a.scenarios_only,
+        baselines_file: (!a.no_baselines).then_some(a.baselines),
         progress: !a.no_progress,
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -161,6 +187,32 @@ pub fn run(a: StudyArgs) -> Result<(), String> {
             "summary → {out}/{} and {out}/{}",
             files::SUMMARY_MD,
             files::SUMMARY_JSON
+        );
+    }
+    if let Some(b) = &r.baselines {
+        println!(
+            "Savings of the optimal setpoints against {} baselines:",
+            b.baselines.len()
+        );
+        for base in &b.baselines {
+            let cells: Vec<String> = base
+                .families
+                .iter()
+                .map(|f| {
+                    format!(
+                        "{} {:.1} % at equal PPD, {:.1} % no hour worse",
+                        f.family.label(),
+                        f.equal_ppd.saving_pct,
+                        f.no_hour_worse.saving_pct
+                    )
+                })
+                .collect();
+            println!("  {:<20} {}", base.name, cells.join("; "));
+        }
+        println!(
+            "  → {out}/{} and {out}/{}",
+            crate::study::baseline_report::files::BASELINES,
+            crate::study::baseline_report::files::SIDE_BY_SIDE
         );
     }
     println!("runtime_s {:.2}", r.runtime_s);

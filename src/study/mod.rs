@@ -12,18 +12,36 @@
 //! - [`sensitivity`]: one-at-a-time ±1 % of every bus parameter.
 //! - [`headline`]: the headline numbers and the paper's claims.
 //! - [`plots`], [`report`]: SVG figures, CSV files, summary.md/json.
+//! - What the optimal setpoints save against today's setpoint curves
+//!   (issue 11): [`baselines`] (the curves of `config/baselines.toml` and
+//!   the controller that follows them), [`policies`] (a policy's hours
+//!   priced and averaged), [`hourly`] (every scenario under every
+//!   baseline, the table and the optima), [`all_windows`] (the Pareto
+//!   front over every PMV window), [`curve`] (a single-input curve
+//!   derived from the optimal states), [`savings`] (the savings),
+//!   [`side_by_side`] (optimum, table, curve and baselines at one window),
+//!   [`baseline_report`] and [`baseline_plots`] (outputs).
 
 pub mod aggregate;
+pub mod all_windows;
+pub mod baseline_plots;
+pub mod baseline_report;
+pub mod baselines;
 pub mod clock;
 pub mod concepts;
 pub mod config;
+pub mod curve;
 pub mod headline;
+pub mod hourly;
 pub mod pareto;
 pub mod passengers;
 pub mod plots;
+pub mod policies;
 pub mod report;
+pub mod savings;
 pub mod scenarios;
 pub mod sensitivity;
+pub mod side_by_side;
 pub mod weather;
 
 use std::path::{Path, PathBuf};
@@ -63,6 +81,8 @@ pub enum StudyError {
     Write { path: PathBuf, source: std::io::Error },
     #[error("plot {name}: {message}")]
     Plot { name: String, message: String },
+    #[error("{path}: {problem}")]
+    Baselines { path: PathBuf, problem: String },
 }
 
 /// What to run.
@@ -80,6 +100,9 @@ pub struct StudyOptions {
     pub quick: bool,
     /// Build the scenarios only (no solving).
     pub scenarios_only: bool,
+    /// The baselines file for the savings against today's setpoint
+    /// curves; `None` leaves the savings out.
+    pub baselines_file: Option<PathBuf>,
     pub progress: bool,
 }
 
@@ -95,6 +118,7 @@ impl Default for StudyOptions {
             dst: None,
             quick: false,
             scenarios_only: false,
+            baselines_file: Some(baselines::DEFAULT_BASELINES_FILE.into()),
             progress: false,
         }
     }
@@ -119,6 +143,10 @@ pub struct StudyResults {
     pub points: Vec<ParetoPoint>,
     pub headline: Option<Headline>,
     pub sensitivity: Option<SensitivityResult>,
+    /// The savings against today's setpoint curves (with a baselines file).
+    pub baselines: Option<savings::BaselineStudy>,
+    /// Service hours of the full year by calendar month.
+    pub full_hours_by_month: [u64; 12],
     pub runtime_s: f64,
     pub timings: Timings,
 }
@@ -131,10 +159,17 @@ pub struct Timings {
     /// Every concept × window (the radiant sweep dominates).
     pub concepts_s: f64,
     pub sensitivity_s: f64,
+    /// Baselines, table, derived curve and savings.
+    pub baselines_s: f64,
 }
 
-/// Load the inputs and build the scenario set (full and as run).
-fn scenarios(opts: &StudyOptions, study: &StudyConfig, model: &BusModel) -> Result<(ScenarioSet, usize), StudyError> {
+/// Load the inputs and build the scenario set (full and as run), with the
+/// full set's size and its hours by calendar month.
+pub fn scenarios(
+    opts: &StudyOptions,
+    study: &StudyConfig,
+    model: &BusModel,
+) -> Result<(ScenarioSet, usize, [u64; 12]), StudyError> {
     let loc = &study.location;
     let weather_file = opts.weather_file.clone().unwrap_or_else(|| loc.weather_file.clone());
     let w = weather::load(&weather_file)?;
@@ -157,6 +192,10 @@ fn scenarios(opts: &StudyOptions, study: &StudyConfig, model: &BusModel) -> Resu
     };
     let full = scenarios::build(&w, &place, study, model)?;
     let n = full.scenarios.len();
+    let mut by_month = [0u64; 12];
+    for s in &full.scenarios {
+        by_month[(s.month as usize).clamp(1, 12) - 1] += 1;
+    }
     Ok((
         if opts.quick {
             full.subset(study.quick.scenario_stride)
@@ -164,10 +203,11 @@ fn scenarios(opts: &StudyOptions, study: &StudyConfig, model: &BusModel) -> Resu
             full
         },
         n,
+        by_month,
     ))
 }
 
-fn progress_bar(enabled: bool, total: u64) -> ProgressBar {
+pub(crate) fn progress_bar(enabled: bool, total: u64) -> ProgressBar {
     if !enabled {
         return ProgressBar::hidden();
     }
@@ -185,12 +225,16 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
     let study = StudyConfig::load(&opts.study_file)?;
     let bus = BusConfig::load(&opts.bus_file)?;
     sensitivity::check_keys(&bus, &study.sensitivity.parameters, &opts.study_file)?;
+    let baselines_cfg = match &opts.baselines_file {
+        Some(p) if !opts.scenarios_only => Some(savings::prepare(p.clone())?),
+        _ => None,
+    };
     let model_err = |e: crate::model::ModelError| StudyError::Model {
         path: opts.bus_file.clone(),
         message: e.to_string(),
     };
     let base = BusModel::new(bus.clone()).map_err(model_err)?;
-    let (set, full_scenarios) = scenarios(opts, &study, &base)?;
+    let (set, full_scenarios, full_hours_by_month) = scenarios(opts, &study, &base)?;
     let (half_widths, scales, temps) = if opts.quick {
         (&study.quick.half_widths, &study.quick.edge_scales, &study.quick.t_rh_c)
     } else {
@@ -215,6 +259,8 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
         points: Vec::new(),
         headline: None,
         sensitivity: None,
+        baselines: None,
+        full_hours_by_month,
         runtime_s: 0.0,
         timings: Timings::default(),
     };
@@ -288,6 +334,12 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
     results.points = points;
     results.headline = Some(head);
     results.sensitivity = Some(sens);
+    if let Some(prepared) = baselines_cfg {
+        let t0 = Instant::now();
+        let b = savings::run(&results, prepared, full_hours_by_month, opts.progress)?;
+        results.baselines = Some(b);
+        results.timings.baselines_s = t0.elapsed().as_secs_f64();
+    }
     results.runtime_s = started.elapsed().as_secs_f64();
     Ok(results)
 }

@@ -69,8 +69,24 @@ pub fn write_all(r: &StudyResults, dir: &Path) -> Result<(), StudyError> {
     plot(files::FIG7, plots::monthly_svg(r))?;
     plot(files::FIG8, plots::pareto_svg(r))?;
     plot(files::FIG9, plots::sensitivity_svg(r))?;
-    write(dir, files::SUMMARY_MD, &summary_md(r, head, sens))?;
-    let json = serde_json::to_string_pretty(&summary_json(r, head, sens)).expect("serialisable");
+    let mut md = summary_md(r, head, sens);
+    let mut json = summary_json(r, head, sens);
+    if let Some(b) = &r.baselines {
+        use super::baseline_report as br;
+        write(dir, br::files::BASELINES, &br::baselines_csv(b))?;
+        write(dir, br::files::MONTHLY, &br::monthly_csv(b))?;
+        write(dir, br::files::SIDE_BY_SIDE, &br::side_by_side_csv(b))?;
+        write(dir, br::files::WINDOWS, &br::windows_csv(b))?;
+        write(dir, br::files::CURVE, &b.curve.to_csv())?;
+        plot(br::files::FIG10, super::baseline_plots::baselines_svg(r, b))?;
+        md.push('\n');
+        md.push_str(&br::summary_md(r, b));
+        let (baselines, comparison) = br::summary_json(b);
+        json["baselines"] = baselines;
+        json["comparison"] = comparison;
+    }
+    write(dir, files::SUMMARY_MD, &md)?;
+    let json = serde_json::to_string_pretty(&json).expect("serialisable");
     write(dir, files::SUMMARY_JSON, &(json + "\n"))?;
     Ok(())
 }

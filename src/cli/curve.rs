@@ -1,0 +1,266 @@
+//! `hvac-setpoint curve`: the single-input setpoint curve T_set = f(T_amb)
+//! for HVAC controllers that take nothing else, derived from the year's
+//! hourly optimal states ([`crate::study::curve`]); a thin front that
+//! writes it as CSV and as a `[fallback]` table for the daemon.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use crate::config::{BusConfig, Heating};
+use crate::daemon::config::FallbackConfig;
+use crate::model::BusModel;
+use crate::solver::PmvWindow;
+use crate::study::config::{DstRule, StudyConfig};
+use crate::study::curve;
+use crate::study::policies::{FamilyRef, PolicyStats, price};
+use crate::study::{self, StudyOptions, concepts::Family};
+use crate::table::Table;
+use crate::table::grid::AxisName;
+
+#[derive(Debug, Args)]
+#[command(after_long_help = "\
+What it does:
+  1. Every service hour of the weather year becomes a scenario, as in
+     `hvac-setpoint study` (same study file, passengers, doors, sun).
+  2. For the comfort window --window of the setpoint table, every hour is
+     solved for its passive state and the cabin temperatures at the
+     window's lower and upper PMV limits (its optimal heating and cooling
+     setpoints), radiant panels off.
+  3. The hours are put into bins by ambient temperature, one per ambient
+     breakpoint of the table (each hour to the nearest). Each bin gets the
+     lowest heating setpoint at which the hours the optimum heats reach the
+     window's lower PMV limit on average, and the highest cooling setpoint
+     at which the hours it cools stay at its upper limit on average; a bin
+     without heating (cooling) hours gets a setpoint that heats (cools)
+     none of them. At a fixed cabin temperature the heat does not depend on
+     the COP and the energy rises with the heating setpoint and falls with
+     the cooling setpoint, so these are the least-energy setpoints for
+     either concept: --concept changes the energy reported, not the curve.
+  4. The curve is applied to the year as a controller would apply it
+     (linear between breakpoints, held beyond them; the cabin held at the
+     heating setpoint when the passive cabin is colder, at the cooling
+     setpoint when it is warmer) and compared with the exact hourly
+     optimum: annual mean power and PPD (the paper's Sec. 4.3 means), the
+     hours more than 0.1 PMV outside the window.
+
+Outputs:
+  --out FILE    t_amb_c,heating_setpoint_c,cooling_setpoint_c, one row per
+                ambient breakpoint that has hours (°C, 0.01 K: heating
+                setpoints rounded up, cooling down)
+  --toml FILE   a complete [fallback] table for the daemon's config (this
+                curve; grace_s and unknown_ambient kept from
+                --daemon-config); default: --out with the extension .toml
+
+Examples:
+  hvac-setpoint curve --window B --out curve.csv
+  hvac-setpoint curve --window operator --concept ptc --out ptc.csv --toml ptc-fallback.toml
+  hvac-setpoint curve --window B --weather zurich_tmy.csv --lat 47.37 --lon 8.54 --out zurich.csv")]
+pub struct CurveArgs {
+    /// Comfort window of the table, by name (see `hvac-setpoint table
+    /// inspect`), e.g. B for PMV ±0.5.
+    #[arg(long)]
+    pub window: String,
+    /// Output CSV file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Output [fallback] TOML file (default: --out with extension .toml).
+    #[arg(long)]
+    pub toml: Option<PathBuf>,
+    /// Heating concept the energy is reported for (the curve is the same).
+    #[arg(long, value_enum, default_value_t = ConceptArg::Hp)]
+    pub concept: ConceptArg,
+    /// Setpoint table whose window and ambient breakpoints are used.
+    #[arg(long, default_value = "lookup/default.table")]
+    pub table: PathBuf,
+    /// Daemon config whose [fallback] grace_s and unknown_ambient the TOML
+    /// keeps.
+    #[arg(long, default_value = "config/daemon.toml")]
+    pub daemon_config: PathBuf,
+    /// Weather file (PVGIS hourly CSV); default: the study file's.
+    #[arg(long)]
+    pub weather: Option<PathBuf>,
+    /// Latitude (degrees north); default: the weather file's header, or the
+    /// study file's location.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lat: Option<f64>,
+    /// Longitude (degrees east); default as for --lat.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lon: Option<f64>,
+    /// Standard-time UTC offset of the local civil time (hours).
+    #[arg(long, allow_hyphen_values = true)]
+    pub utc_offset: Option<f64>,
+    /// Summer-time rule of the local civil time.
+    #[arg(long, value_enum)]
+    pub dst: Option<DstRule>,
+    /// Study configuration file (service hours, passengers, doors).
+    #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
+    pub study: PathBuf,
+    /// Bus parameter file.
+    #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
+    pub bus: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ConceptArg {
+    /// HP-AC: heat pump heating.
+    Hp,
+    /// PTC-AC: resistive heating, COP 1.
+    Ptc,
+}
+
+/// `grace_s` and `unknown_ambient` of a daemon config's [fallback].
+fn daemon_fallback(path: &Path) -> Result<FallbackConfig, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let value: toml::Value = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let fallback = value
+        .get("fallback")
+        .cloned()
+        .ok_or_else(|| format!("{}: no [fallback] table", path.display()))?;
+    fallback
+        .try_into()
+        .map_err(|e| format!("{}: [fallback]: {e}", path.display()))
+}
+
+pub fn run(a: CurveArgs) -> Result<(), String> {
+    let (heating, family) = match a.concept {
+        ConceptArg::Hp => (Heating::Hp, Family::HpAc),
+        ConceptArg::Ptc => (Heating::Ptc, Family::PtcAc),
+    };
+    let table = Table::load(&a.table).map_err(|e| e.to_string())?;
+    let wi = table.window_index(&a.window).map_err(|e| format!("--window: {e}"))?;
+    let spec = &table.header.windows[wi];
+    let window = PmvWindow::new(spec.pmv_min, spec.pmv_max).map_err(|e| e.to_string())?;
+    let breakpoints = table
+        .header
+        .axes
+        .iter()
+        .find(|x| x.name == AxisName::TAmbC)
+        .map(|x| x.breakpoints.clone())
+        .ok_or_else(|| format!("{}: the table has no t_amb_c axis", a.table.display()))?;
+    let fallback = daemon_fallback(&a.daemon_config)?;
+    let study_cfg = StudyConfig::load(&a.study).map_err(|e| e.to_string())?;
+    let bus = BusConfig::load(&a.bus).map_err(|e| e.to_string())?;
+    let model = BusModel::new(bus)
+        .and_then(|m| m.with_radiant_heaters(0.0, m.t_rh_target_c))
+        .map_err(|e| format!("{}: {e}", a.bus.display()))?
+        .with_heating(heating);
+    let opts = StudyOptions {
+        study_file: a.study.clone(),
+        bus_file: a.bus.clone(),
+        weather_file: a.weather.clone(),
+        lat_deg: a.lat,
+        lon_deg: a.lon,
+        utc_offset_h: a.utc_offset,
+        dst: a.dst,
+        ..StudyOptions::default()
+    };
+    let (set, _, hours_by_month) = study::scenarios(&opts, &study_cfg, &model).map_err(|e| e.to_string())?;
+    let scenarios = &set.scenarios;
+    let hours = curve::window_hours(&model, scenarios, window);
+    let derived = curve::derive(&model, scenarios, &hours, &spec.name, window, &breakpoints)
+        .map_err(|e| format!("deriving the curve: {e}"))?;
+    if derived.bins.is_empty() {
+        return Err("no hour of the weather year could be solved; nothing to derive".into());
+    }
+
+    // The year with the curve against the exact optimum.
+    let fam = FamilyRef {
+        family,
+        concept: 0,
+        label: family.label().into(),
+        cop: model.cop.clone(),
+        radiant: false,
+    };
+    let with_curve = crate::study::hourly::curve_hours(&model, &derived.curve(), std::slice::from_ref(&fam), scenarios);
+    let (mut opt, mut cur) = (PolicyStats::default(), PolicyStats::default());
+    let (mut opt_far, mut cur_far) = (
+        crate::study::aggregate::MonthlyMean::default(),
+        crate::study::aggregate::MonthlyMean::default(),
+    );
+    let far = |pmv: f64| {
+        if pmv < window.min - 0.1 || pmv > window.max + 0.1 {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    for ((s, w), c) in scenarios.iter().zip(&hours).zip(&with_curve) {
+        if let (Some(w), Ok(c)) = (w, c) {
+            let o = price(&w.optimum, &fam.cop, s.scenario.t_amb_c);
+            opt.add(s.month, &o);
+            cur.add(s.month, &c[0]);
+            opt_far.add(s.month, far(o.pmv));
+            cur_far.add(s.month, far(c[0].pmv));
+        }
+    }
+
+    let write = |path: &Path, text: &str| {
+        std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    };
+    write(&a.out, &derived.to_csv())?;
+    let toml_path = a.toml.clone().unwrap_or_else(|| a.out.with_extension("toml"));
+    let service_hours: u64 = hours_by_month.iter().sum();
+    let provenance = vec![
+        format!(
+            "Derived by `hvac-setpoint curve --window {} --concept {}` (hvac-setpoint {}):",
+            spec.name,
+            match a.concept {
+                ConceptArg::Hp => "hp",
+                ConceptArg::Ptc => "ptc",
+            },
+            env!("CARGO_PKG_VERSION")
+        ),
+        format!(
+            "weather {}, {} service hours ({}), bus {}, window {} (PMV {} … {}) of {}.",
+            set.place.weather_file.display(),
+            service_hours,
+            a.study.display(),
+            a.bus.display(),
+            spec.name,
+            spec.pmv_min,
+            spec.pmv_max,
+            a.table.display()
+        ),
+        "Per ambient bin: the least-energy heating and cooling setpoints that keep the window's".into(),
+        "PMV limits on average over the hours that need heating or cooling.".into(),
+        format!(
+            "grace_s and unknown_ambient are kept from {}.",
+            a.daemon_config.display()
+        ),
+    ];
+    write(
+        &toml_path,
+        &derived.to_fallback_toml(&provenance, fallback.grace_s, fallback.unknown_ambient),
+    )?;
+    println!(
+        "derived curve, window {} (PMV {} … {}), {} of {} service hours, {} ambient breakpoints {} … {} °C{}",
+        spec.name,
+        spec.pmv_min,
+        spec.pmv_max,
+        scenarios.len() - derived.skipped_hours,
+        scenarios.len(),
+        derived.bins.len(),
+        derived.bins[0].t_amb_c,
+        derived.bins[derived.bins.len() - 1].t_amb_c,
+        if derived.bins.iter().any(|b| b.clash) {
+            " (some bins: heating above cooling, cooling raised to it)"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "{} over the year        mean power   mean PPD   hours > 0.1 PMV outside the window",
+        fam.label
+    );
+    for (name, st, f) in [("exact hourly optimum", &opt, &opt_far), ("this curve", &cur, &cur_far)] {
+        println!(
+            "  {name:<22} {:8.0} W   {:6.2} %   {:5.1} %",
+            st.p_tot_w.annual(),
+            st.ppd_pct.annual(),
+            100.0 * f.annual()
+        );
+    }
+    println!("→ {} and {}", a.out.display(), toml_path.display());
+    Ok(())
+}
