@@ -197,6 +197,40 @@ fn optimal_setpoints_never_draw_more_at_equal_ppd_nor_with_no_hour_worse() {
             }
         }
     }
+    // The heat pump's COP enters only the heating: where no baseline hour
+    // heats past neutral, no heating can be saved with no hour worse, and
+    // the saving is the same in watts for PTC-AC and HP-AC.
+    let (fp, fh) = (family_index(b, Family::PtcAc), family_index(b, Family::HpAc));
+    for (bi, base) in b.baselines.iter().enumerate() {
+        let warm_heating = b
+            .hours
+            .iter()
+            .filter(|h| h.baselines[bi][fh].is_some_and(|x| x.mode == Mode::Heating && x.pmv > 0.0))
+            .count();
+        let cooled_past_neutral = b
+            .hours
+            .iter()
+            .filter(|h| h.baselines[bi][fh].is_some_and(|x| x.mode == Mode::Cooling && x.pmv < 0.0))
+            .count();
+        let watts = |f: usize| {
+            let x = &base.families[f];
+            x.baseline.mean_power_w - x.no_hour_worse.optimal_power_w
+        };
+        eprintln!(
+            "{}: {warm_heating} heating hours above neutral, {cooled_past_neutral} cooling hours below; \
+             saved with no hour worse {:.1} W (PTC-AC), {:.1} W (HP-AC)",
+            base.name,
+            watts(fp),
+            watts(fh)
+        );
+        if warm_heating == 0 {
+            assert!(
+                (watts(fp) - watts(fh)).abs() <= 1e-6 * watts(fh).abs().max(1.0),
+                "{}",
+                base.name
+            );
+        }
+    }
     // The energy per month adds up to the sum over the year's hours.
     for (bi, base) in b.baselines.iter().enumerate() {
         for f in &base.families {
@@ -369,6 +403,86 @@ fn derived_curve_keeps_the_window_on_average_with_the_least_heating_and_cooling(
     )
     .unwrap();
     assert_eq!(again.curve(), b.curve.curve());
+}
+
+#[test]
+fn a_curve_derived_from_other_days_does_as_well_as_the_table() {
+    // Derive the curve from the even days of the year, apply it on the odd
+    // days, and compare there with the curve derived from the odd days
+    // themselves, the exact optimum and the table (HP-AC, window B).
+    use chrono::Datelike;
+    use hvac_setpoint::study::all_windows;
+    use hvac_setpoint::study::hourly::curve_hours;
+    use hvac_setpoint::study::policies::{PolicyStats, price};
+    let r = full();
+    let b = savings(r);
+    let fi = family_index(b, Family::HpAc);
+    let fam = &b.families[fi];
+    let model = &r.concepts[1].model;
+    let w = b.window;
+    let breakpoints: Vec<f64> = (0..27).map(|i| -25.0 + 2.5 * i as f64).collect();
+    let (even, odd): (Vec<usize>, Vec<usize>) =
+        (0..r.set.scenarios.len()).partition(|&k| r.set.scenarios[k].local.ordinal().is_multiple_of(2));
+    let pick = |ks: &[usize]| ks.iter().map(|&k| r.set.scenarios[k].clone()).collect::<Vec<_>>();
+    let (sc_even, sc_odd) = (pick(&even), pick(&odd));
+    let wh_even: Vec<_> = even.iter().map(|&k| b.window_hours[k].clone()).collect();
+    let wh_odd: Vec<_> = odd.iter().map(|&k| b.window_hours[k].clone()).collect();
+    let from_even = curve::derive(model, &sc_even, &wh_even, "B", w, &breakpoints).unwrap();
+    let from_odd = curve::derive(model, &sc_odd, &wh_odd, "B", w, &breakpoints).unwrap();
+    // The odd days' front over every window.
+    let levels = &r.half_widths;
+    let level_hours: Vec<_> = sc_odd
+        .iter()
+        .map(|s| all_windows::level_hour(&ScenarioSolver::new(model, &s.scenario).unwrap(), levels).ok())
+        .collect();
+    let front = all_windows::front(&all_windows::window_points(&sc_odd, &level_hours, levels, fam));
+    let summary = |hours: &mut dyn Iterator<Item = (u32, hvac_setpoint::study::policies::Hour)>| {
+        let mut st = PolicyStats::default();
+        let mut far = 0usize;
+        for (month, h) in hours {
+            st.add(month, &h);
+            far += usize::from(h.pmv < w.min - 0.1 || h.pmv > w.max + 0.1);
+        }
+        let (p, ppd) = (st.p_tot_w.annual(), st.ppd_pct.annual());
+        (p, ppd, all_windows::excess_over_front_pct(&front, p, ppd), far)
+    };
+    let applied = |c: &curve::DerivedCurve| {
+        let hs = curve_hours(model, &c.curve(), std::slice::from_ref(fam), &sc_odd);
+        summary(&mut sc_odd.iter().zip(hs).map(|(s, h)| (s.month, h.unwrap()[0])))
+    };
+    let (oos, ins) = (applied(&from_even), applied(&from_odd));
+    let opt = summary(&mut sc_odd.iter().zip(&wh_odd).map(|(s, h)| {
+        (
+            s.month,
+            price(&h.as_ref().unwrap().optimum, &fam.cop, s.scenario.t_amb_c),
+        )
+    }));
+    eprintln!(
+        "odd days, HP-AC: curve from the even days {:.1} W, {:.3} % PPD, {:+.2} % over the front; from the odd \
+         days {:.1} W, {:.3} %, {:+.2} %; optimum {:.1} W, {:.3} %, {:+.2} %",
+        oos.0, oos.1, oos.2, ins.0, ins.1, ins.2, opt.0, opt.1, opt.2
+    );
+    assert_eq!(
+        oos.3, 0,
+        "hours more than 0.1 PMV outside window B with the curve of the other days"
+    );
+    // Fitted to other days, the curve is still no further above the front
+    // than the table (which is fitted to no year) on the same days.
+    let table = summary(
+        &mut odd
+            .iter()
+            .map(|&k| (r.set.scenarios[k].month, b.hours[k].table[fi].unwrap())),
+    );
+    eprintln!(
+        "odd days, HP-AC: table {:.1} W, {:.3} %, {:+.2} %",
+        table.0, table.1, table.2
+    );
+    assert!(
+        oos.2 <= table.2,
+        "curve {:+.2} % vs table {:+.2} % over the front",
+        oos.2,
+        table.2
+    );
 }
 
 #[derive(serde::Deserialize)]
