@@ -13,6 +13,7 @@ use hvac_setpoint::daemon::config::{DaemonConfig, FallbackConfig};
 use hvac_setpoint::solver::{self, Method, Mode, PmvWindow, RadiantChoice, ScenarioSolver, SolveOptions};
 use hvac_setpoint::study::baselines::{BaselinesConfig, SetpointCurve};
 use hvac_setpoint::study::concepts::Family;
+use hvac_setpoint::study::policies::Hour;
 use hvac_setpoint::study::savings::BaselineStudy;
 use hvac_setpoint::study::{self, StudyOptions, StudyResults, curve};
 
@@ -618,6 +619,68 @@ fn outputs_are_written_and_reproducible() {
     assert!(!d.join("baselines.csv").exists());
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
     assert!(s.get("baselines").is_none());
+}
+
+#[test]
+fn a_baseline_may_run_the_panels_while_heating() {
+    // The same curve with the panels off and "when_heating": on the +RH
+    // concepts the panels run in heating hours (the HVAC makes up the
+    // rest, the air held at the same setpoint, so the mean radiant
+    // temperature and the PMV rise); the concepts without panels do not
+    // change.
+    let d = scratch("panels");
+    let file = d.join("panels.toml");
+    let entry = |name: &str, panels: &str| {
+        format!(
+            "[[baseline]]\nname = \"{name}\"\nsource = \"test: the fixed 22 °C curve\"\n\
+             radiant_panels = \"{panels}\"\ncurve = [[0.0, 22.0, 22.0]]\n"
+        )
+    };
+    std::fs::write(
+        &file,
+        format!(
+            "[comparison]\ntable = \"lookup/default.table\"\nwindow = \"B\"\n{}{}",
+            entry("off", "off"),
+            entry("panels", "when_heating")
+        ),
+    )
+    .unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let r = study::run(&StudyOptions {
+        baselines_file: Some(file),
+        ..options(true)
+    })
+    .unwrap();
+    let b = savings(&r);
+    // The same state up to the PMV iteration's last bits (its warm start
+    // depends on what the solver evaluated before).
+    let same = |x: &Hour, y: &Hour| {
+        x.mode == y.mode
+            && x.rh_on == y.rh_on
+            && (x.p_tot_w - y.p_tot_w).abs() <= 1e-9 * x.p_tot_w.max(1.0)
+            && (x.pmv - y.pmv).abs() < 1e-9
+    };
+    let (mut on, mut heating) = (0, 0);
+    for f in Family::ALL {
+        let fi = family_index(b, f);
+        for h in &b.hours {
+            let (off, pan) = (h.baselines[0][fi].unwrap(), h.baselines[1][fi].unwrap());
+            assert!((off.t_cab_c - pan.t_cab_c).abs() < 1e-9);
+            if !b.families[fi].radiant || off.mode != Mode::Heating {
+                assert!(same(&off, &pan), "{}: {off:?} vs {pan:?}", f.label());
+                continue;
+            }
+            heating += 1;
+            if pan.rh_on {
+                on += 1;
+                assert!(pan.pmv > off.pmv, "{}: PMV {} vs {}", f.label(), pan.pmv, off.pmv);
+                assert!(pan.q_hvac_w < off.q_hvac_w && pan.q_hvac_w >= 0.0);
+            } else {
+                assert!(same(&off, &pan), "{}: {off:?} vs {pan:?}", f.label());
+            }
+        }
+    }
+    assert!(on > heating / 2, "panels on in {on} of {heating} heating hours");
 }
 
 #[test]
