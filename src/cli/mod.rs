@@ -9,6 +9,7 @@
 //! not do its work (bad arguments, files or configs; clap's usage errors
 //! are 2 too).
 
+mod curve;
 mod pmv;
 mod replay;
 mod serve;
@@ -64,8 +65,14 @@ pub enum Command {
     Table(table::TableCommand),
     /// The year-round study (paper Secs. 4–5): scenarios from a weather
     /// year, every HVAC concept and comfort window, monthly demand, Pareto
-    /// fronts, sensitivity, and a summary beside the paper's claims.
+    /// fronts, sensitivity, the savings against today's setpoint curves,
+    /// and a summary beside the paper's claims.
     Study(study::StudyArgs),
+    /// A setpoint curve of the ambient temperature alone (heating and
+    /// cooling setpoint per ambient breakpoint) for HVAC controllers that
+    /// take only a curve, derived from the year's hourly optimal states;
+    /// as CSV and as a [fallback] table for the daemon.
+    Curve(curve::CurveArgs),
 }
 
 /// The command ran to its end but skipped or doubted some of its input:
@@ -122,6 +129,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Serve(args) => serve::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Table(cmd) => table::run(cmd),
-        Command::Study(args) => study::run(args).map_err(anyhow::Error::msg),
+        Command::Study(args) => study::run(args),
+        Command::Curve(args) => curve::run(args),
     }
 }

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use std::io::Write;
+
 use clap::Args;
 
 use crate::study::config::DstRule;
@@ -24,6 +26,15 @@ What it does:
   3. Sensitivity: every listed bus parameter ±1 % (HP-AC, PMV ±1).
   4. Averages as in the paper's Sec. 4.3 (monthly means, then the mean of
      the months; PPD, not PMV).
+  5. Savings against today's setpoint curves (config/baselines.toml, or
+     --baselines FILE with your own curves): each baseline curve held by a
+     thermostat in every hour, for PTC-AC, HP-AC and each with radiant
+     panels; the savings of the optimal setpoints at equal annual mean PPD
+     (read off the Pareto front) and with no hour less comfortable (each
+     hour's optimum within the baseline's |PMV|), in % and kWh per bus and
+     year; side by side at the comparison window: the exact optimum, the
+     setpoint table queried hour by hour, a single-input curve derived from
+     the optimal states (see `hvac-setpoint curve`) and the baselines.
 
 Outputs in --out DIR:
   scenarios.csv          the scenario set
@@ -34,10 +45,19 @@ Outputs in --out DIR:
   sensitivity.csv        Fig. 9 data          fig9_sensitivity.svg
   fig3_scenarios.svg     scenario overview
   failures.csv           solves that failed (header only when none)
+  baselines.csv          every baseline × concept: power, PPD, hours outside
+                         PMV ±0.5 / ±1, savings at equal PPD and with no
+                         hour worse (% and kWh per bus-year)
+  baselines_monthly.csv  heating and cooling energy per month (kWh)
+  side_by_side.csv       optimum, table, derived curve, baselines
+  derived_curve.csv      t_amb_c,heating_setpoint_c,cooling_setpoint_c
+  fig10_baselines.svg    the curves over the optimal hourly setpoints, and
+                         the baselines as points on the Pareto plot
   summary.md             headline numbers beside the paper's, and why they differ
   summary.json           the same numbers (scenarios, hp_vs_ptc_saving_pct,
                          rh_with_ptc_saving_pct, rh_with_hp_saving_pct,
-                         heating_to_cooling_heat_ratio, sensitivity, runtime_s, …)
+                         heating_to_cooling_heat_ratio, sensitivity, baselines,
+                         comparison, runtime_s, …)
 
 --quick runs the documented subset of the study file's [quick] table
 (every 20th scenario, 5 windows, one radiant configuration per concept,
@@ -82,6 +102,13 @@ pub struct StudyArgs {
     /// Bus parameter file.
     #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
+    /// Baseline setpoint curves to measure the savings against (format:
+    /// config/baselines.toml).
+    #[arg(long, default_value = crate::study::baselines::DEFAULT_BASELINES_FILE)]
+    pub baselines: PathBuf,
+    /// Leave the savings against the baselines out.
+    #[arg(long, conflicts_with = "baselines")]
+    pub no_baselines: bool,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -90,21 +117,22 @@ pub struct StudyArgs {
     pub no_progress: bool,
 }
 
-pub fn run(a: StudyArgs) -> Result<(), String> {
+pub fn run(a: StudyArgs) -> anyhow::Result<()> {
+    let mut w = super::stdout();
     if let Some(lat) = a.lat
         && !(-90.0..=90.0).contains(&lat)
     {
-        return Err(format!("--lat {lat} is outside −90…90°"));
+        anyhow::bail!("--lat {lat} is outside −90…90°");
     }
     if let Some(lon) = a.lon
         && !(-180.0..=180.0).contains(&lon)
     {
-        return Err(format!("--lon {lon} is outside −180…180° (east positive)"));
+        anyhow::bail!("--lon {lon} is outside −180…180° (east positive)");
     }
     if let Some(h) = a.utc_offset
         && !(-12.0..=14.0).contains(&h)
     {
-        return Err(format!("--utc-offset {h} is not a UTC offset in hours (−12…14)"));
+        anyhow::bail!("--utc-offset {h} is not a UTC offset in hours (−12…14)");
     }
     let opts = StudyOptions {
         study_file: a.study,
@@ -116,53 +144,86 @@ pub fn run(a: StudyArgs) -> Result<(), String> {
         dst: a.dst,
         quick: a.quick,
         scenarios_only: a.scenarios_only,
+        baselines_file: (!a.no_baselines).then_some(a.baselines),
         progress: !a.no_progress,
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
         if n == 0 {
-            return Err("--threads must be at least 1".into());
+            anyhow::bail!("--threads must be at least 1");
         }
         builder = builder.num_threads(n);
     }
     let pool = builder
         .build()
-        .map_err(|e| format!("cannot start worker threads: {e}"))?;
-    let r = pool
-        .install(|| study::run_and_write(&opts, &a.out))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| anyhow::anyhow!("cannot start worker threads: {e}"))?;
+    let r = pool.install(|| study::run_and_write(&opts, &a.out))?;
     let out = a.out.display();
-    println!(
+    writeln!(
+        w,
         "{} scenarios{} → {out}/{}",
         r.set.scenarios.len(),
         if r.quick { " (quick subset)" } else { "" },
         files::SCENARIOS
-    );
+    )?;
     if let (Some(h), Some(sens)) = (&r.headline, &r.sensitivity) {
-        println!("PMV window ±{}:", h.half_width);
-        println!("  HP-AC saving over PTC-AC          {:6.1} %", h.hp_vs_ptc.pct);
-        println!("  radiant heaters added to PTC-AC   {:6.1} %", h.rh_with_ptc.pct);
-        println!("  radiant heaters added to HP-AC    {:6.1} %", h.rh_with_hp.pct);
-        println!(
+        writeln!(w, "PMV window ±{}:", h.half_width)?;
+        writeln!(w, "  HP-AC saving over PTC-AC          {:6.1} %", h.hp_vs_ptc.pct)?;
+        writeln!(w, "  radiant heaters added to PTC-AC   {:6.1} %", h.rh_with_ptc.pct)?;
+        writeln!(w, "  radiant heaters added to HP-AC    {:6.1} %", h.rh_with_hp.pct)?;
+        writeln!(
+            w,
             "  heating / cooling heat            {:6.1}",
             h.heating_to_cooling_heat_ratio
-        );
+        )?;
         if let Some(top) = sens.rows.first() {
-            println!(
+            writeln!(
+                w,
                 "  largest sensitivity: {} ({:+.2} % / {:+.2} %)",
                 top.parameter, top.up_pct, top.down_pct
-            );
+            )?;
         }
-        println!(
+        writeln!(
+            w,
             "  solves {} (failed {}), max |residual| {:.1e} W",
             h.solves, h.failed_solves, h.max_abs_residual_w
-        );
-        println!(
+        )?;
+        writeln!(
+            w,
             "summary → {out}/{} and {out}/{}",
             files::SUMMARY_MD,
             files::SUMMARY_JSON
-        );
+        )?;
     }
-    println!("runtime_s {:.2}", r.runtime_s);
+    if let Some(b) = &r.baselines {
+        writeln!(
+            w,
+            "Savings of the optimal setpoints against {} baselines:",
+            b.baselines.len()
+        )?;
+        for base in &b.baselines {
+            let cells: Vec<String> = base
+                .families
+                .iter()
+                .map(|f| {
+                    format!(
+                        "{} {:.1} % at equal PPD, {:.1} % no hour worse",
+                        f.family.label(),
+                        f.equal_ppd.saving_pct,
+                        f.no_hour_worse.saving_pct
+                    )
+                })
+                .collect();
+            writeln!(w, "  {:<20} {}", base.name, cells.join("; "))?;
+        }
+        writeln!(
+            w,
+            "  → {out}/{} and {out}/{}",
+            crate::study::baseline_report::files::BASELINES,
+            crate::study::baseline_report::files::SIDE_BY_SIDE
+        )?;
+    }
+    writeln!(w, "runtime_s {:.2}", r.runtime_s)?;
+    w.flush()?;
     Ok(())
 }
