@@ -9,7 +9,11 @@
 #      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
 #      60 s without loss): directly where the kernel has vcan, otherwise
 #      inside a small QEMU VM that tests/vm/ boots; first the Python venv
-#      their end-to-end test needs.
+#      their end-to-end test needs;
+#   4. the systemd unit under a real systemd: a Debian root (debootstrap,
+#      cached in .cache/vm) booted with systemd as PID 1 in the test VM, the
+#      README's install steps run there as written, then
+#      tests/systemd_unit.rs (tests/vm/systemd-tests.sh).
 # Set SKIP_CAN_TESTS=1 to leave out step 3 on a laptop without qemu.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,4 +43,7 @@ else
     step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
     CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can soak" CAN_BENCH_TARGETS=daemon_vcan \
         VM_TIMEOUT_S="${VM_TIMEOUT_S:-900}" bash tests/vm/can-tests.sh
+
+    step "the systemd unit under systemd in the test VM (tests/vm/systemd-tests.sh)"
+    VM_TIMEOUT_S="${VM_SYSTEMD_TIMEOUT_S:-900}" bash tests/vm/systemd-tests.sh
 fi

@@ -5,6 +5,8 @@
 # A no-op when nothing it is built from has changed.
 #
 # Env: VM_MODULES_EXTRA="mod ..."  more modules to load (required)
+#      VM_INIT=init-systemd        another /init of tests/vm/ (the systemd VM's);
+#                                  its initramfs is .cache/vm/initramfs-<VM_INIT>.cpio
 #      VM_FORCE=1                  rebuild even if up to date
 set -euo pipefail
 # shellcheck source=tests/vm/lib.sh
@@ -21,20 +23,25 @@ OPTIONAL_MODULES=(can-bcm can-gw can-isotp can-j1939 vxcan)
 busybox=$(vm_find_busybox) ||
     vm_die "$EX_MISSING" "no static busybox (/bin/busybox of the Debian package busybox-static): apt-get install busybox-static"
 
+init_name=${VM_INIT:-init}
+init_src=$VM_DIR/$init_name
+[ -f "$init_src" ] || vm_die "$EX_USAGE" "VM_INIT: no file $init_src"
+if [ "$init_name" != init ]; then VM_INITRAMFS=$VM_CACHE_DIR/initramfs-$init_name.cpio; fi
+
 read -r _ _ kver <"$VM_KERNEL_ID"
 moddir=$VM_KERNEL_ROOT/lib/modules/$kver
 [ -d "$moddir" ] || vm_die "$EX_MODULE" "no module folder $moddir"
 
-stamp=$( { cat "$VM_KERNEL_ID" "$VM_DIR/init" "${BASH_SOURCE[0]}"; sha256sum "$busybox";
+stamp=$( { cat "$VM_KERNEL_ID" "$init_src" "${BASH_SOURCE[0]}"; sha256sum "$busybox";
            echo "${REQUIRED_MODULES[*]} ? ${OPTIONAL_MODULES[*]}"; } | sha256sum | cut -c1-64)
 if [ "${VM_FORCE:-0}" != 1 ] && [ -s "$VM_INITRAMFS" ] && [ "$(cat "$VM_INITRAMFS.stamp" 2>/dev/null)" = "$stamp" ]; then
     exit 0
 fi
 
-exec 9>"$VM_CACHE_DIR/.initramfs.lock"
+exec 9>"$VM_CACHE_DIR/.initramfs-$init_name.lock"
 flock 9
 
-stage=$(mktemp -d "$VM_CACHE_DIR/.initramfs.XXXXXX")
+stage=$(mktemp -d "$VM_CACHE_DIR/.initramfs-$init_name.XXXXXX")
 trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage"/{bin,dev,proc,sys,etc,rig,newroot,lib/modules}
 
@@ -76,7 +83,7 @@ cp "$busybox" "$stage/bin/busybox"
 for a in $("$busybox" --list); do
     [ "$a" = busybox ] || ln -s busybox "$stage/bin/$a"
 done
-install -m 0755 "$VM_DIR/init" "$stage/init"
+install -m 0755 "$init_src" "$stage/init"
 
 (cd "$stage" && find . -mindepth 1 | LC_ALL=C sort | "$busybox" cpio -o -H newc -R 0:0 2>/dev/null) \
     >"$VM_INITRAMFS.tmp" || vm_die "$EX_MODULE" "cpio failed"
