@@ -141,3 +141,62 @@ fn pmv_batch_round_trip_and_line_numbers() {
     // The good row before the bad one was written.
     assert_eq!(out.lines().count(), 2, "{out}");
 }
+
+#[test]
+fn replay_of_the_service_day_ends_with_a_summary_and_draws_the_day() {
+    let dir = std::env::temp_dir().join(format!("hvac-cli-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("day.svg");
+    let out = bin()
+        .args(["replay", "data/service-day.log", "--plot"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    // A person reads it in ten seconds: a handful of lines, not the timeline.
+    assert!(text.lines().count() <= 10, "{text}");
+    assert!(text.starts_with("summary: 0.70 h of setpoints"), "{text}");
+    let energy = text.lines().find(|l| l.contains("energy")).unwrap();
+    assert!(
+        energy.contains("kWh with these setpoints") && energy.contains("with the baseline \"fixed 22 °C\""),
+        "{energy}"
+    );
+    let pct: f64 = energy
+        .split(": ")
+        .last()
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(pct > 0.0 && pct < 100.0, "{energy}");
+    for word in ["heating", "cooling", "heat below", "cool above", "inputs"] {
+        assert!(text.contains(word), "{word}: {text}");
+    }
+    let picture = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "ambient (°C)",
+        "irradiance",
+        "passengers",
+        "door-open fraction",
+        "setpoints (°C)",
+        "electric power (W)",
+        "baseline",
+    ] {
+        assert!(picture.contains(label), "the figure lacks {label}");
+    }
+    // The timeline is still there on request.
+    let out = bin()
+        .args(["replay", "data/service-day.log", "--timeline"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.lines().count() > 2000 && text.contains("summary:"),
+        "{} lines",
+        text.lines().count()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -49,6 +49,25 @@ async fn serve_runs_in_process_and_stops_on_its_shutdown_future() {
     .await
     .expect("an ok setpoint from the in-process daemon");
     assert_eq!(ok["inputs"]["t_amb_c"]["value"], -2.0);
+    // The baseline of daemon.toml, priced in the same conditions.
+    assert_eq!(ok["baseline"], "fixed 22 °C");
+    assert!(
+        ok["p_baseline_w"].as_f64().unwrap() > ok["p_tot_w"].as_f64().unwrap(),
+        "{ok}"
+    );
+    // And the energy since start on the status queryable, once a few
+    // messages went out.
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let replies = session.get("bus/inproc-bus/hvac/status").await.unwrap();
+    let reply = replies.recv_async().await.unwrap();
+    let st: serde_json::Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
+    let e = &st["energy"];
+    assert!(e["covered_s"].as_f64().unwrap() > 0.5, "{e}");
+    assert!(
+        e["e_baseline_wh"].as_f64().unwrap() > e["e_optimal_wh"].as_f64().unwrap(),
+        "{e}"
+    );
+    assert!(e["e_optimal_wh"].as_f64().unwrap() > 0.0, "{e}");
 
     // Shutdown: the future resolves, the daemon says "stopped" and returns.
     stop_tx.send(()).unwrap();

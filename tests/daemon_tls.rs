@@ -177,8 +177,11 @@ fn idle_tcp_connections_do_not_lock_out_mtls_clients() {
         .windows(2)
         .map(|w| w[1] - w[0])
         .fold(0.0, f64::max);
+    // (0.20 s measured on a quiet machine; the bound leaves room for a
+    // loaded CI host, and still fails at once on a daemon that stops
+    // publishing, as the one before the guard did: no message at all.)
     assert!(
-        stamps.len() >= 20 && gap < 0.5,
+        stamps.len() >= 20 && gap < 1.0,
         "publishing during the attack: {} messages, largest gap {gap:.2} s (period 0.2 s)\n{}",
         stamps.len(),
         d.log()

@@ -7,6 +7,8 @@ use anyhow::Context;
 use clap::Args;
 
 use super::Incomplete;
+use crate::daemon::day_plot::day_svg;
+use crate::daemon::digest::Digest;
 use crate::daemon::replay::{LogProblem, ReplayOptions, Speed, replay, timeline_line};
 
 /// Problems of the log printed one by one; the rest are counted.
@@ -18,6 +20,12 @@ The log is what `candump -L` writes: `(sec.usec) iface ID#DATA` per line.
 Frames go through the DBC and the pipeline of the daemon config, and the
 daemon's publish deadline runs on the log's own clock.
 
+Output: a summary of the day (hours by mode and status, the setpoint
+range, the energy the optimal setpoints drew against the configured
+baseline, inputs that were stale or defaulted); with --timeline one line
+per published setpoint before it, with --json one JSON object per setpoint
+instead (the summary then goes to stderr); --plot FILE.svg draws the day.
+
 Problems of the log are reported with their line numbers (the first 20,
 then counted): a malformed line (too long, not UTF-8, not a frame) is
 skipped; a timestamp that goes back is taken at the previous time; a gap
@@ -27,8 +35,9 @@ Exit status: 0; 1 if lines were skipped or timestamps went back (the
 timeline is complete for the rest); 2 if the config or the log cannot be
 used.
 
-Example:
-  hvac-setpoint replay data/service-day.log --speed max")]
+Examples:
+  hvac-setpoint replay data/service-day.log
+  hvac-setpoint replay data/service-day.log --timeline --plot day.svg")]
 pub struct ReplayArgs {
     /// The candump log.
     pub log: PathBuf,
@@ -42,9 +51,16 @@ pub struct ReplayArgs {
     /// reported, and not filled with period ticks.
     #[arg(long, default_value_t = 600.0)]
     pub max_gap_s: f64,
-    /// One JSON object per published setpoint (the Zenoh payload schema).
+    /// Also print the timeline: one line per published setpoint.
+    #[arg(long, conflicts_with = "json")]
+    pub timeline: bool,
+    /// One JSON object per published setpoint (the Zenoh payload schema)
+    /// on stdout; the summary goes to stderr.
     #[arg(long)]
     pub json: bool,
+    /// Draw the day (inputs, setpoints, power against the baseline) as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
 }
 
 pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
@@ -57,6 +73,7 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     let mut t0 = None;
     let mut io_err = None;
     let mut problems = 0u64;
+    let mut digest = Digest::default();
     let opts = ReplayOptions {
         speed: a.speed,
         max_gap_s: a.max_gap_s,
@@ -66,6 +83,7 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
         &a.config,
         opts,
         |m| {
+            digest.add(m);
             if io_err.is_some() {
                 return;
             }
@@ -73,9 +91,11 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
                 serde_json::to_writer(&mut out, m)
                     .map_err(std::io::Error::other)
                     .and_then(|_| writeln!(out))
-            } else {
+            } else if a.timeline {
                 let t = *t0.get_or_insert(m.time_unix_s);
                 timeline_line(m, t, &mut out)
+            } else {
+                Ok(())
             };
             if let Err(e) = r {
                 io_err = Some(e);
@@ -91,7 +111,17 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     if let Some(e) = io_err {
         return Err(e).context("cannot write the timeline");
     }
+    if a.json {
+        digest.write_text(&mut std::io::stderr())?;
+    } else {
+        digest.write_text(&mut out)?;
+    }
     out.flush().context("cannot write the timeline")?;
+    if let Some(path) = &a.plot {
+        let svg = day_svg(&digest).map_err(|e| anyhow::anyhow!("--plot {}: {e}", path.display()))?;
+        std::fs::write(path, svg).with_context(|| format!("--plot {}: cannot write", path.display()))?;
+        eprintln!("drew {}", path.display());
+    }
     if problems > SHOWN_PROBLEMS {
         eprintln!(
             "hvac-setpoint: warning: {name}: {} more problems not shown",

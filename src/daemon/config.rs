@@ -224,6 +224,15 @@ impl FallbackConfig {
     }
 }
 
+/// The baseline whose power each message carries (`p_baseline_w`): a
+/// baseline of a baselines file (`config/baselines.toml`) by name.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineConfig {
+    pub file: PathBuf,
+    pub name: String,
+}
+
 /// The whole file, with its paths resolved against the file's folder.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -237,6 +246,9 @@ pub struct DaemonConfig {
     pub output: OutputConfig,
     pub fallback: FallbackConfig,
     pub inputs: Inputs,
+    /// Optional: without it messages carry no baseline power.
+    #[serde(default)]
+    pub baseline: Option<BaselineConfig>,
 }
 
 impl DaemonConfig {
@@ -253,6 +265,9 @@ impl DaemonConfig {
         cfg.dbc = dir.join(&cfg.dbc);
         if let Some(z) = &cfg.zenoh.config_file {
             cfg.zenoh.config_file = Some(dir.join(z));
+        }
+        if let Some(b) = &mut cfg.baseline {
+            b.file = dir.join(&b.file);
         }
         Ok(cfg)
     }

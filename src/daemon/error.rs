@@ -23,6 +23,11 @@ pub enum DaemonError {
     Dbc { config: PathBuf, source: DbcError },
     #[error("{config}: {message}")]
     Mapping { config: PathBuf, message: String },
+    #[error("{config}: {source}")]
+    Baseline {
+        config: PathBuf,
+        source: super::baseline::BaselineError,
+    },
     #[error("cannot read zenoh.config_file {path}: {source}")]
     ZenohFile { path: PathBuf, source: std::io::Error },
     #[error("Zenoh setting {key}: {message}")]

@@ -1,12 +1,13 @@
 //! Loading what a daemon config brings, all of it checked together so that
 //! a start or a reload (SIGHUP) is all or nothing: the config file, the
 //! table it names (its bytes and its data, see `Table::load`), the window
-//! it serves, and the CAN mapping through the DBC. Used by `serve` and by
-//! `replay`.
+//! it serves, the CAN mapping through the DBC, and the baseline it compares
+//! with. Used by `serve` and by `replay`.
 
 use std::path::Path;
 use std::sync::Arc;
 
+use super::baseline::LiveBaseline;
 use super::can_mapping::{CanMapping, MappingError};
 use super::config::DaemonConfig;
 use super::error::DaemonError;
@@ -21,6 +22,8 @@ pub struct Loaded {
     /// The text of `zenoh.config_file`, if any (a reload compares it: the
     /// Zenoh session is configured at start only).
     pub zenoh_file: Option<String>,
+    /// The baseline of `[baseline]`, on the table's model.
+    pub baseline: Option<Arc<LiveBaseline>>,
 }
 
 /// Load and check the daemon config at `path` with everything it names.
@@ -54,11 +57,21 @@ pub fn load_all(path: &Path) -> Result<Loaded, DaemonError> {
         ),
         None => None,
     };
+    let baseline = match &cfg.baseline {
+        Some(b) => Some(Arc::new(LiveBaseline::load(&b.file, &b.name, &table).map_err(
+            |source| DaemonError::Baseline {
+                config: config(),
+                source,
+            },
+        )?)),
+        None => None,
+    };
     Ok(Loaded {
         cfg: Arc::new(cfg),
         table: Arc::new(table),
         mapping: Arc::new(mapping),
         zenoh_file,
+        baseline,
     })
 }
 

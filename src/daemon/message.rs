@@ -128,8 +128,43 @@ pub struct SetpointMessage {
     pub p_tot_w: Option<f64>,
     pub pmv: Option<f64>,
     pub ppd: Option<f64>,
+    /// What the configured baseline (`[baseline]`, by name in `baseline`)
+    /// would draw in the same conditions (W); null without a baseline, in
+    /// fallback, or where its balance cannot be solved.
+    pub p_baseline_w: Option<f64>,
+    pub baseline: Option<String>,
     pub inputs: InputsUsed,
     pub table: TableId,
+}
+
+/// Energy since start: the optimal setpoints' and the baseline's, over the
+/// same intervals (each message's powers held until the next message;
+/// intervals where either is unknown are left out of both).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct EnergyTally {
+    pub e_optimal_wh: f64,
+    pub e_baseline_wh: f64,
+    /// Time the two sums cover (s).
+    pub covered_s: f64,
+}
+
+impl EnergyTally {
+    /// Add an interval of `dt_s` at these powers (W), if both are known.
+    pub fn add(&mut self, dt_s: f64, p_optimal_w: Option<f64>, p_baseline_w: Option<f64>) {
+        if let (Some(o), Some(b)) = (p_optimal_w, p_baseline_w)
+            && dt_s > 0.0
+            && dt_s.is_finite()
+        {
+            self.e_optimal_wh += o * dt_s / 3600.0;
+            self.e_baseline_wh += b * dt_s / 3600.0;
+            self.covered_s += dt_s;
+        }
+    }
+
+    /// The saving against the baseline (%), if any energy was counted.
+    pub fn saving_pct(&self) -> Option<f64> {
+        (self.e_baseline_wh > 0.0).then(|| 100.0 * (1.0 - self.e_optimal_wh / self.e_baseline_wh))
+    }
 }
 
 /// What the status queryable answers.
@@ -137,6 +172,7 @@ pub struct SetpointMessage {
 pub struct StatusReply<'a> {
     pub schema: &'static str,
     pub latest: Option<&'a SetpointMessage>,
+    pub energy: EnergyTally,
     pub counters: CounterSnapshot,
     pub uptime_s: f64,
     pub config: String,

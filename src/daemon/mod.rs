@@ -14,7 +14,8 @@
 //! - `can_mapping`: DBC signals → inputs, every frame in one bucket.
 //!
 //! I/O and the running daemon:
-//! - `load`: a config with its table and mapping, all or nothing;
+//! - `load`: a config with its table, mapping and baseline, all or nothing;
+//! - `baseline`: what the configured status-quo curve would draw, live;
 //! - `can_socket`, `stdin_source`: the CAN readers and the frame writer;
 //! - `zenoh_io`: the session, the input subscribers, the status queryable;
 //! - `guard`: the daemon's own guard in front of Zenoh's TLS listeners;
@@ -23,14 +24,18 @@
 //! - `tasks`: the supervised tasks; `shutdown`: cancellation and stop;
 //! - `notify`: systemd notifications, from a thread that may block;
 //! - `server`: the daemon type, one method per event; `error`: why it
-//!   cannot start or reload; `replay`: the log player; `clock`.
+//!   cannot start or reload; `replay`: the log player, with `digest` (its
+//!   summary) and `day_plot` (its figure); `clock`.
 
+pub mod baseline;
 pub mod can_mapping;
 pub mod can_socket;
 pub mod clock;
 pub mod condition;
 pub mod config;
 pub mod counters;
+pub mod day_plot;
+pub mod digest;
 pub mod error;
 pub mod event;
 pub mod fd_limit;

@@ -10,11 +10,12 @@
 
 use std::sync::Arc;
 
+use super::baseline::LiveBaseline;
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
 use super::config::{DaemonConfig, InputSpec, Source};
 use super::counters::Counters;
 pub use super::event::{InputId, InputName, Reading};
-use super::message::{InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
+use super::message::{EnergyTally, InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
 use crate::table::grid::AxisName;
 use crate::table::{Table, TableError, TableInputs};
 
@@ -56,6 +57,8 @@ pub struct Pipeline {
     published: Option<Published>,
     last_published: Option<SetpointMessage>,
     seq: u64,
+    baseline: Option<Arc<LiveBaseline>>,
+    energy: EnergyTally,
 }
 
 impl Pipeline {
@@ -82,6 +85,8 @@ impl Pipeline {
             published: None,
             last_published: None,
             seq: 0,
+            baseline: None,
+            energy: EnergyTally::default(),
             cfg,
             table,
             counters,
@@ -114,6 +119,16 @@ impl Pipeline {
 
     pub fn latest(&self) -> Option<&SetpointMessage> {
         self.last_published.as_ref()
+    }
+
+    /// The baseline each message is compared with (None: none).
+    pub fn set_baseline(&mut self, baseline: Option<Arc<LiveBaseline>>) {
+        self.baseline = baseline;
+    }
+
+    /// Energy since start, optimal and baseline.
+    pub fn energy(&self) -> EnergyTally {
+        self.energy
     }
 
     /// When the next message is due at the latest (the period after the
@@ -210,6 +225,10 @@ impl Pipeline {
         self.seq += 1;
         let mut msg = msg;
         msg.seq = self.seq;
+        self.price_baseline(&mut msg);
+        if let (Some(p), Some(last)) = (self.published, &self.last_published) {
+            self.energy.add(now_s - p.t_s, last.p_tot_w, last.p_baseline_w);
+        }
         self.published = Some(Published {
             t_s: now_s,
             heating_setpoint_c: msg.heating_setpoint_c,
@@ -218,6 +237,25 @@ impl Pipeline {
         self.last_published = Some(msg.clone());
         Counters::inc(&self.counters.publishes);
         Some(msg)
+    }
+
+    /// The baseline's power in the message's conditions (not in fallback,
+    /// where the inputs the table needs are not all there).
+    fn price_baseline(&self, msg: &mut SetpointMessage) {
+        let Some(b) = &self.baseline else { return };
+        msg.baseline = Some(b.name.clone());
+        if msg.status == Status::Fallback || msg.p_tot_w.is_none() {
+            return;
+        }
+        let i = &msg.inputs;
+        if let (Some(t), Some(g), Some(n), Some(d)) = (
+            i.t_amb_c.value,
+            i.ghi_w_m2.value,
+            i.passengers.value,
+            i.door_open_frac.value,
+        ) {
+            msg.p_baseline_w = b.power_w(t, g, n, d);
+        }
     }
 
     /// The final message before stopping.
@@ -362,6 +400,8 @@ impl Pipeline {
             p_tot_w: None,
             pmv: None,
             ppd: None,
+            p_baseline_w: None,
+            baseline: None,
             inputs: InputsUsed::from_list(inputs),
             table: TableId {
                 identity: self.table.identity.clone(),
@@ -652,5 +692,44 @@ mod tests {
         );
         assert!(m.inputs.passengers.defaulted && m.inputs.passengers.value == Some(30.0));
         assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
+    }
+
+    #[test]
+    fn messages_carry_the_baselines_power_and_the_energy_adds_up() {
+        let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+        let file = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/config/baselines.toml"));
+        let b = Arc::new(LiveBaseline::load(file, "fixed 22 °C", p.table()).unwrap());
+        p.set_baseline(Some(b.clone()));
+        let mut msgs = Vec::new();
+        for t in 0..=10 {
+            let t = t as f64;
+            feed(&mut p, t, -5.0);
+            if let Some(m) = p.poll(t, t) {
+                msgs.push(m);
+            }
+        }
+        let m = msgs.last().unwrap();
+        assert_eq!(m.baseline.as_deref(), Some("fixed 22 °C"));
+        let base = m.p_baseline_w.expect("a baseline power in an ok message");
+        let want = b.power_w(-5.0, 0.0, 30.0, 0.0).unwrap();
+        assert!((base - want).abs() < 1e-9, "{base} vs {want}");
+        assert!(
+            m.p_tot_w.unwrap() < base,
+            "the optimum draws less than holding 22 °C at −5 °C"
+        );
+        // Each message's powers held until the next: 10 s of both.
+        let e = p.energy();
+        assert!((e.covered_s - 10.0).abs() < 1e-9, "{e:?}");
+        let by_hand: f64 = msgs
+            .windows(2)
+            .map(|w| w[0].p_tot_w.unwrap() * (w[1].time_unix_s - w[0].time_unix_s))
+            .sum::<f64>()
+            / 3600.0;
+        assert!(
+            (e.e_optimal_wh - by_hand).abs() < 1e-9,
+            "{} vs {by_hand}",
+            e.e_optimal_wh
+        );
+        assert!(e.saving_pct().unwrap() > 0.0);
     }
 }

@@ -20,7 +20,7 @@ use super::can_mapping::CanMapping;
 use super::counters::{CounterSnapshot, Counters};
 use super::error::DaemonError;
 use super::load::load_all;
-use super::message::SetpointMessage;
+use super::message::{EnergyTally, SetpointMessage};
 use super::pipeline::Pipeline;
 use crate::can::{CandumpReader, LogFrame};
 
@@ -105,6 +105,8 @@ pub struct ReplaySummary {
     pub counters: CounterSnapshot,
     /// Log time covered (s), gaps included, reversals not.
     pub log_span_s: f64,
+    /// The pipeline's energy tally (as the daemon's status queryable).
+    pub energy: EnergyTally,
 }
 
 /// Replay `input` with the daemon config `config`, calling `emit` for
@@ -173,14 +175,16 @@ pub fn replay<R: BufRead>(
         }
         let p = match &mut pipeline {
             Some(p) => p,
-            None => pipeline.insert(
-                Pipeline::new(loaded.cfg.clone(), loaded.table.clone(), counters.clone(), 0.0).map_err(|source| {
-                    DaemonError::Window {
+            None => {
+                let mut p = Pipeline::new(loaded.cfg.clone(), loaded.table.clone(), counters.clone(), 0.0).map_err(
+                    |source| DaemonError::Window {
                         config: config.to_owned(),
                         source,
-                    }
-                })?,
-            ),
+                    },
+                )?;
+                p.set_baseline(loaded.baseline.clone());
+                pipeline.insert(p)
+            }
         };
         // The period deadlines up to this frame (none across a gap: the
         // next poll, at the frame's time, is due anyway).
@@ -210,6 +214,7 @@ pub fn replay<R: BufRead>(
         gaps,
         counters: counters.snapshot(),
         log_span_s: last_t,
+        energy: pipeline.as_ref().map(Pipeline::energy).unwrap_or_default(),
     })
 }
 

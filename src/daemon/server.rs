@@ -127,13 +127,14 @@ impl Daemon {
         let cfg = loaded.cfg.clone();
         let counters = Arc::new(Counters::default());
         let clock = Clock::start();
-        let pipeline =
+        let mut pipeline =
             Pipeline::new(cfg.clone(), loaded.table.clone(), counters.clone(), clock.now_s()).map_err(|source| {
                 DaemonError::Window {
                     config: config_path.clone(),
                     source,
                 }
             })?;
+        pipeline.set_baseline(loaded.baseline.clone());
         info!(
             config = %config_path.display(),
             table = %cfg.table.display(),
@@ -358,6 +359,7 @@ impl Daemon {
         match result {
             Ok(new) => {
                 *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
+                self.pipeline.set_baseline(new.baseline.clone());
                 Counters::inc(&self.counters.reloads_ok);
                 info!(identity = %new.table.identity, window = %new.cfg.window, "reloaded configuration and table");
                 self.loaded = new;
@@ -404,7 +406,7 @@ impl Daemon {
             )));
             self.last_status = Some(msg.status);
         }
-        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = Some(msg);
+        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = (Some(msg), self.pipeline.energy());
         if let Err(e) = self.publisher.put(body).await {
             Counters::inc(&self.counters.publish_errors);
             warn!(error = %e, "publish failed (publish_errors)");

@@ -16,10 +16,11 @@ use super::config::{DaemonConfig, Source};
 use super::counters::Counters;
 use super::error::DaemonError;
 use super::event::{Event, InputId, Reading};
-use super::message::{SCHEMA, SetpointMessage, StatusReply};
+use super::message::{EnergyTally, SCHEMA, SetpointMessage, StatusReply};
 
-/// The latest published setpoint, shared with the status queryable.
-pub type Latest = Arc<Mutex<Option<SetpointMessage>>>;
+/// The latest published setpoint and the energy tally, shared with the
+/// status queryable.
+pub type Latest = Arc<Mutex<(Option<SetpointMessage>, EnergyTally)>>;
 
 /// Parse a Zenoh input payload: a plain number, or JSON (a number or an
 /// object with a numeric "value").
@@ -141,7 +142,8 @@ pub async fn run_status_queryable(
             let guard = latest.lock().unwrap_or_else(|p| p.into_inner());
             serde_json::to_string(&StatusReply {
                 schema: SCHEMA,
-                latest: guard.as_ref(),
+                latest: guard.0.as_ref(),
+                energy: guard.1,
                 counters: counters.snapshot(),
                 uptime_s: clock.now_s(),
                 config: config.clone(),

@@ -103,8 +103,8 @@ pub fn edit(path: impl Into<String>, v: impl Into<toml::Value>) -> Edit {
     (path.into(), v.into())
 }
 
-/// `config/daemon.toml` as shipped, with absolute paths to the table and
-/// the DBC, `vehicle`, Zenoh listening on `tcp/127.0.0.1:{port}` only
+/// `config/daemon.toml` as shipped, with absolute paths to the table, the
+/// DBC and the baselines file, `vehicle`, Zenoh listening on `tcp/127.0.0.1:{port}` only
 /// (nothing to connect to, no scouting), and then `edits`. Every edited key
 /// must exist in the shipped file (a renamed key fails here, loudly),
 /// unless its path starts with `+` (a new key); the value `""` at a path
@@ -116,6 +116,7 @@ pub fn shipped_config(vehicle: &str, port: u16, edits: &[Edit]) -> String {
         edit("vehicle", vehicle),
         edit("table", format!("{ROOT}/lookup/default.table")),
         edit("dbc", format!("{ROOT}/config/bus.dbc")),
+        edit("baseline.file", format!("{ROOT}/config/baselines.toml")),
         edit("zenoh.listen", vec![format!("tcp/127.0.0.1:{port}")]),
         edit("zenoh.connect", Vec::<String>::new()),
         edit("zenoh.multicast_scouting", false),
