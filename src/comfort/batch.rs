@@ -5,19 +5,30 @@
 //! clothing insulation clo), with no external work (W = 0).
 //!
 //! Output is a header `pmv,ppd` and one `pmv,ppd` row per input row,
-//! unrounded (Rust's shortest round-trip formatting of `f64`). One optional
-//! header line naming the six fields, blank lines and whitespace around
-//! fields are accepted. Points outside the standard's ranges are computed
-//! anyway and counted in the summary. The first malformed line stops the
-//! run with an error naming its 1-based line number; the rows before it
-//! have been written and flushed.
+//! unrounded (the shortest decimal that reads back as the same `f64`, by
+//! `ryu`). One optional header line naming the six fields, blank lines and
+//! whitespace around fields are accepted. Points outside the standard's
+//! ranges are computed anyway and counted in the summary. The first
+//! malformed line stops the run with an error naming its 1-based line
+//! number; the rows before it have been written and flushed.
+//!
+//! Speed: lines are read in blocks of [`BLOCK_LINES`] (one bounded line at a
+//! time, see `bounded_io`), and each block is parsed (`fast-float2`),
+//! computed and formatted (`ryu`) on all cores (`rayon`), then written in
+//! order; memory stays at a few blocks whatever the input's length.
 
 use std::io::{BufRead, BufWriter, Write};
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 use super::pmv::{PmvInputs, pmv_ppd, within_iso_ranges};
 use crate::bounded_io::{Line, LineReader, caps};
+
+/// Lines read before a block is computed.
+pub const BLOCK_LINES: usize = 1 << 15;
+/// Lines one worker takes from a block at a time.
+const CHUNK_LINES: usize = 1 << 11;
 
 /// The input fields, in order.
 pub const INPUT_FIELDS: [&str; 6] = ["ta", "tr", "vel", "rh", "met", "clo"];
@@ -98,23 +109,56 @@ impl BatchError {
 
 /// Parse one data line into the six inputs.
 fn parse_row(text: &str) -> Result<[f64; 6], LineProblem> {
-    let fields: Vec<&str> = text.split(',').map(str::trim).collect();
-    if fields.len() != INPUT_FIELDS.len() {
-        return Err(LineProblem::FieldCount { found: fields.len() });
-    }
     let mut values = [0.0; 6];
-    for ((value, field), name) in values.iter_mut().zip(&fields).zip(INPUT_FIELDS) {
-        let v: f64 = field.parse().map_err(|_| LineProblem::NotANumber {
-            field: name,
-            text: (*field).to_string(),
-        })?;
-        if !v.is_finite() {
-            return Err(LineProblem::NotFinite {
+    let mut found = 0;
+    let mut field = |raw: &str| -> Result<(), LineProblem> {
+        if found < 6 {
+            let name = INPUT_FIELDS[found];
+            let v: f64 = fast_float2::parse(raw).map_err(|_| LineProblem::NotANumber {
                 field: name,
-                text: (*field).to_string(),
-            });
+                text: raw.to_string(),
+            })?;
+            if !v.is_finite() {
+                return Err(LineProblem::NotFinite {
+                    field: name,
+                    text: raw.to_string(),
+                });
+            }
+            values[found] = v;
         }
-        *value = v;
+        found += 1;
+        Ok(())
+    };
+    if text.is_ascii() {
+        // The common case, byte by byte: split at commas, trim ASCII
+        // whitespace (what `str::trim` trims in ASCII text).
+        let b = text.as_bytes();
+        let mut start = 0;
+        loop {
+            let end = b[start..]
+                .iter()
+                .position(|&c| c == b',')
+                .map_or(b.len(), |k| start + k);
+            let (mut s0, mut e0) = (start, end);
+            while s0 < e0 && b[s0].is_ascii_whitespace() {
+                s0 += 1;
+            }
+            while e0 > s0 && b[e0 - 1].is_ascii_whitespace() {
+                e0 -= 1;
+            }
+            field(&text[s0..e0])?;
+            if end == b.len() {
+                break;
+            }
+            start = end + 1;
+        }
+    } else {
+        for raw in text.split(',') {
+            field(raw.trim())?;
+        }
+    }
+    if found != INPUT_FIELDS.len() {
+        return Err(LineProblem::FieldCount { found });
     }
     let [ta, tr, vel, rh, met, clo] = values;
     for (name, t) in [("ta", ta), ("tr", tr)] {
@@ -148,45 +192,143 @@ fn header_kind(text: &str) -> Option<bool> {
     all_words.then_some(false)
 }
 
-/// Read CSV rows `ta,tr,vel,rh,met,clo` from `input`, write `pmv,ppd` rows
-/// to `output` (see the module doc). Returns how many rows were processed.
+/// What one worker made of a run of lines: their output rows, and the
+/// first error (after which it stopped).
+#[derive(Default)]
+struct ChunkOut {
+    text: String,
+    rows: usize,
+    outside: usize,
+    error: Option<BatchError>,
+}
+
+/// Compute the lines `spans` (line number, start, end in `bytes`).
+fn compute(spans: &[(usize, usize, usize)], bytes: &[u8]) -> ChunkOut {
+    let mut out = ChunkOut {
+        text: String::with_capacity(spans.len() * 40),
+        ..ChunkOut::default()
+    };
+    let mut fmt = ryu::Buffer::new();
+    for &(line, start, end) in spans {
+        let bad = |problem| Some(BatchError::Line { line, problem });
+        let Ok(text) = std::str::from_utf8(&bytes[start..end]) else {
+            out.error = bad(LineProblem::NotUtf8);
+            return out;
+        };
+        let text = text.trim();
+        if text.is_empty() {
+            continue;
+        }
+        let [ta, tr, vel, rh, met, clo] = match parse_row(text) {
+            Ok(v) => v,
+            Err(p) => {
+                out.error = bad(p);
+                return out;
+            }
+        };
+        let inputs = PmvInputs {
+            ta_c: ta,
+            tr_c: tr,
+            vel_m_s: vel,
+            rh_pct: rh,
+            met,
+            clo,
+            wme_met: 0.0,
+        };
+        let r = match pmv_ppd(&inputs) {
+            Ok(r) if r.pmv.is_finite() && r.ppd_pct.is_finite() => r,
+            Ok(r) => {
+                out.error = bad(LineProblem::NoFiniteResult {
+                    detail: format!("PMV = {}, PPD = {}", r.pmv, r.ppd_pct),
+                });
+                return out;
+            }
+            Err(e) => {
+                out.error = bad(LineProblem::NoFiniteResult { detail: e.to_string() });
+                return out;
+            }
+        };
+        if !within_iso_ranges(&inputs, r.pmv) {
+            out.outside += 1;
+        }
+        out.text.push_str(fmt.format_finite(r.pmv));
+        out.text.push(',');
+        out.text.push_str(fmt.format_finite(r.ppd_pct));
+        out.text.push('\n');
+        out.rows += 1;
+    }
+    out
+}
+
+/// Run the batch: rows from `input`, `pmv,ppd` rows to `output` (see the
+/// module comment).
 pub fn run_pmv_batch<R: BufRead, W: Write>(input: R, output: W) -> Result<BatchSummary, BatchError> {
-    let mut out = BufWriter::new(output);
+    let mut out = BufWriter::with_capacity(1 << 16, output);
     let mut summary = BatchSummary::default();
+    let result = run_blocks(input, &mut out, &mut summary);
+    // Flush what was written, on success and on error alike.
+    let flushed = out.flush().map_err(BatchError::Write);
+    result?;
+    flushed?;
+    Ok(summary)
+}
+
+fn run_blocks<R: BufRead, W: Write>(input: R, out: &mut W, summary: &mut BatchSummary) -> Result<(), BatchError> {
+    writeln!(out, "pmv,ppd").map_err(BatchError::Write)?;
     let mut lines = LineReader::new(input, caps::CSV_LINE_BYTES);
-    let result = (|| {
-        writeln!(out, "pmv,ppd").map_err(BatchError::Write)?;
-        let mut seen_content = false;
-        loop {
-            let line_no = lines.line_no() as usize + 1;
-            let next = lines
-                .next_line()
-                .map_err(|source| BatchError::Read { line: line_no, source })?;
-            let Some((line_no, line)) = next else {
-                break;
-            };
-            let line_no = line_no as usize;
-            let bad = |problem| BatchError::Line { line: line_no, problem };
-            let bytes = match line {
-                Line::Complete(b) => b,
-                Line::TooLong { len } => {
-                    return Err(bad(LineProblem::TooLong {
-                        len,
-                        max: caps::CSV_LINE_BYTES,
-                    }));
+    let mut seen_content = false;
+    let mut bytes: Vec<u8> = Vec::with_capacity(BLOCK_LINES * 40);
+    let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(BLOCK_LINES);
+    loop {
+        bytes.clear();
+        spans.clear();
+        let mut stop: Option<BatchError> = None;
+        let mut eof = false;
+        while spans.len() < BLOCK_LINES {
+            let next_no = lines.line_no() as usize + 1;
+            let (line_no, line) = match lines.next_line() {
+                Ok(Some((n, l))) => (n as usize, l),
+                Ok(None) => {
+                    eof = true;
+                    break;
+                }
+                Err(source) => {
+                    stop = Some(BatchError::Read { line: next_no, source });
+                    break;
                 }
             };
-            let text = std::str::from_utf8(bytes).map_err(|_| bad(LineProblem::NotUtf8))?;
-            let text = if line_no == 1 {
-                text.trim_start_matches('\u{feff}')
-            } else {
-                text
+            let raw = match line {
+                Line::Complete(b) => b,
+                Line::TooLong { len } => {
+                    stop = Some(BatchError::Line {
+                        line: line_no,
+                        problem: LineProblem::TooLong {
+                            len,
+                            max: caps::CSV_LINE_BYTES,
+                        },
+                    });
+                    break;
+                }
             };
-            let text = text.trim();
-            if text.is_empty() {
-                continue;
-            }
             if !seen_content {
+                // The first non-blank line may be the header (and carry a
+                // byte-order mark).
+                let Ok(text) = std::str::from_utf8(raw) else {
+                    stop = Some(BatchError::Line {
+                        line: line_no,
+                        problem: LineProblem::NotUtf8,
+                    });
+                    break;
+                };
+                let text = if line_no == 1 {
+                    text.trim_start_matches('\u{feff}')
+                } else {
+                    text
+                };
+                let text = text.trim();
+                if text.is_empty() {
+                    continue;
+                }
                 seen_content = true;
                 match header_kind(text) {
                     Some(true) => {
@@ -194,40 +336,40 @@ pub fn run_pmv_batch<R: BufRead, W: Write>(input: R, output: W) -> Result<BatchS
                         continue;
                     }
                     Some(false) => {
-                        return Err(bad(LineProblem::BadHeader { text: text.to_string() }));
+                        stop = Some(BatchError::Line {
+                            line: line_no,
+                            problem: LineProblem::BadHeader { text: text.to_string() },
+                        });
+                        break;
                     }
-                    None => {}
+                    None => {
+                        let start = bytes.len();
+                        bytes.extend_from_slice(text.as_bytes());
+                        spans.push((line_no, start, bytes.len()));
+                        continue;
+                    }
                 }
             }
-            let [ta, tr, vel, rh, met, clo] = parse_row(text).map_err(bad)?;
-            let inputs = PmvInputs {
-                ta_c: ta,
-                tr_c: tr,
-                vel_m_s: vel,
-                rh_pct: rh,
-                met,
-                clo,
-                wme_met: 0.0,
-            };
-            let r = pmv_ppd(&inputs).map_err(|e| bad(LineProblem::NoFiniteResult { detail: e.to_string() }))?;
-            if !(r.pmv.is_finite() && r.ppd_pct.is_finite()) {
-                return Err(bad(LineProblem::NoFiniteResult {
-                    detail: format!("PMV = {}, PPD = {}", r.pmv, r.ppd_pct),
-                }));
-            }
-            if !within_iso_ranges(&inputs, r.pmv) {
-                summary.outside_iso_ranges += 1;
-            }
-            writeln!(out, "{},{}", r.pmv, r.ppd_pct).map_err(BatchError::Write)?;
-            summary.rows += 1;
+            let start = bytes.len();
+            bytes.extend_from_slice(raw);
+            spans.push((line_no, start, bytes.len()));
         }
-        Ok(())
-    })();
-    // Flush what was written, on success and on error alike.
-    let flushed = out.flush().map_err(BatchError::Write);
-    result?;
-    flushed?;
-    Ok(summary)
+        let outs: Vec<ChunkOut> = spans.par_chunks(CHUNK_LINES).map(|c| compute(c, &bytes)).collect();
+        for o in outs {
+            out.write_all(o.text.as_bytes()).map_err(BatchError::Write)?;
+            summary.rows += o.rows;
+            summary.outside_iso_ranges += o.outside;
+            if let Some(e) = o.error {
+                return Err(e);
+            }
+        }
+        if let Some(e) = stop {
+            return Err(e);
+        }
+        if eof {
+            return Ok(());
+        }
+    }
 }
 
 #[cfg(test)]
@@ -263,7 +405,16 @@ mod tests {
             wme_met: 0.0,
         })
         .unwrap();
-        assert_eq!(lines[1], format!("{},{}", r1.pmv, r1.ppd_pct));
+        let back: Vec<f64> = lines[1].split(',').map(|f| f.parse().unwrap()).collect();
+        assert_eq!(back, [r1.pmv, r1.ppd_pct], "the exact doubles, read back");
+        assert_eq!(
+            lines[1],
+            format!(
+                "{},{}",
+                ryu::Buffer::new().format(r1.pmv),
+                ryu::Buffer::new().format(r1.ppd_pct)
+            )
+        );
     }
 
     #[test]
@@ -315,5 +466,87 @@ mod tests {
         let mut out = Vec::new();
         let e = run_pmv_batch(&b"22,22,0.1,60,1.2,0.5\n\xff\xfe\n"[..], &mut out).unwrap_err();
         assert_eq!(e.line(), Some(2));
+    }
+
+    #[test]
+    fn numbers_read_as_rust_reads_them() {
+        // fast-float2 must accept and reject exactly what str::parse does.
+        for text in [
+            "22",
+            "22.5",
+            "+22.5",
+            "-0",
+            ".5",
+            "5.",
+            "1e3",
+            "1E-3",
+            "1e+3",
+            "inf",
+            "-Infinity",
+            "NaN",
+            "nan",
+            "1e999",
+            "1e-999",
+            "0x10",
+            "1e",
+            "e5",
+            "",
+            ".",
+            "+",
+            "1.2.3",
+            "1,5",
+            "٣",
+            " 1",
+            "1 ",
+            "1_000",
+            "infinit",
+        ] {
+            let ours = fast_float2::parse::<f64, _>(text).ok();
+            let std = text.parse::<f64>().ok();
+            assert_eq!(
+                ours.map(f64::to_bits),
+                std.map(f64::to_bits),
+                "{text:?}: fast-float2 {ours:?}, std {std:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn blocks_in_parallel_give_the_rows_in_order_and_the_first_error() {
+        // More than two blocks, an error late in the third: every row
+        // before it written, in order, each the kernel's exact value.
+        let n = 2 * BLOCK_LINES + 1000;
+        let mut input = String::from("ta,tr,vel,rh,met,clo\n");
+        let row = |i: usize| {
+            format!(
+                "{},{},0.1,50,1.2,0.6\n",
+                15.0 + (i % 17) as f64,
+                20.0 + (i % 13) as f64 * 0.5
+            )
+        };
+        for i in 0..n {
+            input.push_str(&row(i));
+        }
+        input.push_str("22,22,0.1,50,1.2\n");
+        input.push_str(&row(0));
+        let (r, out) = run(&input);
+        let e = r.unwrap_err();
+        assert_eq!(e.line(), Some(n + 2), "{e}");
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines.len(), n + 1);
+        for (i, l) in lines[1..].iter().enumerate().step_by(997) {
+            let want = pmv_ppd(&PmvInputs {
+                ta_c: 15.0 + (i % 17) as f64,
+                tr_c: 20.0 + (i % 13) as f64 * 0.5,
+                vel_m_s: 0.1,
+                rh_pct: 50.0,
+                met: 1.2,
+                clo: 0.6,
+                wme_met: 0.0,
+            })
+            .unwrap();
+            let got: Vec<f64> = l.split(',').map(|f| f.parse().unwrap()).collect();
+            assert_eq!(got, [want.pmv, want.ppd_pct], "row {i}");
+        }
     }
 }
