@@ -200,3 +200,32 @@ fn replay_of_the_service_day_ends_with_a_summary_and_draws_the_day() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn man_pages_and_completions_come_from_the_clap_definitions() {
+    let dir = std::env::temp_dir().join(format!("hvac-cli-man-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = bin().args(["generate", "man"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let serve = std::fs::read_to_string(dir.join("hvac-setpoint-serve.1")).unwrap();
+    assert!(
+        serve.contains(".TH") && serve.contains("SIGHUP"),
+        "the serve page carries its long help"
+    );
+    let top = std::fs::read_to_string(dir.join("hvac-setpoint.1")).unwrap();
+    for sub in ["solve", "serve", "replay", "table", "study", "curve"] {
+        assert!(top.contains(sub), "the main page lists {sub}");
+        assert!(dir.join(format!("hvac-setpoint-{sub}.1")).exists(), "page of {sub}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+    let out = bin().args(["generate", "completions", "bash"]).output().unwrap();
+    let bash = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        bash.contains("complete") && bash.contains("--ambient") && bash.contains("replay"),
+        "{}",
+        &bash[..200.min(bash.len())]
+    );
+    let out = bin().args(["generate", "man", "/no/such/dir"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no such folder"));
+}

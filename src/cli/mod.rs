@@ -10,6 +10,7 @@
 //! are 2 too).
 
 mod curve;
+mod generate;
 mod pmv;
 mod replay;
 mod serve;
@@ -68,6 +69,9 @@ pub enum Command {
     /// fronts, sensitivity, the savings against today's setpoint curves,
     /// and a summary beside the paper's claims.
     Study(study::StudyArgs),
+    /// Manual pages and shell completions, from these very definitions.
+    #[command(subcommand)]
+    Generate(generate::GenerateCommand),
     /// A setpoint curve of the ambient temperature alone (heating and
     /// cooling setpoint per ambient breakpoint) for HVAC controllers that
     /// take only a curve, derived from the year's hourly optimal states;
@@ -131,5 +135,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Table(cmd) => table::run(cmd),
         Command::Study(args) => study::run(args),
         Command::Curve(args) => curve::run(args),
+        Command::Generate(cmd) => generate::run(cmd),
     }
 }
