@@ -68,10 +68,33 @@ fn default_dbc_compiles_cleanly() {
             ("AMB2".into(), 0x18FD_E019, Some(64992), true, 2),
             ("DC1".into(), 0x18FE_4E21, Some(65102), true, 3),
             ("DC2".into(), 0x18FD_A521, Some(64933), true, 30),
-            ("PC".into(), 0x18FD_C021, Some(64960), true, 1),
+            ("PC".into(), 0x18FD_C021, Some(64960), true, 2),
+            ("AAI".into(), 0x18FE_8C19, Some(65164), true, 1),
+            // PDU1: the PGN has PS = 0 (the destination address).
+            ("CM1".into(), 0x18E0_1927, Some(57344), true, 2),
             ("HVAC_SETPOINT".into(), 0x18FF_5027, Some(65360), true, 6),
         ]
     );
+    // Issue 12's SPNs where the issue puts them.
+    for (spn, message, signal, start_byte) in [
+        (3043, "PC", "PassengerCountType", 0),
+        (3047, "PC", "PatronCount", 1),
+        (354, "AAI", "RelativeHumidity", 6),
+        (986, "CM1", "RequestedPercentFanSpeed", 0),
+        (1691, "CM1", "CabInteriorTempCommand", 1),
+        (170, "AMB", "CabInteriorTemp", 1),
+    ] {
+        let id = dec.signal_by_spn(spn).unwrap_or_else(|| panic!("SPN {spn}"));
+        assert_eq!(Some(id), dec.signal(message, signal), "SPN {spn}");
+        let layout = dec.signal_info(id).layout;
+        assert!(layout.little_endian, "SPN {spn}: Intel byte order");
+        assert_eq!(
+            layout.shift / 8,
+            start_byte,
+            "SPN {spn} in data byte {}",
+            start_byte + 1
+        );
+    }
     // SPN attributes, units and lookups by PGN and SPN.
     let ambient = dec.signal("AMB", "AmbientAirTemp").unwrap();
     assert_eq!(dec.signal_info(ambient).spn, Some(171));
@@ -699,6 +722,32 @@ fn service_day_log_is_fresh_and_round_trips() {
     assert!(text.len() < 4_000_000, "the log is {} bytes", text.len());
 }
 
+/// The passenger counts of the service day: (time, on board) of type 0,
+/// and (time, type, count) of types 1 and 2, in time order, read from the
+/// frames' raw bytes (byte 1 the type, byte 2 the count: PGN 64960).
+#[allow(clippy::type_complexity)]
+fn passenger_counts(
+    dec: &Decoder,
+    frames: &[service_day::GeneratedFrame],
+) -> (Vec<(Timestamp, f64)>, Vec<(Timestamp, f64, f64)>) {
+    let pc = dec.message("PC").unwrap();
+    let (mut on_board, mut moves) = (Vec::new(), Vec::new());
+    for f in frames.iter().filter(|f| dec.match_frame(&f.frame) == Some(pc)) {
+        let (kind, n) = (f.frame.data[0], f64::from(f.frame.data[1]));
+        match kind {
+            0 => on_board.push((f.timestamp, n)),
+            1 | 2 => moves.push((f.timestamp, f64::from(kind), n)),
+            other => panic!("passenger count type {other} in the service day"),
+        }
+    }
+    (on_board, moves)
+}
+
+/// Stops with counts: pairs of an exiting and a boarding report.
+fn stops_of(moves: &[(Timestamp, f64, f64)]) -> usize {
+    moves.iter().filter(|m| m.1 == 2.0).count()
+}
+
 #[test]
 fn service_day_is_plausible() {
     let dec = default_decoder();
@@ -732,10 +781,47 @@ fn service_day_is_plausible() {
             assert!((w[1].1 - w[0].1).abs() < 0.5, "ambient jumps at {:?}", w[1].0);
         }
     }
-    let passengers = pick("PC", "PatronCount");
+    // The counts on board (type 0), at the block starts and every 5th stop;
+    // the boardings and exitings (types 1 and 2) at every stop, and what
+    // they integrate to between two counts on board: the count on board
+    // but for the counter's misses (one boarding at every 7th stop).
+    let (on_board, moves) = passenger_counts(&dec, &frames);
+    let passengers: Vec<(Timestamp, f64)> = on_board.clone();
+    assert!(
+        moves.len() >= 2 * stops_of(&moves) && moves.iter().any(|m| m.1 == 2.0),
+        "boardings and exitings at each stop"
+    );
+    let mut integrated: Option<f64> = None;
+    let mut drifts = Vec::new();
+    let (mut i, mut j) = (0, 0);
+    let mut last_t = 0u64;
+    while i < on_board.len() || j < moves.len() {
+        if j == moves.len() || (i < on_board.len() && on_board[i].0 <= moves[j].0) {
+            // (Not across the depot gap between the blocks: a new block.)
+            let t = on_board[i].0.as_micros();
+            if let Some(x) = integrated.filter(|_| t - last_t < 100_000_000) {
+                drifts.push(x - on_board[i].1);
+            }
+            integrated = Some(on_board[i].1);
+            last_t = t;
+            i += 1;
+        } else {
+            let (t, kind, n) = moves[j];
+            let x = integrated.expect("a count on board before the first stop");
+            integrated = Some(if kind == 1.0 { x + n } else { (x - n).max(0.0) });
+            last_t = t.as_micros();
+            j += 1;
+        }
+    }
+    assert!(drifts.len() >= 4, "{} re-anchors", drifts.len());
+    assert!(drifts.iter().all(|d| (-2.0..=0.0).contains(d)), "drifts {drifts:?}");
+    assert!(
+        drifts.iter().any(|d| *d < 0.0),
+        "the counter's misses show as drift: {drifts:?}"
+    );
     let max = passengers.iter().map(|p| p.1).fold(0.0, f64::max);
-    assert!(passengers.len() > 20, "{} counts", passengers.len());
-    assert!((60.0..=160.0).contains(&max), "peak load {max}");
+    assert!(passengers.len() >= 6, "{} counts on board", passengers.len());
+    assert!((40.0..=160.0).contains(&max), "peak load {max}");
     let mut sorted: Vec<f64> = passengers.iter().map(|p| p.1).collect();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];

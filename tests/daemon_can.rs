@@ -40,12 +40,13 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::sync::{Arc, Mutex, MutexGuard, mpsc};
 use std::time::{Duration, Instant};
 
+use common::python::{Collected, python};
 use common::vcan::{Bus, Dbc, backlog_drops, iface, open_can};
 use common::{BIN, Daemon, Edit, ROOT, SLOW, TempDir, counter, edit, f, shipped_config, unix_now};
 use hvac_setpoint::can::{DecodeOutcome, RawFrame};
@@ -875,69 +876,6 @@ const WINDOW_S: f64 = 96.0;
 /// passengers counted, only the ambient and sun signals moving.
 const STEADY_FROM_S: f64 = 92.5;
 
-/// The Python with eclipse-zenoh, and where its name came from:
-/// `HVAC_TEST_PYTHON`, else what the hook tests/vm/prepare.d/50-python-venv.sh
-/// wrote to .cache/hvac-test-python (can-tests.sh run by hand).
-fn python() -> (PathBuf, &'static str) {
-    if let Some(p) = std::env::var_os("HVAC_TEST_PYTHON").filter(|p| !p.is_empty()) {
-        return (p.into(), "HVAC_TEST_PYTHON");
-    }
-    let file = Path::new(ROOT).join(".cache/hvac-test-python");
-    if let Some(p) = std::fs::read_to_string(&file)
-        .ok()
-        .map(|t| t.trim().to_owned())
-        .filter(|t| !t.is_empty())
-    {
-        return (p.into(), ".cache/hvac-test-python");
-    }
-    panic!(
-        "HVAC_TEST_PYTHON is not set (and {} does not exist): it must name a Python with the \
-         eclipse-zenoh package; `bash tests/run.sh` makes one (.cache/venv, via \
-         tests/python/venv.sh) and passes it to the test VM (VM_ENV=HVAC_TEST_PYTHON)",
-        file.display()
-    );
-}
-
-/// A child process whose stdout lines are collected by a thread.
-struct Collected {
-    child: Child,
-    lines: Arc<Mutex<Vec<String>>>,
-    err: Arc<Mutex<Vec<String>>>,
-}
-
-impl Collected {
-    fn spawn(cmd: &mut Command) -> std::io::Result<Collected> {
-        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn()?;
-        let lines = Arc::new(Mutex::new(Vec::new()));
-        let err = Arc::new(Mutex::new(Vec::new()));
-        for (pipe, sink) in [
-            (
-                Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
-                lines.clone(),
-            ),
-            (Box::new(child.stderr.take().unwrap()), err.clone()),
-        ] {
-            std::thread::spawn(move || {
-                for line in BufReader::new(pipe).lines().map_while(Result::ok) {
-                    sink.lock().unwrap().push(line);
-                }
-            });
-        }
-        Ok(Collected { child, lines, err })
-    }
-
-    fn stderr(&self) -> String {
-        self.err.lock().unwrap().join("\n")
-    }
-}
-
-impl Drop for Collected {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
 /// The log's first `WINDOW_S` seconds, on the test interface; returns the
 /// file, the lines' timestamps and the frames.
 fn write_window(dir: &Path) -> (PathBuf, Vec<f64>, Vec<RawFrame>) {
@@ -1194,11 +1132,25 @@ fn canplayer_replay_matches_offline_replay() {
             .find(|fr| dbc.0.match_frame(fr) == dbc.0.message(msg))
             .unwrap()
     };
+    // The passengers on board the window's counts mean, read from their
+    // raw bytes (PGN 64960: byte 1 the type, byte 2 the count): the count
+    // on board (type 0), plus boardings (1), minus exitings (2).
+    let pc = dbc.0.message("PC");
+    let mut on_board = None;
+    for fr in frames.iter().filter(|fr| dbc.0.match_frame(fr) == pc) {
+        let n = f64::from(fr.data[1]);
+        on_board = Some(match (fr.data[0], on_board) {
+            (0, _) => n,
+            (1, Some(x)) => x + n,
+            (2, Some(x)) => f64::max(x - n, 0.0),
+            other => panic!("passenger count {other:?} in the window"),
+        });
+    }
     let want_last = [
         dbc.value(last_of("AMB"), "AMB", "AmbientAirTemp"),
         dbc.value(last_of("AMB2"), "AMB2", "SolarIntensity") / 100.0
             * (dbc.value(last_of("AMB2"), "AMB2", "SolarSensorMax") * 10.0),
-        dbc.value(last_of("PC"), "PC", "PatronCount"),
+        on_board.expect("passenger counts in the window"),
     ];
     for (k, w) in ["t_amb_c", "ghi_w_m2", "passengers"].iter().zip(want_last) {
         assert_eq!(f(last, &["inputs", k, "value"]), w, "the daemon's last {k}");

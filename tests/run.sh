@@ -5,7 +5,8 @@
 #   1. cargo fmt --check and cargo clippy -D warnings (all targets);
 #   2. cargo test (release profile: the solver-agreement tests solve
 #      thousands of scenarios);
-#   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can) and the
+#   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can,
+#      bus_interfaces, soak) and the
 #      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
 #      60 s without loss): directly where the kernel has vcan, otherwise
 #      inside a small QEMU VM that tests/vm/ boots; first the Python venv
@@ -37,6 +38,6 @@ else
     # Then the daemon's vcan bench (benches/daemon_vcan.rs): latency, and
     # 8,000 frames/s for 60 s with no delivered frame lost (it fails if one is).
     step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
-    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can soak" CAN_BENCH_TARGETS=daemon_vcan \
+    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can bus_interfaces soak" CAN_BENCH_TARGETS=daemon_vcan \
         VM_TIMEOUT_S="${VM_TIMEOUT_S:-900}" bash tests/vm/can-tests.sh
 fi

@@ -24,8 +24,13 @@
 //!   doors 1–3 exist (lock "unlocked", open/enable per door), doors 4–10
 //!   are sent "not available"; DC1's position of doors is 0 while a door
 //!   is open, 1 while the last door closes (2.5 s), 2 when all are closed.
-//! - Passenger counter at each stop 0.5–1.5 s after the doors closed, and
-//!   once at the start of a block.
+//! - Passenger counter (PGN 64960, by its Type of Passenger Count): at the
+//!   start of a block the absolute count on board (type 0); at each stop,
+//!   0.5–1.5 s after the doors closed, the passengers who exited (type 2)
+//!   and, 20 ms later, those who boarded (type 1); at every 5th stop, 20 ms
+//!   after that, the absolute count again. The counter misses one boarding
+//!   passenger at every 7th stop (a counter's typical miss), so the
+//!   integrated count drifts and the absolute counts re-anchor it.
 //!
 //! Deterministic: one seeded ChaCha8 stream, only `+ − × ÷` arithmetic
 //! (no transcendental functions whose last bits could differ between
@@ -177,6 +182,7 @@ struct Signals {
     /// Per door: (lock, open, enable).
     doors: Vec<(SignalId, SignalId, SignalId)>,
     pc: MessageIndex,
+    count_type: SignalId,
     patrons: SignalId,
 }
 
@@ -213,6 +219,7 @@ impl Signals {
             dc2: msg("DC2")?,
             doors,
             pc: msg("PC")?,
+            count_type: sig("PC", "PassengerCountType")?,
             patrons: sig("PC", "PatronCount")?,
         })
     }
@@ -264,6 +271,8 @@ struct Stop {
     last_closing: (Micros, Micros),
     first_open: Micros,
     count_at: Micros,
+    alighted: u32,
+    boarded: u32,
     load_after: u32,
 }
 
@@ -387,12 +396,22 @@ fn plan_stops(block: &BlockSpec, capacity: u32, rng: &mut ChaCha8Rng) -> (u32, V
             last_closing: (last_cycle.closing_at, last_cycle.closed_at.max(all_closed)),
             first_open: micros(first_open),
             count_at: micros(closed_s + uniform(rng, 0.5, 1.5)),
+            alighted: alight,
+            boarded: board,
             load_after: load,
         });
         let departure = closed_s + uniform(rng, 2.0, 5.0);
         arrival = departure + uniform(rng, 40.0, 80.0);
     }
     (initial, stops)
+}
+
+/// PGN 64960 SPN 3043, Type of Passenger Count: what its count counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassengerCountType {
+    OnBoard = 0,
+    Boarding = 1,
+    Exiting = 2,
 }
 
 /// Frames in generation order, before sorting: (time, sequence, frame).
@@ -584,13 +603,35 @@ fn generate_block(
         t += 100 * MS;
     }
 
-    // Passenger counter: at the start, then after every stop.
-    let t = 500 * MS;
-    let values = [(sig.patrons, Expected::Value(f64::from(initial_load)))];
-    out.push(t, build(decoder, sig.pc, &values, stamp(t))?);
-    for stop in &stops {
-        let values = [(sig.patrons, Expected::Value(f64::from(stop.load_after)))];
-        out.push(stop.count_at, build(decoder, sig.pc, &values, stamp(stop.count_at))?);
+    // Passenger counter: the count on board at the start; after every stop
+    // the exitings and boardings (one boarding missed at every 7th stop),
+    // and the count on board again at every 5th.
+    let count = |t: Micros, kind: PassengerCountType, n: u32, out: &mut Out| -> Result<(), ServiceDayError> {
+        let values = [
+            (sig.count_type, Expected::Value(f64::from(kind as u8))),
+            (sig.patrons, Expected::Value(f64::from(n))),
+        ];
+        out.push(t, build(decoder, sig.pc, &values, stamp(t))?);
+        Ok(())
+    };
+    count(500 * MS, PassengerCountType::OnBoard, initial_load, out)?;
+    for (i, stop) in stops.iter().enumerate() {
+        let missed = u32::from(i % 7 == 6 && stop.boarded > 0);
+        count(stop.count_at, PassengerCountType::Exiting, stop.alighted, out)?;
+        count(
+            stop.count_at + 20 * MS,
+            PassengerCountType::Boarding,
+            stop.boarded - missed,
+            out,
+        )?;
+        if i % 5 == 4 {
+            count(
+                stop.count_at + 40 * MS,
+                PassengerCountType::OnBoard,
+                stop.load_after,
+                out,
+            )?;
+        }
     }
     Ok(())
 }

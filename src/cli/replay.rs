@@ -111,6 +111,19 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
         c.frames_unsupported,
         summary.messages
     );
+    let counts = c.passenger_counts_on_board
+        + c.passenger_counts_boarding
+        + c.passenger_counts_exiting
+        + c.passenger_counts_unknown_type;
+    if counts > 0 {
+        eprintln!(
+            "passenger counts: {} on board, {} boarding, {} exiting, {} of unknown type (not used)",
+            c.passenger_counts_on_board,
+            c.passenger_counts_boarding,
+            c.passenger_counts_exiting,
+            c.passenger_counts_unknown_type
+        );
+    }
     if summary.gaps > 0 {
         eprintln!(
             "hvac-setpoint: note: {name}: {} gap(s) longer than {} s",

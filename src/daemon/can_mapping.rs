@@ -1,6 +1,9 @@
 //! The CAN mapping, pure (no I/O): the configured DBC signals mapped to
-//! model inputs, every received frame decoded and counted in exactly one
-//! frame bucket, and the optional setpoint output message encoded. The
+//! model inputs and the cabin feedback, every received frame decoded and
+//! counted in exactly one frame bucket, a passenger count read by its type
+//! (PGN 64960 SPN 3043: on board, boarding, exiting; any other type counted
+//! and not used), and the output frames encoded (the optional
+//! HVAC_SETPOINT message and the J1939 CM1 command, see `cm1_frame`). The
 //! socket and stdin readers (`can_socket`, `stdin_source`) and `replay`
 //! all go through [`CanMapping::on_frame`], so a frame counts the same
 //! wherever it came from.
@@ -10,9 +13,9 @@ use std::sync::{Arc, RwLock};
 use thiserror::Error;
 use tokio::sync::mpsc;
 
-use super::config::{DaemonConfig, Source};
+use super::config::{Cm1Config, DaemonConfig, Source};
 use super::counters::Counters;
-use super::event::{Event, InputId, InputName, MAX_READINGS_PER_FRAME, Reading};
+use super::event::{Event, InputId, InputName, MAX_READINGS_PER_FRAME, PassengerCount, Reading};
 use super::message::{SetpointMessage, Status};
 use crate::can::{DbcError, DecodeOutcome, Decoder, MessageIndex, RawFrame, SignalId, SignalReading};
 use crate::solver::Mode;
@@ -42,24 +45,50 @@ struct SetpointOutput {
     signals: [SignalId; 6],
 }
 
+/// The signals of the CM1 command (`output.cm1.message`).
+struct Cm1Output {
+    message: MessageIndex,
+    /// CabInteriorTempCommand (SPN 1691), RequestedPercentFanSpeed (SPN 986).
+    temperature: SignalId,
+    fan: SignalId,
+}
+
+/// The passenger counter's type and count signals (PGN 64960 SPN 3043,
+/// SPN 3047).
+#[derive(Clone, Copy)]
+struct CountSignals {
+    kind: SignalId,
+    count: SignalId,
+}
+
 /// The decoder, which of its signals feed which input, and the optional
-/// setpoint output message.
+/// output messages.
 pub struct CanMapping {
     pub decoder: Option<Decoder>,
     map: Vec<(SignalId, InputId)>,
+    /// The passenger count's type signal, when the count has one.
+    count: Option<CountSignals>,
     output: Option<SetpointOutput>,
+    cm1: Option<Cm1Output>,
 }
 
 impl CanMapping {
     /// Load the DBC (when CAN is used) and resolve the configured signals;
     /// an unknown message or signal is an error naming it.
     pub fn new(cfg: &DaemonConfig) -> Result<Self, MappingError> {
-        let uses_can = cfg.inputs.all().iter().any(|(_, s)| s.source == Source::Can);
+        let uses_can = cfg.inputs.all().iter().any(|(_, s)| s.source == Source::Can)
+            || cfg
+                .feedback
+                .all()
+                .iter()
+                .any(|(_, s)| s.enabled && s.source == Source::Can);
         if !cfg.can.enabled && !uses_can {
             return Ok(CanMapping {
                 decoder: None,
                 map: Vec::new(),
+                count: None,
                 output: None,
+                cm1: None,
             });
         }
         let decoder = Decoder::from_dbc_file(&cfg.dbc)?;
@@ -72,19 +101,58 @@ impl CanMapping {
                     signal.as_deref().unwrap_or_default(),
                 );
                 let id = decoder.signal(m, s).ok_or_else(|| {
-                    format!("inputs.{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
+                    format!("{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
                 })?;
                 map.push((id, input));
                 Ok(())
             };
         for (name, spec) in cfg.inputs.all() {
             if spec.source == Source::Can {
-                add(name.as_str(), &spec.message, &spec.signal, InputId::of(name))?;
+                add(
+                    &format!("inputs.{name}"),
+                    &spec.message,
+                    &spec.signal,
+                    InputId::of(name),
+                )?;
                 if name == InputName::Irradiance {
-                    add(name.as_str(), &spec.message, &spec.max_signal, InputId::IrradianceMax)?;
+                    add(
+                        &format!("inputs.{name}"),
+                        &spec.message,
+                        &spec.max_signal,
+                        InputId::IrradianceMax,
+                    )?;
                 }
             }
         }
+        for ((name, spec), input) in cfg
+            .feedback
+            .all()
+            .into_iter()
+            .zip([InputId::CabTemperature, InputId::CabHumidity])
+        {
+            if spec.enabled && spec.source == Source::Can {
+                add(&format!("feedback.{name}"), &spec.message, &spec.signal, input)?;
+            }
+        }
+        let p = &cfg.inputs.passengers;
+        let type_signal = cfg.passenger_count.type_signal.as_str();
+        let count = match (p.source, type_signal) {
+            (Source::Can, t) if !t.is_empty() => {
+                let m = p.message.as_deref().unwrap_or_default();
+                let s = p.signal.as_deref().unwrap_or_default();
+                let kind = decoder.signal(m, t).ok_or_else(|| {
+                    format!(
+                        "passenger_count.type_signal: no signal {t:?} in message {m:?} of {dbc} (the Type of \
+                         Passenger Count, SPN 3043; \"\" for a counter that sends the count on board only)"
+                    )
+                })?;
+                let count = decoder
+                    .signal(m, s)
+                    .ok_or_else(|| format!("inputs.passengers: no signal {s:?} in message {m:?} of {dbc}"))?;
+                Some(CountSignals { kind, count })
+            }
+            _ => None,
+        };
         let name = cfg.output.can_message.as_str();
         let output =
             if name.is_empty() {
@@ -111,11 +179,54 @@ impl CanMapping {
                     .map_err(|_| "output.can_message: six signals expected".to_string())?;
                 Some(SetpointOutput { message, signals })
             };
+        let c = &cfg.output.cm1;
+        let cm1 = if c.enabled {
+            let name = c.message.as_str();
+            let message = decoder
+                .message(name)
+                .ok_or_else(|| format!("output.cm1.message: no message {name:?} in {dbc}"))?;
+            let sig = |s: &str| {
+                decoder
+                    .signal_in(message, s)
+                    .ok_or_else(|| format!("output.cm1.message: message {name:?} of {dbc} has no signal {s:?}"))
+            };
+            Some(Cm1Output {
+                message,
+                temperature: sig("CabInteriorTempCommand")?,
+                fan: sig("RequestedPercentFanSpeed")?,
+            })
+        } else {
+            None
+        };
         Ok(CanMapping {
             decoder: Some(decoder),
             map,
+            count,
             output,
+            cm1,
         })
+    }
+
+    /// The CM1 command for a target (°C), from `cfg`'s addresses; `None`
+    /// as the target sends "not available" (the daemon's last frame). The
+    /// fan speed is always "not requested" (0xFF): the controller's own fan
+    /// control runs. None without a CM1 output (or a DBC whose CM1 is no
+    /// J1939 message).
+    pub fn cm1_frame(&self, target_c: Option<f64>, cfg: &Cm1Config) -> Option<RawFrame> {
+        let (decoder, out) = (self.decoder.as_ref()?, self.cm1.as_ref()?);
+        let mut enc = decoder.encoder(out.message);
+        enc.source_address(cfg.source_address)
+            .ok()?
+            .destination(cfg.destination_address)
+            .ok()?;
+        match target_c {
+            Some(t) if t.is_finite() => {
+                enc.set(out.temperature, t).ok()?;
+            }
+            _ => enc.set_not_available(out.temperature).ok()?,
+        }
+        enc.set_not_available(out.fan).ok()?;
+        Some(enc.frame())
     }
 
     /// The setpoint as the configured output frame (None without one).
@@ -164,21 +275,37 @@ impl CanMapping {
             Counters::inc(&counters.frames_unknown_id);
             return;
         };
+        let reading = |r: SignalReading| match r {
+            SignalReading::Value(v) => Reading::Value(v),
+            SignalReading::NotAvailable | SignalReading::Error => Reading::Missing,
+        };
         let mut n = 0;
-        let outcome = decoder.decode(frame, |id, reading| {
+        // The passenger count and its type, read together after the frame.
+        let (mut count_type, mut count) = (None, None);
+        let outcome = decoder.decode(frame, |id, r| {
+            if let Some(c) = self.count {
+                if id == c.kind {
+                    count_type = Some(r);
+                    return;
+                }
+                if id == c.count {
+                    count = Some(r);
+                    return;
+                }
+            }
             if let Some(&(_, input)) = self.map.iter().find(|(s, _)| *s == id)
                 && n < MAX_READINGS_PER_FRAME
             {
                 n += 1;
-                emit(
-                    input,
-                    match reading {
-                        SignalReading::Value(v) => Reading::Value(v),
-                        SignalReading::NotAvailable | SignalReading::Error => Reading::Missing,
-                    },
-                );
+                emit(input, reading(r));
             }
         });
+        if let Some(r) = count {
+            match count_type.and_then(SignalReading::value).and_then(count_kind) {
+                Some(kind) => emit(InputId::Passengers(kind), reading(r)),
+                None => Counters::inc(&counters.passenger_counts_unknown_type),
+            }
+        }
         Counters::inc(match outcome {
             DecodeOutcome::Decoded { .. } => &counters.frames_decoded,
             DecodeOutcome::UnknownId => &counters.frames_unknown_id,
@@ -194,6 +321,16 @@ impl CanMapping {
         Counters::inc(&counters.frames);
         Counters::inc(&counters.frames_unsupported);
     }
+}
+
+/// What a PGN 64960 count counts, by its Type of Passenger Count (SPN
+/// 3043): 0 on board, 1 boarding, 2 exiting; None for any other type.
+fn count_kind(raw: f64) -> Option<PassengerCount> {
+    [PassengerCount::OnBoard, PassengerCount::Boarded, PassengerCount::Exited]
+        .into_iter()
+        .zip([0.0, 1.0, 2.0])
+        .find(|&(_, v)| v == raw)
+        .map(|(k, _)| k)
 }
 
 /// The mapping a reload may swap while the readers use it.
@@ -268,5 +405,113 @@ mod tests {
         assert_eq!(value("Mode"), SignalReading::Value(1.0)); // heating
         assert_eq!(value("Status"), SignalReading::Value(1.0)); // degraded: optional inputs missing
         assert!(matches!(value("ExpectedPower"), SignalReading::Value(_)));
+    }
+
+    fn shipped_mapping(edits: &[(&str, &str)]) -> (DaemonConfig, CanMapping) {
+        let mut all = vec![(
+            "dbc = \"bus.dbc\"",
+            concat!("dbc = \"", env!("CARGO_MANIFEST_DIR"), "/config/bus.dbc\""),
+        )];
+        all.extend_from_slice(edits);
+        let text = crate::daemon::config::edit_bundled(&all);
+        let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+        let mapping = CanMapping::new(&cfg).unwrap();
+        (cfg, mapping)
+    }
+
+    #[test]
+    fn cm1_carries_the_target_or_not_available_from_the_configured_addresses() {
+        let (cfg, m) = shipped_mapping(&[
+            (
+                "enabled = false\nmessage = \"CM1\"",
+                "enabled = true\nmessage = \"CM1\"",
+            ),
+            ("source_address = 0x27", "source_address = 0x30"),
+        ]);
+        let c = &cfg.output.cm1;
+        let fr = m.cm1_frame(Some(21.5), c).unwrap();
+        // PGN 57344 (PF 0xE0), priority 6, DA 0x19, SA 0x30.
+        assert_eq!((fr.id, fr.extended, fr.len), (0x18E0_1930, true, 8));
+        // Byte 1 fan "not requested"; bytes 2-3 (21.5 + 273) / 0.03125 = 9424; bytes 4-8 ones.
+        assert_eq!(fr.data, [0xFF, 0xD0, 0x24, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF]);
+        let na = m.cm1_frame(None, c).unwrap();
+        assert_eq!(na.data, [0xFF; 8]);
+        assert_eq!(m.cm1_frame(Some(f64::NAN), c).unwrap().data, [0xFF; 8]);
+        // Off: no frame; a DBC without the message: an error naming it.
+        let (cfg, off) = shipped_mapping(&[]);
+        assert!(off.cm1_frame(Some(21.5), &cfg.output.cm1).is_none());
+        let text = crate::daemon::config::edit_bundled(&[
+            (
+                "dbc = \"bus.dbc\"",
+                concat!("dbc = \"", env!("CARGO_MANIFEST_DIR"), "/config/bus.dbc\""),
+            ),
+            (
+                "enabled = false\nmessage = \"CM1\"",
+                "enabled = true\nmessage = \"CM9\"",
+            ),
+        ]);
+        let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+        let e = CanMapping::new(&cfg).err().unwrap().to_string();
+        assert!(e.contains("output.cm1.message") && e.contains("CM9"), "{e}");
+    }
+
+    #[test]
+    fn a_passenger_count_is_read_by_its_type() {
+        let (_, m) = shipped_mapping(&[]);
+        let counters = Counters::default();
+        let read = |data: [u8; 8]| {
+            let fr = RawFrame::new_extended(0x18FD_C021, &data).unwrap();
+            let mut got = Vec::new();
+            m.on_frame(&fr, &counters, |i, r| got.push((i, r)));
+            got
+        };
+        let ff = 0xFF;
+        assert_eq!(
+            read([0, 40, ff, ff, ff, ff, ff, ff]),
+            [(InputId::Passengers(PassengerCount::OnBoard), Reading::Value(40.0))]
+        );
+        assert_eq!(
+            read([1, 3, ff, ff, ff, ff, ff, ff]),
+            [(InputId::Passengers(PassengerCount::Boarded), Reading::Value(3.0))]
+        );
+        assert_eq!(
+            read([2, 5, ff, ff, ff, ff, ff, ff]),
+            [(InputId::Passengers(PassengerCount::Exited), Reading::Value(5.0))]
+        );
+        assert_eq!(
+            read([1, ff, ff, ff, ff, ff, ff, ff]),
+            [(InputId::Passengers(PassengerCount::Boarded), Reading::Missing)]
+        );
+        for kind in [3, 7, 250, 0xFE, 0xFF] {
+            assert!(read([kind, 9, ff, ff, ff, ff, ff, ff]).is_empty(), "type {kind}");
+        }
+        let c = counters.snapshot();
+        assert_eq!((c.passenger_counts_unknown_type, c.frames, c.frames_decoded), (5, 9, 9));
+        // AMB: the ambient and the cabin temperature; PGN 65164: humidity.
+        let amb = RawFrame::new_extended(0x18FE_F517, &[ff, 0x40, 0x25, 0xC0, 0x22, ff, ff, ff]).unwrap();
+        let mut got = Vec::new();
+        m.on_frame(&amb, &counters, |i, r| got.push((i, r)));
+        assert_eq!(
+            got,
+            [
+                (InputId::CabTemperature, Reading::Value(0x2540 as f64 * 0.03125 - 273.0)),
+                (InputId::Ambient, Reading::Value(5.0)),
+            ]
+        );
+        let aai = RawFrame::new_extended(0x18FE_8C19, &[ff, ff, ff, ff, ff, ff, 113, ff]).unwrap();
+        let mut got = Vec::new();
+        m.on_frame(&aai, &counters, |i, r| got.push((i, r)));
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].0, InputId::CabHumidity);
+        assert!((got[0].1 == Reading::Value(113.0 * 0.4)), "{got:?}");
+        // A counter that sends the count on board only: every count is one.
+        let (_, old) = shipped_mapping(&[("type_signal = \"PassengerCountType\"", "type_signal = \"\"")]);
+        let fr = RawFrame::new_extended(0x18FD_C021, &[1, 3, ff, ff, ff, ff, ff, ff]).unwrap();
+        let mut got = Vec::new();
+        old.on_frame(&fr, &counters, |i, r| got.push((i, r)));
+        assert_eq!(
+            got,
+            [(InputId::Passengers(PassengerCount::OnBoard), Reading::Value(3.0))]
+        );
     }
 }

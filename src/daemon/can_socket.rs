@@ -2,9 +2,10 @@
 //! configured interface, hands it to the (pure) [`CanMapping`] and queues
 //! its readings for the pipeline, reopening the interface whenever it
 //! fails (down, deleted, not yet there) without the daemon restarting;
-//! and the writer task that sends the optional setpoint frames. Both stop
-//! when their cancellation token fires; the writer first sends what is
-//! queued (the final "stopped" frame among it).
+//! and the writer task that sends the output frames (the optional setpoint
+//! message and the CM1 command). The reader stops when its cancellation
+//! token fires; the writer when its queue's senders are gone, after it has
+//! sent what is queued (the final "stopped" frame and CM1 among it).
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -22,14 +23,23 @@ use super::counters::Counters;
 use super::event::Event;
 use crate::can::RawFrame;
 
-/// Write setpoint frames to `cfg.interface` until the queue's senders are
-/// gone (at shutdown, after the final frame), opening the socket on the
-/// first frame and reopening it after a failure. A frame that cannot be
-/// written is dropped and counted (`can_out_dropped`): the next one
-/// supersedes it.
-pub async fn run_writer(cfg: CanConfig, mut rx: mpsc::Receiver<RawFrame>, counters: Arc<Counters>) {
+/// A frame for the writer, and which output it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutFrame {
+    pub raw: RawFrame,
+    /// A CM1 command (counted also in `can_out_cm1_frames`), not the
+    /// setpoint message.
+    pub cm1: bool,
+}
+
+/// Write the output frames (setpoint messages, CM1 commands) to
+/// `cfg.interface` until the queue's senders are gone (at shutdown, after
+/// the final frames), opening the socket on the first frame and reopening
+/// it after a failure. A frame that cannot be written is dropped and
+/// counted (`can_out_dropped`): the next one supersedes it.
+pub async fn run_writer(cfg: CanConfig, mut rx: mpsc::Receiver<OutFrame>, counters: Arc<Counters>) {
     let mut sock: Option<CanSocket> = None;
-    while let Some(raw) = rx.recv().await {
+    while let Some(OutFrame { raw, cm1 }) = rx.recv().await {
         if sock.is_none() {
             match CanSocket::open(&cfg.interface) {
                 Ok(s) => sock = Some(s),
@@ -55,6 +65,9 @@ pub async fn run_writer(cfg: CanConfig, mut rx: mpsc::Receiver<RawFrame>, counte
         } else {
             &counters.can_out_dropped
         });
+        if sent && cm1 {
+            Counters::inc(&counters.can_out_cm1_frames);
+        }
     }
 }
 

@@ -68,7 +68,18 @@ impl ScalarInput {
 
     /// Feed one sample taken at `t_s`.
     pub fn sample(&mut self, t_s: f64, raw: f64) -> SampleOutcome {
-        if !self.plausible(t_s, raw) {
+        self.sample_checked(t_s, raw, true)
+    }
+
+    /// Feed a sample that an integration made (the passengers from
+    /// boardings and exitings): exempt from `max_step_per_s`, since one
+    /// stop moves many passengers at once; the other checks apply.
+    pub fn sample_integrated(&mut self, t_s: f64, raw: f64) -> SampleOutcome {
+        self.sample_checked(t_s, raw, false)
+    }
+
+    fn sample_checked(&mut self, t_s: f64, raw: f64, check_step: bool) -> SampleOutcome {
+        if !self.plausible(t_s, raw, check_step) {
             if t_s.is_finite() {
                 self.last_rejected_s = t_s;
             }
@@ -99,7 +110,7 @@ impl ScalarInput {
     /// Finite, not absurdly out of range, and within `max_step_per_s` of
     /// the last accepted sample over the time since it (at least 0.1 s, so
     /// that two samples in the same instant can still differ a little).
-    fn plausible(&self, t_s: f64, raw: f64) -> bool {
+    fn plausible(&self, t_s: f64, raw: f64, check_step: bool) -> bool {
         if !raw.is_finite() || !t_s.is_finite() {
             return false;
         }
@@ -108,8 +119,8 @@ impl ScalarInput {
             return false;
         }
         match self.last_raw {
-            Some((t0, x0)) => (raw - x0).abs() <= self.spec.max_step_per_s * (t_s - t0).max(0.1),
-            None => true,
+            Some((t0, x0)) if check_step => (raw - x0).abs() <= self.spec.max_step_per_s * (t_s - t0).max(0.1),
+            _ => true,
         }
     }
 

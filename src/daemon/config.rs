@@ -9,6 +9,7 @@ use thiserror::Error;
 
 use super::condition::ScalarSpec;
 use super::event::InputName;
+pub use super::interface_config::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
 
 #[derive(Debug, Error)]
 pub enum DaemonConfigError {
@@ -191,6 +192,9 @@ pub struct OutputConfig {
     pub rate_limit_k_per_min: f64,
     /// DBC message to send the setpoint as on CAN ("" for none).
     pub can_message: String,
+    /// The J1939 CM1 cab temperature command (`daemon::cab_command`).
+    #[serde(default)]
+    pub cm1: Cm1Config,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -237,6 +241,10 @@ pub struct DaemonConfig {
     pub output: OutputConfig,
     pub fallback: FallbackConfig,
     pub inputs: Inputs,
+    #[serde(default)]
+    pub passenger_count: PassengerCountConfig,
+    #[serde(default)]
+    pub feedback: FeedbackConfig,
 }
 
 impl DaemonConfig {
@@ -382,6 +390,7 @@ impl DaemonConfig {
                     .into(),
             ));
         }
+        super::interface_config::validate(&cfg).map_err(invalid)?;
         Ok(cfg)
     }
 
@@ -395,7 +404,8 @@ impl DaemonConfig {
     /// subscriptions, the CAN socket): those that differ in `new`, by their
     /// dotted name. Everything else (table, window, DBC and signal names,
     /// conditioning, output period and limits, the CAN output message, the
-    /// fallback) a reload applies.
+    /// fallback, `[output.cm1]`, the CAN signals and limits of
+    /// `[passenger_count]` and `[feedback]`) a reload applies.
     pub fn restart_only_changes(&self, new: &DaemonConfig) -> Vec<String> {
         let mut changed = Vec::new();
         let mut check = |name: String, differs: bool| {
@@ -445,6 +455,7 @@ impl DaemonConfig {
                 x.source == Source::Zenoh && x.key != y.key,
             );
         }
+        super::interface_config::restart_only_changes(a, b, &mut check);
         changed
     }
 }
@@ -483,7 +494,10 @@ mod tests {
         let old = parse(BUNDLED);
         assert!(old.restart_only_changes(&old.clone()).is_empty());
         // Live keys: no restart needed.
-        let live = parse(&edited("period_ms = 1000", "period_ms = 250").replace("grace_s = 300.0", "grace_s = 5.0"));
+        let live = parse(
+            &edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 250")
+                .replace("grace_s = 300.0", "grace_s = 5.0"),
+        );
         assert!(old.restart_only_changes(&live).is_empty());
         // Restart-only keys are named.
         let new = parse(
@@ -493,6 +507,88 @@ mod tests {
         assert_eq!(old.restart_only_changes(&new), ["vehicle", "zenoh.listen"]);
         let new = parse(&edited("interface = \"vcan0\"", "interface = \"can0\""));
         assert_eq!(old.restart_only_changes(&new), ["can.interface"]);
+        // The bus interfaces (issue 12): CM1 and the CAN signals and limits
+        // of the passenger count and the cabin feedback are live …
+        let live = parse(
+            &edited(
+                "enabled = false\nmessage = \"CM1\"",
+                "enabled = true\nmessage = \"CM1\"",
+            )
+            .replace("period_ms = 1000\n# J1939", "period_ms = 100\n# J1939")
+            .replace("destination_address = 0x19", "destination_address = 0x1A")
+            .replace("type_signal = \"PassengerCountType\"", "type_signal = \"\"")
+            .replace("max_drift = 10.0", "max_drift = 4.0")
+            .replace("margin_k = 2.0", "margin_k = 1.0")
+            .replace("signal = \"RelativeHumidity\"", "signal = \"Other\""),
+        );
+        assert!(live.output.cm1.enabled && live.output.cm1.period_ms == 100);
+        assert_eq!(live.output.cm1.destination_address, 0x1A);
+        assert!(
+            old.restart_only_changes(&live).is_empty(),
+            "{:?}",
+            old.restart_only_changes(&live)
+        );
+        // … their Zenoh subscriptions are not.
+        let new = parse(
+            &edited("door_counts = \"increments\"", "door_counts = \"totals\"")
+                .replace("door/*\"", "doors/*\"")
+                .replace(
+                    "source = \"can\"\nmessage = \"AAI\"",
+                    "source = \"zenoh\"\nkey = \"bus/{vehicle}/cabin/rh\"\nmessage = \"AAI\"",
+                ),
+        );
+        assert_eq!(
+            old.restart_only_changes(&new),
+            [
+                "passenger_count.door_counts_key",
+                "passenger_count.door_counts",
+                "feedback.cabin_humidity.source"
+            ]
+        );
+    }
+
+    #[test]
+    fn the_bus_interface_sections_default_to_their_shipped_values() {
+        // An older daemon.toml, without the sections of issue 12, loads
+        // with the values the shipped file sets.
+        let shipped = parse(BUNDLED);
+        let cut = |text: &str, from: &str, to: &str| {
+            let (a, b) = (text.find(from).unwrap(), text.find(to).unwrap());
+            format!("{}{}", &text[..a], &text[b..])
+        };
+        let old_style = cut(BUNDLED, "\n[output.cm1]\n", "\n[fallback]\n");
+        let old_style = &old_style[..old_style.find("\n[passenger_count]\n").unwrap()];
+        assert!(!old_style.contains("cm1") && !old_style.contains("[feedback"));
+        let old = parse(old_style);
+        assert_eq!(old.output.cm1, shipped.output.cm1);
+        assert_eq!(old.passenger_count, shipped.passenger_count);
+        assert_eq!(old.feedback, shipped.feedback);
+        assert_eq!(old, shipped);
+        // And the new keys are checked, naming the key.
+        for (from, to, key) in [
+            (
+                "period_ms = 1000\n# J1939",
+                "period_ms = 0\n# J1939",
+                "output.cm1.period_ms",
+            ),
+            (
+                "source_address = 0x27",
+                "source_address = 0xFE",
+                "output.cm1.source_address",
+            ),
+            ("max_drift = 10.0", "max_drift = -1.0", "passenger_count.max_drift"),
+            ("\nafter_s = 900.0", "\nafter_s = nan", "feedback.after_s"),
+            (
+                "door_counts = \"increments\"",
+                "door_counts = \"sometimes\"",
+                "door_counts",
+            ),
+        ] {
+            let e = DaemonConfig::from_toml_str(&edited(from, to), Path::new("d.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key) && e.contains("d.toml"), "{key}: {e}");
+        }
     }
 
     #[test]
@@ -532,7 +628,7 @@ mod tests {
             e.contains("inputs.ambient.stale_after_s") && e.contains("x/daemon.toml"),
             "{e}"
         );
-        let bad = edited("period_ms = 1000", "period_ms = 1000\nperiod = 3");
+        let bad = edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 1000\nperiod = 3");
         let e = DaemonConfig::from_toml_str(&bad, Path::new("daemon.toml"))
             .unwrap_err()
             .to_string();

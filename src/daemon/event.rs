@@ -40,36 +40,59 @@ impl std::fmt::Display for InputName {
     }
 }
 
+/// What a passenger count counts (PGN 64960 SPN 3043 on CAN; the Zenoh
+/// inputs say it by their key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum PassengerCount {
+    /// Passengers on board: an absolute count (type 0).
+    OnBoard,
+    /// Passengers who boarded since the previous report (type 1).
+    Boarded,
+    /// Passengers who exited since the previous report (type 2).
+    Exited,
+    /// A door's in counter over Zenoh (`passenger_count.door_counts`
+    /// says whether it is a running total or a count since its last report).
+    DoorIn(u8),
+    /// A door's out counter, likewise.
+    DoorOut(u8),
+}
+
 /// What a reading is for. `IrradianceMax` is the solar sensor's maximum
 /// (AMB2 SPN 2611), combined with the intensity into the irradiance.
+/// `CabTemperature` and `CabHumidity` are the cabin feedback (SPN 170,
+/// SPN 354): reported with each setpoint, never given to the table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum InputId {
     Ambient,
     /// Irradiance in W/m² (Zenoh) or solar intensity in % (CAN AMB2).
     Irradiance,
     IrradianceMax,
-    Passengers,
+    Passengers(PassengerCount),
     /// A door state report: the raw value, compared with `open_values`.
     Doors,
+    CabTemperature,
+    CabHumidity,
 }
 
 impl InputId {
-    /// The model input it feeds.
-    pub fn input(self) -> InputName {
+    /// The model input it feeds (none for the cabin feedback).
+    pub fn input(self) -> Option<InputName> {
         match self {
-            InputId::Ambient => InputName::Ambient,
-            InputId::Irradiance | InputId::IrradianceMax => InputName::Irradiance,
-            InputId::Passengers => InputName::Passengers,
-            InputId::Doors => InputName::Doors,
+            InputId::Ambient => Some(InputName::Ambient),
+            InputId::Irradiance | InputId::IrradianceMax => Some(InputName::Irradiance),
+            InputId::Passengers(_) => Some(InputName::Passengers),
+            InputId::Doors => Some(InputName::Doors),
+            InputId::CabTemperature | InputId::CabHumidity => None,
         }
     }
 
-    /// The reading of a model input's main signal.
+    /// The reading of a model input's main signal (for the passengers, an
+    /// absolute count: a CAN count's type is decided per frame).
     pub fn of(input: InputName) -> InputId {
         match input {
             InputName::Ambient => InputId::Ambient,
             InputName::Irradiance => InputId::Irradiance,
-            InputName::Passengers => InputId::Passengers,
+            InputName::Passengers => InputId::Passengers(PassengerCount::OnBoard),
             InputName::Doors => InputId::Doors,
         }
     }
@@ -92,6 +115,7 @@ pub struct Event {
     pub reading: Reading,
 }
 
-/// The most readings one CAN frame carries for the pipeline (the AMB2
-/// intensity and maximum, and headroom).
+/// The most readings one CAN frame carries for the pipeline (AMB: the
+/// ambient and the cabin temperature; AMB2: the intensity and maximum;
+/// and headroom).
 pub const MAX_READINGS_PER_FRAME: usize = 4;

@@ -92,6 +92,36 @@ impl InputsUsed {
     }
 }
 
+/// Where the passenger count given to the table comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CountBasis {
+    /// The last report was an absolute count of the passengers on board.
+    Absolute,
+    /// Boardings and exitings integrated since the last absolute count.
+    Integrated,
+    /// Boardings and exitings integrated from an empty bus: no absolute
+    /// count yet.
+    IntegratedFromEmpty,
+}
+
+/// How the passenger count was made (see `daemon::passenger_count`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PassengerCountUsed {
+    /// Null before any count.
+    pub basis: Option<CountBasis>,
+    pub boarded_since_absolute: f64,
+    pub exited_since_absolute: f64,
+    /// Passengers the clamping at 0 and the capacity removed since then.
+    pub clamped_since_absolute: f64,
+    /// The bound on the drift gathered since the last absolute count
+    /// (passengers): `drift_per_movement` × movements.
+    pub drift_bound: f64,
+    /// Integrated minus absolute at the last absolute count that followed
+    /// an integration (passengers; null: none yet).
+    pub last_drift: Option<f64>,
+}
+
 /// Which table produced it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableId {
@@ -128,6 +158,24 @@ pub struct SetpointMessage {
     pub p_tot_w: Option<f64>,
     pub pmv: Option<f64>,
     pub ppd: Option<f64>,
+    /// The controller's single target, the CM1 command (°C): see
+    /// `daemon::cab_command` for the rule.
+    pub t_cab_target_c: f64,
+    /// The cabin's measured air temperature (SPN 170), conditioned; null
+    /// when stale or never received.
+    pub t_cab_measured_c: Option<f64>,
+    /// The cabin's measured relative humidity (SPN 354, %): reported, not
+    /// given to the table, which was built at `rh_table_pct`.
+    pub rh_measured_pct: Option<f64>,
+    /// The relative humidity of the table's comfort model (the bus file's
+    /// `comfort.phi_cab_pct` it was built from), %.
+    pub rh_table_pct: Option<f64>,
+    /// Tracking error: measured minus target (K).
+    pub t_cab_error_k: Option<f64>,
+    /// How long the cabin has been more than `feedback.margin_k` off its
+    /// target (s); null when it is within the margin or not measured.
+    pub t_cab_off_target_s: Option<f64>,
+    pub passenger_count: PassengerCountUsed,
     pub inputs: InputsUsed,
     pub table: TableId,
 }

@@ -7,11 +7,17 @@
 //!
 //! Pure parts (no I/O, tested on injected clocks):
 //! - `config`: `config/daemon.toml`, and which keys a reload can apply;
+//!   `interface_config`: its sections for the bus's standard interfaces;
 //! - `event`: the inputs and the readings that flow to the pipeline;
 //! - `condition`: filters, plausibility, staleness, the door-open fraction;
+//! - `passenger_count`: absolute counts, boardings and exitings → occupancy;
+//! - `cab_feedback`: the cabin's measured temperature and humidity, and
+//!   whether the cabin reaches its target;
+//! - `cab_command`: the controller's single target (the CM1 command);
 //! - `pipeline`: inputs → table → status/fallback → rate limit → publish?;
 //! - `message`: the published JSON; `counters`: everything accounted for;
-//! - `can_mapping`: DBC signals → inputs, every frame in one bucket.
+//! - `can_mapping`: DBC signals → inputs, every frame in one bucket, the
+//!   output frames (HVAC_SETPOINT, CM1).
 //!
 //! I/O and the running daemon:
 //! - `load`: a config with its table and mapping, all or nothing;
@@ -25,6 +31,8 @@
 //! - `server`: the daemon type, one method per event; `error`: why it
 //!   cannot start or reload; `replay`: the log player; `clock`.
 
+pub mod cab_command;
+pub mod cab_feedback;
 pub mod can_mapping;
 pub mod can_socket;
 pub mod clock;
@@ -35,10 +43,12 @@ pub mod error;
 pub mod event;
 pub mod fd_limit;
 pub mod guard;
+pub mod interface_config;
 pub mod load;
 pub mod memory;
 pub mod message;
 pub mod notify;
+pub mod passenger_count;
 pub mod pipeline;
 pub mod replay;
 pub mod server;

@@ -10,11 +10,14 @@
 
 use std::sync::Arc;
 
+use super::cab_command;
+use super::cab_feedback::CabFeedback;
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
 use super::config::{DaemonConfig, InputSpec, Source};
 use super::counters::Counters;
-pub use super::event::{InputId, InputName, Reading};
+pub use super::event::{InputId, InputName, PassengerCount, Reading};
 use super::message::{InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
+use super::passenger_count::{CountOutcome, CountSpec, PassengerCounter};
 use crate::table::grid::AxisName;
 use crate::table::{Table, TableError, TableInputs};
 
@@ -45,6 +48,12 @@ pub struct Pipeline {
     irradiance: ScalarInput,
     passengers: ScalarInput,
     doors: DoorInput,
+    /// Absolute counts, boardings and exitings → the occupancy.
+    counter: PassengerCounter,
+    /// The cabin's measured temperature and humidity.
+    feedback: CabFeedback,
+    /// The relative humidity the table was built at (%).
+    rh_table_pct: Option<f64>,
     /// Irradiance from CAN: the latest sensor maximum (W/m²).
     irradiance_max_w_m2: Option<f64>,
     started_s: f64,
@@ -75,6 +84,9 @@ impl Pipeline {
             irradiance: ScalarInput::new(i.irradiance.scalar_spec()),
             passengers: ScalarInput::new(i.passengers.scalar_spec()),
             doors: DoorInput::new(i.doors.window_s.unwrap_or(600.0), i.doors.stale_after_s),
+            counter: PassengerCounter::new(count_spec(&cfg)),
+            feedback: CabFeedback::new(&cfg.feedback),
+            rh_table_pct: table_rh_pct(&table),
             irradiance_max_w_m2: None,
             started_s: now_s,
             stale_before: [false; 4],
@@ -98,6 +110,9 @@ impl Pipeline {
         self.passengers.spec = i.passengers.scalar_spec();
         self.doors.window_s = i.doors.window_s.unwrap_or(600.0);
         self.doors.stale_after_s = i.doors.stale_after_s;
+        self.counter.spec = count_spec(&cfg);
+        self.feedback.reconfigure(&cfg.feedback);
+        self.rh_table_pct = table_rh_pct(&table);
         self.window = window;
         self.cfg = cfg;
         self.table = table;
@@ -143,7 +158,9 @@ impl Pipeline {
         };
         let outcome = match input {
             InputId::Ambient => self.ambient.sample(t_s, v),
-            InputId::Passengers => self.passengers.sample(t_s, v),
+            InputId::Passengers(kind) => self.passenger_count(t_s, kind, v),
+            InputId::CabTemperature => self.feedback.sample_temperature(t_s, v),
+            InputId::CabHumidity => self.feedback.sample_humidity(t_s, v),
             InputId::IrradianceMax => {
                 if v.is_finite() && v >= 0.0 {
                     // mW/cm² → W/m².
@@ -183,6 +200,40 @@ impl Pipeline {
             }
         };
         self.count(outcome);
+    }
+
+    /// One passenger count: an absolute count as a sample of the input
+    /// (and the integration's new anchor, if plausible); boardings and
+    /// exitings through the integrator, whose occupancy is the sample
+    /// (exempt from `max_step_per_s`: a stop moves many at once).
+    fn passenger_count(&mut self, t_s: f64, kind: PassengerCount, v: f64) -> SampleOutcome {
+        let c = &self.counters;
+        Counters::inc(match kind {
+            PassengerCount::OnBoard => &c.passenger_counts_on_board,
+            PassengerCount::Boarded | PassengerCount::DoorIn(_) => &c.passenger_counts_boarding,
+            PassengerCount::Exited | PassengerCount::DoorOut(_) => &c.passenger_counts_exiting,
+        });
+        if kind == PassengerCount::OnBoard {
+            let outcome = self.passengers.sample(t_s, v);
+            if outcome != SampleOutcome::Rejected {
+                self.counter.report(kind, v);
+            }
+            return outcome;
+        }
+        match self.counter.report(kind, v) {
+            CountOutcome::Absolute(x) | CountOutcome::Integrated(x) | CountOutcome::Unchanged(Some(x)) => {
+                self.passengers.sample_integrated(t_s, x)
+            }
+            CountOutcome::Restarted(x) => {
+                Counters::inc(&self.counters.passenger_door_counter_resets);
+                self.passengers.sample_integrated(t_s, x)
+            }
+            CountOutcome::Unchanged(None) => SampleOutcome::Accepted,
+            CountOutcome::Rejected => {
+                self.passengers.last_rejected_s = t_s;
+                SampleOutcome::Rejected
+            }
+        }
     }
 
     /// Evaluate at `now_s` and return a message if one is due: the period
@@ -297,6 +348,14 @@ impl Pipeline {
                 ));
                 suspect = true;
             }
+            if name == InputName::Passengers && !st.used.stale && self.counter.drift_exceeded() {
+                reasons.push(format!(
+                    "passengers: the count integrated since the last absolute count may have drifted by up to {:.1} \
+                     (passenger_count.max_drift {})",
+                    self.counter.drift_bound(),
+                    self.cfg.passenger_count.max_drift
+                ));
+            }
             if !st.used.stale {
                 continue;
             }
@@ -332,6 +391,7 @@ impl Pipeline {
         let (heat, cool) = self.rate_limited(now_s, target_heat, target_cool);
         msg.heating_setpoint_c = heat;
         msg.cooling_setpoint_c = cool;
+        self.cabin(now_s, &mut msg);
         if required_stale_since.is_none() {
             let mut good = msg.clone();
             good.heating_setpoint_c = target_heat;
@@ -339,6 +399,24 @@ impl Pipeline {
             self.last_good = Some(good);
         }
         msg
+    }
+
+    /// The controller's target and the cabin feedback against it, into
+    /// `msg`; a cabin off its target for too long degrades an ok status.
+    fn cabin(&mut self, now_s: f64, msg: &mut SetpointMessage) {
+        msg.t_cab_target_c =
+            cab_command::target_c(msg.heating_setpoint_c, msg.cooling_setpoint_c, msg.mode, msg.t_cab_c);
+        let a = self.feedback.assess(now_s, msg.t_cab_target_c);
+        msg.t_cab_measured_c = a.t_cab_measured_c;
+        msg.rh_measured_pct = a.rh_measured_pct;
+        msg.t_cab_error_k = a.t_cab_error_k;
+        msg.t_cab_off_target_s = a.t_cab_off_target_s;
+        if let Some(reason) = a.reason {
+            msg.reasons.push(reason);
+            if msg.status == Status::Ok {
+                msg.status = Status::Degraded;
+            }
+        }
     }
 
     /// A message with no setpoint yet.
@@ -362,6 +440,13 @@ impl Pipeline {
             p_tot_w: None,
             pmv: None,
             ppd: None,
+            t_cab_target_c: f64::NAN,
+            t_cab_measured_c: None,
+            rh_measured_pct: None,
+            rh_table_pct: self.rh_table_pct,
+            t_cab_error_k: None,
+            t_cab_off_target_s: None,
+            passenger_count: self.counter.used(),
             inputs: InputsUsed::from_list(inputs),
             table: TableId {
                 identity: self.table.identity.clone(),
@@ -458,199 +543,25 @@ impl Pipeline {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::Path;
-
-    /// The bundled config with edits (each must match: see `edit_bundled`).
-    fn pipeline(edits: &[(&str, &str)]) -> Pipeline {
-        let text = crate::daemon::config::edit_bundled(edits);
-        let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
-        let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table")).unwrap();
-        Pipeline::new(Arc::new(cfg), Arc::new(table), Arc::new(Counters::default()), 0.0).unwrap()
-    }
-
-    fn feed(p: &mut Pipeline, t: f64, ambient: f64) {
-        p.on_reading(t, InputId::Ambient, Reading::Value(ambient));
-        p.on_reading(t, InputId::IrradianceMax, Reading::Value(100.0));
-        p.on_reading(t, InputId::Irradiance, Reading::Value(0.0));
-        p.on_reading(t, InputId::Passengers, Reading::Value(30.0));
-        p.on_reading(t, InputId::Doors, Reading::Value(2.0));
-    }
-
-    #[test]
-    fn setpoint_changes_are_rate_limited() {
-        // 2 K/min, no filter: start in the cold, then jump to summer.
-        let mut p = pipeline(&[
-            ("tau_s = 60.0", "tau_s = 0.0"),
-            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
-        ]);
-        feed(&mut p, 0.0, -10.0);
-        let first = p.poll(0.0, 0.0).unwrap();
-        assert_eq!(first.status, Status::Ok);
-        let h0 = first.heating_setpoint_c;
-        let mut last = h0;
-        let mut t_last = 0.0;
-        for i in 1..=120 {
-            let t = i as f64 * 0.5;
-            feed(&mut p, t, 30.0);
-            if let Some(m) = p.poll(t, t) {
-                // Never faster than 2 K/min between consecutive messages.
-                assert!((m.heating_setpoint_c - last).abs() <= 2.0 / 60.0 * 1.0 + 1e-9 || i == 1);
-                last = m.heating_setpoint_c;
-                t_last = t;
-            }
-        }
-        // By its last message it has moved 2 K/min towards summer's (or
-        // reached it).
-        let mut free = pipeline(&[
-            ("tau_s = 60.0", "tau_s = 0.0"),
-            ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
-        ]);
-        feed(&mut free, 0.0, 30.0);
-        let target = free.poll(0.0, 0.0).unwrap().heating_setpoint_c;
-        let step = 2.0 / 60.0 * t_last;
-        let expected = h0 + (target - h0).clamp(-step, step);
-        assert!(
-            (target - h0).abs() > 0.1,
-            "the jump must move the setpoint ({h0} → {target})"
-        );
-        assert!(
-            (last - expected).abs() < 1e-6,
-            "{h0} → {last}, expected {expected} (target {target})"
-        );
-    }
-
-    #[test]
-    fn the_first_good_setpoint_is_not_ramped_from_the_start_up_fallback() {
-        let mut p = pipeline(&[
-            ("tau_s = 60.0", "tau_s = 0.0"),
-            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
-        ]);
-        let fallback = p.poll(0.0, 0.0).unwrap();
-        assert_eq!(fallback.status, Status::Fallback, "no input yet");
-        feed(&mut p, 0.8, -10.0);
-        let first = p.poll(0.8, 0.8).unwrap();
-        assert_eq!(first.status, Status::Ok);
-        let mut free = pipeline(&[
-            ("tau_s = 60.0", "tau_s = 0.0"),
-            ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
-        ]);
-        feed(&mut free, 0.0, -10.0);
-        let target = free.poll(0.0, 0.0).unwrap();
-        assert!(
-            (fallback.heating_setpoint_c - target.heating_setpoint_c).abs() > 0.1,
-            "the step must be large enough to be rate-limited otherwise"
-        );
-        assert_eq!(first.heating_setpoint_c, target.heating_setpoint_c);
-        assert_eq!(first.cooling_setpoint_c, target.cooling_setpoint_c);
-        // From then on the limit holds (2 K/min): a jump to summer 1.2 s
-        // later moves the setpoint by 0.04 K at most.
-        feed(&mut p, 2.0, 30.0);
-        let moved = p.poll(2.0, 2.0).unwrap();
-        let step = (moved.heating_setpoint_c - first.heating_setpoint_c).abs();
-        assert!(step > 0.0 && step <= 2.0 / 60.0 * 1.2 + 1e-9, "moved {step} K");
-    }
-
-    #[test]
-    fn publishes_on_period_and_on_change_only() {
-        let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
-        feed(&mut p, 0.0, -10.0);
-        assert!(p.poll(0.0, 0.0).is_some());
-        // Same inputs 0.3 s later: nothing new, period 1 s not elapsed.
-        feed(&mut p, 0.3, -10.0);
-        assert!(p.poll(0.3, 0.3).is_none());
-        feed(&mut p, 1.0, -10.0);
-        assert!(p.poll(1.0, 1.0).is_some());
-    }
-
-    #[test]
-    fn missing_signals_are_counted_not_used() {
-        let mut p = pipeline(&[]);
-        p.on_reading(0.0, InputId::Ambient, Reading::Missing);
-        assert_eq!(p.counters.snapshot().signals_not_available, 1);
-        let m = p.poll(0.0, 0.0).unwrap();
-        assert_eq!(m.status, Status::Fallback);
-        assert_eq!((m.heating_setpoint_c, m.cooling_setpoint_c), (19.0, 26.0));
-    }
-
-    #[test]
-    fn the_period_restarts_at_every_message() {
-        // An on-change message at 0.5 s: the next periodic one is due 1 s
-        // later (1.5 s), not at the old tick (2 s).
-        let mut p = pipeline(&[
-            ("tau_s = 60.0", "tau_s = 0.0"),
-            ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
-        ]);
-        feed(&mut p, 0.0, -10.0);
-        assert!(p.poll(0.0, 0.0).is_some());
-        assert_eq!(p.next_due_s(), 1.0);
-        feed(&mut p, 0.5, 20.0);
-        assert!(p.poll(0.5, 0.5).is_some(), "a large change goes out at once");
-        assert_eq!(p.next_due_s(), 1.5);
-        assert!(p.poll(1.2, 1.2).is_none());
-        assert!(p.poll(1.5, 1.5).is_some());
-    }
-
-    #[test]
-    fn a_rejected_step_of_a_required_input_is_a_reason() {
-        let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
-        feed(&mut p, 0.0, -10.0);
-        assert_eq!(p.poll(0.0, 0.0).unwrap().status, Status::Ok);
-        // 30 K in a second: implausible (max_step_per_s = 5).
-        p.on_reading(1.0, InputId::Ambient, Reading::Value(20.0));
-        assert_eq!(p.counters.snapshot().samples_rejected, 1);
-        feed(&mut p, 1.0, -10.0);
-        let m = p.poll(1.0, 1.0).unwrap();
-        assert_eq!(m.status, Status::Degraded, "{m:?}");
-        assert!(
-            m.reasons.iter().any(|r| r.contains("ambient: implausible")),
-            "{:?}",
-            m.reasons
-        );
-        assert!(m.inputs.t_amb_c.rejected_recently);
-        assert_eq!(m.inputs.t_amb_c.value, Some(-10.0));
-        // Once the rejection is older than stale_after_s (10 s): ok again.
-        for t in 2..=12 {
-            feed(&mut p, t as f64, -10.0);
-        }
-        let m = p.poll(12.0, 12.0).unwrap();
-        assert_eq!(m.status, Status::Ok, "{:?}", m.reasons);
-    }
-
-    #[test]
-    fn an_absurd_value_after_staleness_is_rejected_not_clamped() {
-        let mut p = pipeline(&[]);
-        feed(&mut p, 0.0, -10.0);
-        p.poll(0.0, 0.0);
-        // 100 s later (stale after 10 s), 1e308 °C.
-        p.on_reading(100.0, InputId::Ambient, Reading::Value(1e308));
-        let m = p.poll(100.0, 100.0).unwrap();
-        assert_eq!(m.inputs.t_amb_c.value, None, "stale: no value, {m:?}");
-        assert_eq!(m.status, Status::Degraded);
-        assert!(
-            m.reasons.iter().any(|r| r.contains("ambient: implausible")),
-            "{:?}",
-            m.reasons
-        );
-        assert_eq!(p.counters.snapshot().samples_clamped, 0);
-    }
-
-    #[test]
-    fn optional_inputs_on_their_default_degrade_with_a_reason() {
-        // The README's "Status" section: an optional input on its default
-        // is `degraded`, with the reason naming it.
-        let mut p = pipeline(&[]);
-        p.on_reading(0.0, InputId::Ambient, Reading::Value(5.0));
-        let m = p.poll(0.0, 0.0).unwrap();
-        assert_eq!(m.status, Status::Degraded);
-        assert!(
-            m.reasons.iter().any(|r| r == "passengers stale: default 30 used"),
-            "{:?}",
-            m.reasons
-        );
-        assert!(m.inputs.passengers.defaulted && m.inputs.passengers.value == Some(30.0));
-        assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
+/// The integrator's limits: the bus's capacity is `inputs.passengers.max`.
+fn count_spec(cfg: &DaemonConfig) -> CountSpec {
+    let p = &cfg.passenger_count;
+    CountSpec {
+        capacity: cfg.inputs.passengers.max.unwrap_or(f64::INFINITY),
+        drift_per_movement: p.drift_per_movement,
+        max_drift: p.max_drift,
+        door_counts: p.door_counts,
     }
 }
+
+/// The comfort model's relative humidity the table was built at: the bus
+/// file's `comfort.phi_cab_pct`, kept in the table's header.
+fn table_rh_pct(table: &Table) -> Option<f64> {
+    let bus: toml::Table = table.header.bus_toml.parse().ok()?;
+    let v = bus.get("comfort")?.get("phi_cab_pct")?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+#[cfg(test)]
+#[path = "pipeline_tests.rs"]
+mod tests;

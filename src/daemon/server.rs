@@ -13,11 +13,15 @@
 //!   [`Daemon::on_reload_loaded`] applies it as a whole, or refuses it as a
 //!   whole (also when it changes a key only a restart can apply); SIGHUPs
 //!   during a reload are coalesced into one more;
+//! - the CM1 period (`output.cm1.period_ms`) → [`Daemon::on_cm1_tick`]:
+//!   the latest published setpoint's target as a J1939 CM1 command,
+//!   through the CAN writer;
 //! - a supervised task that ended → [`Daemon::on_task_exit`];
 //! - the watchdog and the log-summary timers;
 //! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
-//!   frame), the tasks cancelled and joined within a deadline, the
-//!   liveliness token withdrawn.
+//!   frame, and a CM1 saying "not available": the controller goes back to
+//!   its own setpoint), the tasks cancelled and joined within a deadline,
+//!   the liveliness token withdrawn.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -28,6 +32,7 @@ use tokio::sync::mpsc;
 use tracing::{error, info, warn};
 
 use super::can_mapping::{SharedMapping, current};
+use super::can_socket::OutFrame;
 use super::clock::{Clock, unix_now_s};
 use super::counters::Counters;
 use super::error::DaemonError;
@@ -41,7 +46,6 @@ use super::shutdown::CancellationToken;
 use super::tasks::{Action, Exit, TaskEnd, TaskKind, Tasks};
 use super::zenoh_io::{self, Latest};
 use super::{can_socket, fd_limit, stdin_source};
-use crate::can::RawFrame;
 
 /// Queued input events at most (a burst of about 1 s of a saturated bus).
 const EVENT_QUEUE: usize = 8192;
@@ -67,7 +71,10 @@ pub struct Daemon {
     mapping: SharedMapping,
     events_tx: mpsc::Sender<Event>,
     events_rx: mpsc::Receiver<Event>,
-    can_out: Option<mpsc::Sender<RawFrame>>,
+    can_out: Option<mpsc::Sender<OutFrame>>,
+    /// The CM1 period, and the period it was set for.
+    cm1_timer: tokio::time::Interval,
+    cm1_period_ms: u64,
     tasks: Tasks,
     cancel: CancellationToken,
     notifier: Notifier,
@@ -109,6 +116,7 @@ pub async fn run(config_path: PathBuf, shutdown: impl Future<Output = ()>) -> Re
                     d.notifier.send(Note::Watchdog);
                 }
             }
+            _ = d.cm1_timer.tick(), if d.loaded.cfg.output.cm1.enabled => d.on_cm1_tick(),
             Some((kind, exit)) = d.tasks.next_exit() => d.on_task_exit(kind, exit),
             _ = log_flush.tick() => {
                 crate::logging::flush_suppressed();
@@ -117,6 +125,13 @@ pub async fn run(config_path: PathBuf, shutdown: impl Future<Output = ()>) -> Re
         }
     }
     d.shutdown().await
+}
+
+/// The CM1 timer: every `period_ms`, late ticks delayed (never a burst).
+fn cm1_interval(period_ms: u64) -> tokio::time::Interval {
+    let mut t = tokio::time::interval(Duration::from_millis(period_ms.max(1)));
+    t.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    t
 }
 
 impl Daemon {
@@ -183,6 +198,8 @@ impl Daemon {
             events_tx,
             events_rx,
             can_out: None,
+            cm1_timer: cm1_interval(cfg.output.cm1.period_ms),
+            cm1_period_ms: cfg.output.cm1.period_ms,
             tasks: Tasks::default(),
             cancel: CancellationToken::new(),
             notifier: Notifier::start(),
@@ -360,6 +377,10 @@ impl Daemon {
                 *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
                 Counters::inc(&self.counters.reloads_ok);
                 info!(identity = %new.table.identity, window = %new.cfg.window, "reloaded configuration and table");
+                if new.cfg.output.cm1.period_ms != self.cm1_period_ms {
+                    self.cm1_period_ms = new.cfg.output.cm1.period_ms;
+                    self.cm1_timer = cm1_interval(self.cm1_period_ms);
+                }
                 self.loaded = new;
             }
             Err(e) => {
@@ -385,12 +406,33 @@ impl Daemon {
         }
     }
 
+    /// The CM1 period: the latest published setpoint's target as the CM1
+    /// command (nothing before the first message).
+    pub fn on_cm1_tick(&mut self) {
+        let target = self.pipeline.latest().map(|m| m.t_cab_target_c);
+        if target.is_some() {
+            self.send_cm1(target);
+        }
+    }
+
+    /// Queue a CM1 command for the writer (`None`: "not available").
+    fn send_cm1(&self, target_c: Option<f64>) {
+        let cfg = &self.loaded.cfg.output.cm1;
+        if let Some(out) = &self.can_out
+            && cfg.enabled
+            && let Some(raw) = current(&self.mapping).cm1_frame(target_c, cfg)
+            && out.try_send(OutFrame { raw, cm1: true }).is_err()
+        {
+            Counters::inc(&self.counters.can_out_dropped);
+        }
+    }
+
     /// Send a message: the CAN frame (if configured), the latest for the
     /// status queryable, the Zenoh sample, and a status note on changes.
     async fn publish(&mut self, msg: SetpointMessage) {
         if let Some(out) = &self.can_out
-            && let Some(frame) = current(&self.mapping).setpoint_frame(&msg)
-            && out.try_send(frame).is_err()
+            && let Some(raw) = current(&self.mapping).setpoint_frame(&msg)
+            && out.try_send(OutFrame { raw, cm1: false }).is_err()
         {
             Counters::inc(&self.counters.can_out_dropped);
         }
@@ -417,6 +459,9 @@ impl Daemon {
         self.notifier.send(Note::Stopping);
         let last = self.pipeline.stopping(self.clock.now_s(), unix_now_s());
         self.publish(last).await;
+        // The controller's command ends "not available": it takes its own
+        // setpoint again at once, not after its CM1 timeout.
+        self.send_cm1(None);
         // The writer sends what is queued (the final frame) and ends when
         // its queue's sender is gone; the others stop on cancellation.
         self.can_out = None;

@@ -1,9 +1,10 @@
 //! The daemon's Zenoh side: the session's configuration (the keys of
 //! `[zenoh]` on top of an optional Zenoh config file, with the connection
 //! limits that keep the network from holding the daemon's descriptors),
-//! the input subscribers (which never block Zenoh's threads: a full queue
-//! drops the sample and counts it), the payload parser, and the status
-//! queryable task.
+//! the input subscribers (the model inputs, the cabin feedback, and an
+//! automatic passenger counting system's per-door counters; they never
+//! block Zenoh's threads: a full queue drops the sample and counts it), the
+//! payload parsers, and the status queryable task.
 
 use std::sync::{Arc, Mutex};
 
@@ -15,7 +16,7 @@ use super::clock::Clock;
 use super::config::{DaemonConfig, Source};
 use super::counters::Counters;
 use super::error::DaemonError;
-use super::event::{Event, InputId, Reading};
+use super::event::{Event, InputId, PassengerCount, Reading};
 use super::message::{SCHEMA, SetpointMessage, StatusReply};
 
 /// The latest published setpoint, shared with the status queryable.
@@ -66,7 +67,32 @@ pub fn zenoh_config(cfg: &DaemonConfig, listen: &[String]) -> Result<zenoh::Conf
     Ok(c)
 }
 
-/// Subscribe to every Zenoh input of `cfg`; each sample becomes an event.
+/// A door's in/out counts of an automatic passenger counting system:
+/// JSON `{"in": n, "out": m}` (either may be left out) on a key whose last
+/// chunk is the door's number (1..=255). None when it is neither.
+pub fn parse_door_counts(key: &str, bytes: &[u8]) -> Option<(u8, Option<f64>, Option<f64>)> {
+    let door: u8 = key.rsplit('/').next()?.parse().ok().filter(|&d| d > 0)?;
+    let v: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let o = v.as_object()?;
+    let get = |k: &str| o.get(k).map(|x| x.as_f64());
+    match (get("in"), get("out")) {
+        // A key present but not a number: the whole sample is bad.
+        (Some(None), _) | (_, Some(None)) | (None, None) => None,
+        (i, out) => Some((door, i.flatten(), out.flatten())),
+    }
+}
+
+/// What a subscription's samples are.
+#[derive(Clone, Copy)]
+enum Payload {
+    /// A number for this input.
+    Number(InputId),
+    /// A door's in/out counts (`passenger_count.door_counts_key`).
+    DoorCounts,
+}
+
+/// Subscribe to every Zenoh input of `cfg` (the model inputs, the cabin
+/// feedback, the door counters); each sample becomes an event or two.
 pub async fn subscribe_inputs(
     session: &zenoh::Session,
     cfg: &DaemonConfig,
@@ -74,30 +100,67 @@ pub async fn subscribe_inputs(
     counters: &Arc<Counters>,
     clock: Clock,
 ) -> Result<Vec<zenoh::pubsub::Subscriber<()>>, DaemonError> {
-    let mut subscribers = Vec::new();
+    let mut wanted: Vec<(String, String, Payload)> = Vec::new();
     for (name, spec) in cfg.inputs.all() {
-        if spec.source != Source::Zenoh {
-            continue;
+        if spec.source == Source::Zenoh {
+            let key = spec.key.as_deref().unwrap_or_default();
+            wanted.push((
+                format!("inputs.{name}"),
+                cfg.key(key),
+                Payload::Number(InputId::of(name)),
+            ));
         }
-        let input = InputId::of(name);
-        let key = cfg.key(spec.key.as_deref().unwrap_or_default());
+    }
+    for ((name, spec), input) in cfg
+        .feedback
+        .all()
+        .into_iter()
+        .zip([InputId::CabTemperature, InputId::CabHumidity])
+    {
+        if spec.enabled && spec.source == Source::Zenoh {
+            let key = spec.key.as_deref().unwrap_or_default();
+            wanted.push((format!("feedback.{name}"), cfg.key(key), Payload::Number(input)));
+        }
+    }
+    if !cfg.passenger_count.door_counts_key.is_empty() {
+        let key = cfg.key(&cfg.passenger_count.door_counts_key);
+        wanted.push(("passenger_count.door_counts_key".into(), key, Payload::DoorCounts));
+    }
+    let mut subscribers = Vec::new();
+    for (name, key, payload) in wanted {
         let (tx, c) = (tx.clone(), counters.clone());
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |sample| {
                 Counters::inc(&c.zenoh_samples);
-                let Some(v) = parse_payload(&sample.payload().to_bytes()) else {
+                let bytes = sample.payload().to_bytes();
+                let mut events = [None, None];
+                let t_s = clock.now_s();
+                let ev = |input, v| {
+                    Some(Event {
+                        t_s,
+                        input,
+                        reading: Reading::Value(v),
+                    })
+                };
+                match payload {
+                    Payload::Number(input) => events[0] = parse_payload(&bytes).and_then(|v| ev(input, v)),
+                    Payload::DoorCounts => {
+                        if let Some((door, i, o)) = parse_door_counts(sample.key_expr().as_str(), &bytes) {
+                            events[0] = i.and_then(|v| ev(InputId::Passengers(PassengerCount::DoorIn(door)), v));
+                            events[1] = o.and_then(|v| ev(InputId::Passengers(PassengerCount::DoorOut(door)), v));
+                        }
+                    }
+                }
+                if events.iter().all(Option::is_none) {
                     Counters::inc(&c.zenoh_bad_payload);
                     return;
-                };
+                }
                 // Never block Zenoh's thread: a full queue drops and counts.
-                let ev = Event {
-                    t_s: clock.now_s(),
-                    input,
-                    reading: Reading::Value(v),
-                };
-                if tx.try_send(ev).is_err() {
-                    Counters::inc(&c.zenoh_queue_full);
+                for ev in events.into_iter().flatten() {
+                    if tx.try_send(ev).is_err() {
+                        Counters::inc(&c.zenoh_queue_full);
+                    }
                 }
             })
             .await
@@ -150,6 +213,33 @@ pub async fn run_status_queryable(
         };
         if let Err(e) = query.reply(query.key_expr().clone(), body).await {
             warn!(error = %e, "status reply failed");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn door_counts_name_their_door_by_the_key() {
+        let k = "bus/b/apc/door/2";
+        assert_eq!(
+            parse_door_counts(k, br#"{"in": 3, "out": 1}"#),
+            Some((2, Some(3.0), Some(1.0)))
+        );
+        assert_eq!(parse_door_counts(k, br#"{"out": 4}"#), Some((2, None, Some(4.0))));
+        for bad in [
+            &br#"{}"#[..],
+            br#"{"in": "3"}"#,
+            b"3",
+            br#"{"in": 1, "out": null}"#,
+            b"\xff",
+        ] {
+            assert_eq!(parse_door_counts(k, bad), None, "{}", String::from_utf8_lossy(bad));
+        }
+        for key in ["bus/b/apc/door/front", "bus/b/apc/door/0", "bus/b/apc/door/300"] {
+            assert_eq!(parse_door_counts(key, br#"{"in": 1}"#), None, "{key}");
         }
     }
 }

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The Python venv of the CAN end-to-end test (tests/daemon_can.rs): the
-# `eclipse-zenoh` package, an independent Zenoh client (its 1.10 wheels talk
-# to the daemon's Rust zenoh 1.10), in .cache/venv of the project.
+# The Python venv of the CAN end-to-end tests (tests/daemon_can.rs,
+# tests/bus_interfaces.rs): the `eclipse-zenoh` package, an independent Zenoh
+# client (its 1.10 wheels talk to the daemon's Rust zenoh 1.10), and
+# `cantools`, an independent DBC decoder for the frames the daemon writes, in
+# .cache/venv of the project.
 #
 #   bash tests/python/venv.sh     # prints the venv's python on stdout
 #
@@ -14,16 +16,23 @@ set -euo pipefail
 cd "$(dirname -- "${BASH_SOURCE[0]}")/../.."
 venv=${HVAC_VENV:-$PWD/.cache/venv}
 want=1.10.2
+want_cantools=45.1.0
 py=$venv/bin/python
-check() { "$py" -c "import importlib.metadata as m, zenoh; assert m.version('eclipse-zenoh') == '$want'" 2>/dev/null; }
+check() {
+    "$py" -c "import importlib.metadata as m, zenoh, cantools
+assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'" 2>/dev/null
+}
 if ! check; then
     base=${PYTHON:-python3}
     command -v "$base" >/dev/null || { echo "venv: $base not found: install python3 and python3-venv" >&2; exit 1; }
-    echo "venv: creating $venv with eclipse-zenoh==$want" >&2
-    "$base" -m venv --clear "$venv" >&2 ||
-        { echo "venv: '$base -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
-    "$py" -m pip install --quiet --disable-pip-version-check "eclipse-zenoh==$want" >&2 ||
-        { echo "venv: pip install eclipse-zenoh==$want failed (needs PyPI)" >&2; exit 1; }
-    check || { echo "venv: $py cannot import zenoh $want after installing it" >&2; exit 1; }
+    if [ ! -x "$py" ]; then
+        echo "venv: creating $venv" >&2
+        "$base" -m venv --clear "$venv" >&2 ||
+            { echo "venv: '$base -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
+    fi
+    echo "venv: installing eclipse-zenoh==$want cantools==$want_cantools into $venv" >&2
+    "$py" -m pip install --quiet --disable-pip-version-check "eclipse-zenoh==$want" "cantools==$want_cantools" >&2 ||
+        { echo "venv: pip install eclipse-zenoh==$want cantools==$want_cantools failed (needs PyPI)" >&2; exit 1; }
+    check || { echo "venv: $py cannot import zenoh $want and cantools $want_cantools after installing them" >&2; exit 1; }
 fi
 printf '%s\n' "$py"

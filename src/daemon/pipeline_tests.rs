@@ -1,0 +1,306 @@
+//! Tests of the pipeline (`pipeline.rs`): publish contract, rate limit,
+//! status, and the passenger counts and cabin feedback it takes.
+
+use super::*;
+use std::path::Path;
+
+/// The bundled config with edits (each must match: see `edit_bundled`).
+fn pipeline(edits: &[(&str, &str)]) -> Pipeline {
+    let text = crate::daemon::config::edit_bundled(edits);
+    let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+    let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table")).unwrap();
+    Pipeline::new(Arc::new(cfg), Arc::new(table), Arc::new(Counters::default()), 0.0).unwrap()
+}
+
+fn feed(p: &mut Pipeline, t: f64, ambient: f64) {
+    p.on_reading(t, InputId::Ambient, Reading::Value(ambient));
+    p.on_reading(t, InputId::IrradianceMax, Reading::Value(100.0));
+    p.on_reading(t, InputId::Irradiance, Reading::Value(0.0));
+    p.on_reading(t, InputId::Passengers(PassengerCount::OnBoard), Reading::Value(30.0));
+    p.on_reading(t, InputId::Doors, Reading::Value(2.0));
+}
+
+#[test]
+fn setpoint_changes_are_rate_limited() {
+    // 2 K/min, no filter: start in the cold, then jump to summer.
+    let mut p = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+    ]);
+    feed(&mut p, 0.0, -10.0);
+    let first = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(first.status, Status::Ok);
+    let h0 = first.heating_setpoint_c;
+    let mut last = h0;
+    let mut t_last = 0.0;
+    for i in 1..=120 {
+        let t = i as f64 * 0.5;
+        feed(&mut p, t, 30.0);
+        if let Some(m) = p.poll(t, t) {
+            // Never faster than 2 K/min between consecutive messages.
+            assert!((m.heating_setpoint_c - last).abs() <= 2.0 / 60.0 * 1.0 + 1e-9 || i == 1);
+            last = m.heating_setpoint_c;
+            t_last = t;
+        }
+    }
+    // By its last message it has moved 2 K/min towards summer's (or
+    // reached it).
+    let mut free = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
+    ]);
+    feed(&mut free, 0.0, 30.0);
+    let target = free.poll(0.0, 0.0).unwrap().heating_setpoint_c;
+    let step = 2.0 / 60.0 * t_last;
+    let expected = h0 + (target - h0).clamp(-step, step);
+    assert!(
+        (target - h0).abs() > 0.1,
+        "the jump must move the setpoint ({h0} → {target})"
+    );
+    assert!(
+        (last - expected).abs() < 1e-6,
+        "{h0} → {last}, expected {expected} (target {target})"
+    );
+}
+
+#[test]
+fn the_first_good_setpoint_is_not_ramped_from_the_start_up_fallback() {
+    let mut p = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+    ]);
+    let fallback = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(fallback.status, Status::Fallback, "no input yet");
+    feed(&mut p, 0.8, -10.0);
+    let first = p.poll(0.8, 0.8).unwrap();
+    assert_eq!(first.status, Status::Ok);
+    let mut free = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
+    ]);
+    feed(&mut free, 0.0, -10.0);
+    let target = free.poll(0.0, 0.0).unwrap();
+    assert!(
+        (fallback.heating_setpoint_c - target.heating_setpoint_c).abs() > 0.1,
+        "the step must be large enough to be rate-limited otherwise"
+    );
+    assert_eq!(first.heating_setpoint_c, target.heating_setpoint_c);
+    assert_eq!(first.cooling_setpoint_c, target.cooling_setpoint_c);
+    // From then on the limit holds (2 K/min): a jump to summer 1.2 s
+    // later moves the setpoint by 0.04 K at most.
+    feed(&mut p, 2.0, 30.0);
+    let moved = p.poll(2.0, 2.0).unwrap();
+    let step = (moved.heating_setpoint_c - first.heating_setpoint_c).abs();
+    assert!(step > 0.0 && step <= 2.0 / 60.0 * 1.2 + 1e-9, "moved {step} K");
+}
+
+#[test]
+fn publishes_on_period_and_on_change_only() {
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+    feed(&mut p, 0.0, -10.0);
+    assert!(p.poll(0.0, 0.0).is_some());
+    // Same inputs 0.3 s later: nothing new, period 1 s not elapsed.
+    feed(&mut p, 0.3, -10.0);
+    assert!(p.poll(0.3, 0.3).is_none());
+    feed(&mut p, 1.0, -10.0);
+    assert!(p.poll(1.0, 1.0).is_some());
+}
+
+#[test]
+fn missing_signals_are_counted_not_used() {
+    let mut p = pipeline(&[]);
+    p.on_reading(0.0, InputId::Ambient, Reading::Missing);
+    assert_eq!(p.counters.snapshot().signals_not_available, 1);
+    let m = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(m.status, Status::Fallback);
+    assert_eq!((m.heating_setpoint_c, m.cooling_setpoint_c), (19.0, 26.0));
+}
+
+#[test]
+fn the_period_restarts_at_every_message() {
+    // An on-change message at 0.5 s: the next periodic one is due 1 s
+    // later (1.5 s), not at the old tick (2 s).
+    let mut p = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        ("max_step_per_s = 5.0", "max_step_per_s = 1000.0"),
+    ]);
+    feed(&mut p, 0.0, -10.0);
+    assert!(p.poll(0.0, 0.0).is_some());
+    assert_eq!(p.next_due_s(), 1.0);
+    feed(&mut p, 0.5, 20.0);
+    assert!(p.poll(0.5, 0.5).is_some(), "a large change goes out at once");
+    assert_eq!(p.next_due_s(), 1.5);
+    assert!(p.poll(1.2, 1.2).is_none());
+    assert!(p.poll(1.5, 1.5).is_some());
+}
+
+#[test]
+fn a_rejected_step_of_a_required_input_is_a_reason() {
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+    feed(&mut p, 0.0, -10.0);
+    assert_eq!(p.poll(0.0, 0.0).unwrap().status, Status::Ok);
+    // 30 K in a second: implausible (max_step_per_s = 5).
+    p.on_reading(1.0, InputId::Ambient, Reading::Value(20.0));
+    assert_eq!(p.counters.snapshot().samples_rejected, 1);
+    feed(&mut p, 1.0, -10.0);
+    let m = p.poll(1.0, 1.0).unwrap();
+    assert_eq!(m.status, Status::Degraded, "{m:?}");
+    assert!(
+        m.reasons.iter().any(|r| r.contains("ambient: implausible")),
+        "{:?}",
+        m.reasons
+    );
+    assert!(m.inputs.t_amb_c.rejected_recently);
+    assert_eq!(m.inputs.t_amb_c.value, Some(-10.0));
+    // Once the rejection is older than stale_after_s (10 s): ok again.
+    for t in 2..=12 {
+        feed(&mut p, t as f64, -10.0);
+    }
+    let m = p.poll(12.0, 12.0).unwrap();
+    assert_eq!(m.status, Status::Ok, "{:?}", m.reasons);
+}
+
+#[test]
+fn an_absurd_value_after_staleness_is_rejected_not_clamped() {
+    let mut p = pipeline(&[]);
+    feed(&mut p, 0.0, -10.0);
+    p.poll(0.0, 0.0);
+    // 100 s later (stale after 10 s), 1e308 °C.
+    p.on_reading(100.0, InputId::Ambient, Reading::Value(1e308));
+    let m = p.poll(100.0, 100.0).unwrap();
+    assert_eq!(m.inputs.t_amb_c.value, None, "stale: no value, {m:?}");
+    assert_eq!(m.status, Status::Degraded);
+    assert!(
+        m.reasons.iter().any(|r| r.contains("ambient: implausible")),
+        "{:?}",
+        m.reasons
+    );
+    assert_eq!(p.counters.snapshot().samples_clamped, 0);
+}
+
+#[test]
+fn optional_inputs_on_their_default_degrade_with_a_reason() {
+    // The README's "Status" section: an optional input on its default
+    // is `degraded`, with the reason naming it.
+    let mut p = pipeline(&[]);
+    p.on_reading(0.0, InputId::Ambient, Reading::Value(5.0));
+    let m = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(m.status, Status::Degraded);
+    assert!(
+        m.reasons.iter().any(|r| r == "passengers stale: default 30 used"),
+        "{:?}",
+        m.reasons
+    );
+    assert!(m.inputs.passengers.defaulted && m.inputs.passengers.value == Some(30.0));
+    assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
+}
+
+fn latest_passengers(p: &mut Pipeline, t: f64) -> (Option<f64>, SetpointMessage) {
+    let m = p.stopping(t, t);
+    (m.inputs.passengers.value, m)
+}
+
+#[test]
+fn boardings_are_integrated_not_taken_as_the_occupancy() {
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+    let count = |p: &mut Pipeline, t: f64, kind: PassengerCount, n: f64| {
+        p.on_reading(t, InputId::Ambient, Reading::Value(-5.0));
+        p.on_reading(t, InputId::Passengers(kind), Reading::Value(n));
+    };
+    count(&mut p, 0.0, PassengerCount::OnBoard, 40.0);
+    assert_eq!(latest_passengers(&mut p, 0.0).0, Some(40.0));
+    count(&mut p, 0.05, PassengerCount::Boarded, 25.0);
+    count(&mut p, 0.06, PassengerCount::Boarded, 25.0);
+    // 50 boarded within 0.1 s: more than max_step_per_s (200/s) allows for
+    // a count on board, but a stop's boardings are no jump of a sensor.
+    assert_eq!(latest_passengers(&mut p, 0.1).0, Some(90.0));
+    count(&mut p, 0.2, PassengerCount::Exited, 100.0);
+    let (v, m) = latest_passengers(&mut p, 0.2);
+    assert_eq!(v, Some(0.0));
+    assert_eq!(m.passenger_count.clamped_since_absolute, 10.0);
+    let c = p.counters.snapshot();
+    assert_eq!(
+        (
+            c.passenger_counts_on_board,
+            c.passenger_counts_boarding,
+            c.passenger_counts_exiting
+        ),
+        (1, 2, 1)
+    );
+}
+
+#[test]
+fn a_drifted_count_is_a_reason_and_an_absolute_count_clears_it() {
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0"), ("max_drift = 10.0", "max_drift = 0.5")]);
+    feed(&mut p, 0.0, -5.0);
+    assert_eq!(p.poll(0.0, 0.0).unwrap().status, Status::Ok);
+    // 26 movements × 0.02 = 0.52 > 0.5.
+    for i in 0..13 {
+        let t = 1.0 + f64::from(i);
+        p.on_reading(t, InputId::Passengers(PassengerCount::Boarded), Reading::Value(1.0));
+        p.on_reading(t, InputId::Passengers(PassengerCount::Exited), Reading::Value(1.0));
+        p.on_reading(t, InputId::Ambient, Reading::Value(-5.0));
+        p.on_reading(t, InputId::Doors, Reading::Value(2.0));
+    }
+    let m = p.poll(14.0, 14.0).unwrap();
+    assert_eq!(m.status, Status::Degraded, "{:?}", m.reasons);
+    assert!(
+        m.reasons.iter().any(|r| r.contains("may have drifted by up to 0.5")),
+        "{:?}",
+        m.reasons
+    );
+    feed(&mut p, 15.0, -5.0);
+    let m = p.poll(15.0, 15.0).unwrap();
+    assert_eq!(m.status, Status::Ok, "{:?}", m.reasons);
+    assert_eq!(m.passenger_count.last_drift, Some(0.0));
+}
+
+#[test]
+fn the_target_and_the_cabin_feedback_are_in_each_message() {
+    let mut p = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        (
+            "tau_s = 30.0\nstale_after_s = 10.0",
+            "tau_s = 0.0\nstale_after_s = 10.0",
+        ),
+        ("\nafter_s = 900.0", "\nafter_s = 5.0"),
+    ]);
+    feed(&mut p, 0.0, -10.0);
+    let m = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(m.mode, Some(crate::solver::Mode::Heating));
+    assert_eq!(m.t_cab_target_c, m.heating_setpoint_c, "heating: the heating setpoint");
+    assert_eq!(
+        (m.t_cab_measured_c, m.rh_measured_pct, m.t_cab_error_k),
+        (None, None, None)
+    );
+    assert_eq!(m.rh_table_pct, Some(40.0));
+    let cold = m.t_cab_target_c - 3.0;
+    let mut last = m;
+    for t in 1..=7 {
+        let t = f64::from(t);
+        feed(&mut p, t, -10.0);
+        p.on_reading(t, InputId::CabTemperature, Reading::Value(cold));
+        p.on_reading(t, InputId::CabHumidity, Reading::Value(35.0));
+        last = p.stopping(t, t);
+        if t <= 6.0 {
+            assert!(
+                last.reasons.iter().all(|r| !r.contains("not reaching")),
+                "t {t}: {:?}",
+                last.reasons
+            );
+        }
+    }
+    assert_eq!(last.t_cab_measured_c, Some(cold));
+    assert_eq!(last.rh_measured_pct, Some(35.0));
+    assert!((last.t_cab_error_k.unwrap() + 3.0).abs() < 1e-9);
+    assert_eq!(last.t_cab_off_target_s, Some(6.0));
+    assert!(
+        last.reasons.iter().any(|r| r.contains("not reaching")),
+        "{:?}",
+        last.reasons
+    );
+    // In the fallback (no ambient): the middle of the fallback band.
+    let mut f = pipeline(&[]);
+    let m = f.poll(0.0, 0.0).unwrap();
+    assert_eq!((m.status, m.t_cab_target_c), (Status::Fallback, 22.5));
+}

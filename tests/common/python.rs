@@ -1,0 +1,74 @@
+//! The Python side of the end-to-end tests on vcan0: which Python (a
+//! venv with eclipse-zenoh, an independent Zenoh client, and cantools, an
+//! independent DBC decoder; made by `tests/python/venv.sh`), and a child
+//! process whose output lines are collected.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+
+use super::ROOT;
+
+/// The Python with eclipse-zenoh and cantools, and where its name came from:
+/// `HVAC_TEST_PYTHON`, else what the hook tests/vm/prepare.d/50-python-venv.sh
+/// wrote to .cache/hvac-test-python (can-tests.sh run by hand).
+pub fn python() -> (PathBuf, &'static str) {
+    if let Some(p) = std::env::var_os("HVAC_TEST_PYTHON").filter(|p| !p.is_empty()) {
+        return (p.into(), "HVAC_TEST_PYTHON");
+    }
+    let file = Path::new(ROOT).join(".cache/hvac-test-python");
+    if let Some(p) = std::fs::read_to_string(&file)
+        .ok()
+        .map(|t| t.trim().to_owned())
+        .filter(|t| !t.is_empty())
+    {
+        return (p.into(), ".cache/hvac-test-python");
+    }
+    panic!(
+        "HVAC_TEST_PYTHON is not set (and {} does not exist): it must name a Python with the \
+         eclipse-zenoh and cantools packages; `bash tests/run.sh` makes one (.cache/venv, via \
+         tests/python/venv.sh) and passes it to the test VM (VM_ENV=HVAC_TEST_PYTHON)",
+        file.display()
+    );
+}
+
+/// A child process whose stdout lines are collected by a thread.
+pub struct Collected {
+    pub child: Child,
+    pub lines: Arc<Mutex<Vec<String>>>,
+    err: Arc<Mutex<Vec<String>>>,
+}
+
+impl Collected {
+    pub fn spawn(cmd: &mut Command) -> std::io::Result<Collected> {
+        let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn()?;
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let err = Arc::new(Mutex::new(Vec::new()));
+        for (pipe, sink) in [
+            (
+                Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
+                lines.clone(),
+            ),
+            (Box::new(child.stderr.take().unwrap()), err.clone()),
+        ] {
+            std::thread::spawn(move || {
+                for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                    sink.lock().unwrap().push(line);
+                }
+            });
+        }
+        Ok(Collected { child, lines, err })
+    }
+
+    pub fn stderr(&self) -> String {
+        self.err.lock().unwrap().join("\n")
+    }
+}
+
+impl Drop for Collected {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
