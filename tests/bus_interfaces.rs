@@ -146,11 +146,13 @@ fn case_frames(
     frames
 }
 
-/// Send `frames` every 200 ms until a setpoint satisfies `pred`.
+/// Send `frames` every 200 ms until a setpoint satisfies `pred`; every
+/// setpoint received meanwhile goes to `seen` (that one too).
 fn drive(
     d: &mut Daemon,
     bus: &mut Bus,
     rx: &mpsc::Receiver<(f64, Value)>,
+    seen: &mut Vec<(f64, Value)>,
     frames: &[RawFrame],
     what: &str,
     pred: impl Fn(&Value) -> bool,
@@ -163,8 +165,12 @@ fn drive(
         let until = Instant::now() + Duration::from_millis(200);
         while let Some(left) = until.checked_duration_since(Instant::now()) {
             match rx.recv_timeout(left) {
-                Ok((t, v)) if pred(&v) => return (t, v),
-                Ok(_) => {}
+                Ok((t, v)) => {
+                    seen.push((t, v.clone()));
+                    if pred(&v) {
+                        return (t, v);
+                    }
+                }
                 Err(_) => break,
             }
         }
@@ -271,10 +277,15 @@ fn cm1_commands_carry_the_published_targets() {
             published.extend(rx.try_iter());
         }
         let frames = case_frames(&dbc, ambient, sun, None, Some(12));
-        let (t_ok, first) = drive(&mut d, &mut bus, &rx, &frames, &format!("{name} ok"), |v| {
-            v["status"] == "ok" && v["mode"] == mode
-        });
-        published.push((t_ok, first));
+        drive(
+            &mut d,
+            &mut bus,
+            &rx,
+            &mut published,
+            &frames,
+            &format!("{name} ok"),
+            |v| v["status"] == "ok" && v["mode"] == mode,
+        );
         let steady_from = unix_now();
         while unix_now() - steady_from < 3.0 {
             for fr in &frames {
@@ -371,9 +382,14 @@ fn cm1_commands_carry_the_published_targets() {
             .iter()
             .filter(|(tp, _)| *tp <= t + 0.3 && *tp >= t - 1.5)
             .any(|(_, m)| (f(m, &["t_cab_target_c"]) - cmd).abs() <= half_lsb);
+        let near: Vec<String> = published
+            .iter()
+            .filter(|(tp, _)| (tp - t).abs() <= 3.0)
+            .map(|(tp, m)| format!("{:+.3} s {} {}", tp - t, m["status"], m["t_cab_target_c"]))
+            .collect();
         assert!(
             matched,
-            "the CM1 command {cmd} °C at {t} matches no setpoint published just before"
+            "the CM1 command {cmd} °C at {t} matches no setpoint published just before: {near:?}"
         );
     }
     // The steady phases: every command is the phase's heating/cooling setpoint.
@@ -457,6 +473,7 @@ fn passenger_counts_of_each_type() {
     d.wait_status(&s, "the CAN socket open", SLOW, |st| counter(st, "can_reconnects") >= 1);
     let mut bus = Bus::open();
     let inputs = case_frames(&dbc, -8.46875, 12.4, None, None);
+    let mut seen = Vec::new();
     let passengers = |v: &Value| v["inputs"]["passengers"]["value"].as_f64();
     let mut log = Vec::new();
     // (type, count, occupancy after it; None: ignored, counted unknown).
@@ -473,9 +490,15 @@ fn passenger_counts_of_each_type() {
         bus.send(&pc(kind, n));
         match want {
             Some(w) => {
-                let (_, v) = drive(&mut d, &mut bus, &rx, &inputs, &format!("passengers {w}"), |v| {
-                    v["status"] != "fallback" && passengers(v) == Some(w)
-                });
+                let (_, v) = drive(
+                    &mut d,
+                    &mut bus,
+                    &rx,
+                    &mut seen,
+                    &inputs,
+                    &format!("passengers {w}"),
+                    |v| v["status"] != "fallback" && passengers(v) == Some(w),
+                );
                 log.push(format!("type {kind} count {n} → {w}"));
                 if kind == 0 && w == 31.0 {
                     assert_eq!(v["passenger_count"]["last_drift"], -31.0, "{}", v["passenger_count"]);
@@ -490,7 +513,7 @@ fn passenger_counts_of_each_type() {
                 });
                 let before = st["latest"]["inputs"]["passengers"]["value"].as_f64();
                 // The next setpoints keep the count.
-                let (_, v) = drive(&mut d, &mut bus, &rx, &inputs, "a setpoint after it", |v| {
+                let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &inputs, "a setpoint after it", |v| {
                     v["seq"].as_u64() > st["latest"]["seq"].as_u64()
                 });
                 assert_eq!(passengers(&v), before, "type {kind} must not change the count");
@@ -531,8 +554,9 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     let (_sub, rx) = subscribe(&s);
     d.wait_status(&s, "the CAN socket open", SLOW, |st| counter(st, "can_reconnects") >= 1);
     let mut bus = Bus::open();
+    let mut seen = Vec::new();
     let inputs = case_frames(&dbc, -8.46875, 12.4, None, Some(12));
-    let (_, v) = drive(&mut d, &mut bus, &rx, &inputs, "ok", |v| v["status"] == "ok");
+    let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &inputs, "ok", |v| v["status"] == "ok");
     assert!(
         v["t_cab_measured_c"].is_null() && v["rh_measured_pct"].is_null(),
         "nothing measured yet: {v}"
@@ -547,7 +571,7 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     let by_hand = f64::from(u16::from_le_bytes([frames[0].data[1], frames[0].data[2]])) * 0.03125 - 273.0;
     assert_eq!(by_hand, cold);
     let t0 = unix_now();
-    let (_, v) = drive(&mut d, &mut bus, &rx, &frames, "the cabin measured", |v| {
+    let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &frames, "the cabin measured", |v| {
         v["t_cab_measured_c"].as_f64() == Some(cold)
     });
     assert_eq!(
@@ -557,9 +581,15 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     );
     assert!((f(&v, &["t_cab_error_k"]) - (cold - target)).abs() < 1e-9);
     assert_eq!(v["status"], "ok", "not yet longer than after_s: {}", v["reasons"]);
-    let (t_deg, v) = drive(&mut d, &mut bus, &rx, &frames, "degraded: not reaching", |v| {
-        v["status"] == "degraded"
-    });
+    let (t_deg, v) = drive(
+        &mut d,
+        &mut bus,
+        &rx,
+        &mut seen,
+        &frames,
+        "degraded: not reaching",
+        |v| v["status"] == "degraded",
+    );
     let reasons = v["reasons"].to_string();
     assert!(
         reasons.contains("below its target") && reasons.contains("not reaching"),
@@ -572,7 +602,7 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     let at_target = ((target / 0.03125).round()) * 0.03125;
     let mut frames = case_frames(&dbc, -8.46875, 12.4, Some(at_target), Some(12));
     frames.push(aai);
-    let (_, v) = drive(&mut d, &mut bus, &rx, &frames, "ok at the target", |v| {
+    let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &frames, "ok at the target", |v| {
         v["status"] == "ok"
     });
     assert!(v["t_cab_off_target_s"].is_null() && f(&v, &["t_cab_error_k"]).abs() <= 0.03125);

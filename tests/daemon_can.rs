@@ -203,7 +203,7 @@ impl CaseFrames for Dbc {
                 ],
             ),
             self.frame("DC1", &[("PositionOfDoors", 2.0)]),
-            self.frame("PC", &[("PatronCount", c.passengers)]),
+            self.frame("PC", &[("PassengerCountType", 0.0), ("PatronCount", c.passengers)]),
         ]
     }
 

@@ -190,7 +190,13 @@ fn the_daemon_survives_a_fault_soak() {
                 "DC1",
                 &[("PositionOfDoors", if (tick / 50).is_multiple_of(4) { 0.0 } else { 2.0 })],
             ),
-            dbc.frame("PC", &[("PatronCount", 20.0 + (tick / 100 % 10) as f64)]),
+            dbc.frame(
+                "PC",
+                &[
+                    ("PassengerCountType", 0.0),
+                    ("PatronCount", 20.0 + (tick / 100 % 10) as f64),
+                ],
+            ),
         ] {
             written += u64::from(send(&sock, &raw));
         }

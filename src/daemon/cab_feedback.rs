@@ -10,6 +10,15 @@
 
 use super::condition::{SampleOutcome, ScalarInput};
 use super::config::FeedbackConfig;
+use crate::table::Table;
+
+/// The relative humidity (%) the table's comfort model was built at: the
+/// bus file's `comfort.phi_cab_pct`, kept in the table's header.
+pub fn table_rh_pct(table: &Table) -> Option<f64> {
+    let bus: toml::Table = table.header.bus_toml.parse().ok()?;
+    let v = bus.get("comfort")?.get("phi_cab_pct")?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
 
 /// What the feedback says at one evaluation.
 #[derive(Debug, Clone, PartialEq)]

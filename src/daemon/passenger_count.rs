@@ -23,7 +23,9 @@
 //! negative or more than a full bus at once, is rejected; an absolute count
 //! beyond [0, capacity] anchors at the nearer end. Pure: no clock, no I/O.
 
-use super::config::DoorCounts;
+use super::condition::{SampleOutcome, ScalarInput};
+use super::config::{DaemonConfig, DoorCounts};
+use super::counters::Counters;
 use super::event::PassengerCount;
 use super::message::{CountBasis, PassengerCountUsed};
 
@@ -193,6 +195,58 @@ impl PassengerCounter {
             clamped_since_absolute: self.clamped,
             drift_bound: self.drift_bound(),
             last_drift: self.last_drift,
+        }
+    }
+}
+
+/// The integrator's limits: the bus's capacity is `inputs.passengers.max`.
+pub fn count_spec(cfg: &DaemonConfig) -> CountSpec {
+    let p = &cfg.passenger_count;
+    CountSpec {
+        capacity: cfg.inputs.passengers.max.unwrap_or(f64::INFINITY),
+        drift_per_movement: p.drift_per_movement,
+        max_drift: p.max_drift,
+        door_counts: p.door_counts,
+    }
+}
+
+/// Feed one passenger count to the pipeline's passengers input: an
+/// absolute count as a sample of the input (and the integration's new
+/// anchor, if the input takes it as plausible); boardings and exitings
+/// through the integrator, whose occupancy is the sample (exempt from
+/// `max_step_per_s`: a stop moves many at once). Counted by kind.
+pub fn feed(
+    counter: &mut PassengerCounter,
+    input: &mut ScalarInput,
+    counters: &Counters,
+    t_s: f64,
+    kind: PassengerCount,
+    v: f64,
+) -> SampleOutcome {
+    Counters::inc(match kind {
+        PassengerCount::OnBoard => &counters.passenger_counts_on_board,
+        PassengerCount::Boarded | PassengerCount::DoorIn(_) => &counters.passenger_counts_boarding,
+        PassengerCount::Exited | PassengerCount::DoorOut(_) => &counters.passenger_counts_exiting,
+    });
+    if kind == PassengerCount::OnBoard {
+        let outcome = input.sample(t_s, v);
+        if outcome != SampleOutcome::Rejected {
+            counter.report(kind, v);
+        }
+        return outcome;
+    }
+    match counter.report(kind, v) {
+        CountOutcome::Absolute(x) | CountOutcome::Integrated(x) | CountOutcome::Unchanged(Some(x)) => {
+            input.sample_integrated(t_s, x)
+        }
+        CountOutcome::Restarted(x) => {
+            Counters::inc(&counters.passenger_door_counter_resets);
+            input.sample_integrated(t_s, x)
+        }
+        CountOutcome::Unchanged(None) => SampleOutcome::Accepted,
+        CountOutcome::Rejected => {
+            input.last_rejected_s = t_s;
+            SampleOutcome::Rejected
         }
     }
 }

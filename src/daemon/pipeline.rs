@@ -11,13 +11,13 @@
 use std::sync::Arc;
 
 use super::cab_command;
-use super::cab_feedback::CabFeedback;
+use super::cab_feedback::{CabFeedback, table_rh_pct};
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
 use super::config::{DaemonConfig, InputSpec, Source};
 use super::counters::Counters;
 pub use super::event::{InputId, InputName, PassengerCount, Reading};
 use super::message::{InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
-use super::passenger_count::{CountOutcome, CountSpec, PassengerCounter};
+use super::passenger_count::{self, PassengerCounter, count_spec};
 use crate::table::grid::AxisName;
 use crate::table::{Table, TableError, TableInputs};
 
@@ -202,38 +202,9 @@ impl Pipeline {
         self.count(outcome);
     }
 
-    /// One passenger count: an absolute count as a sample of the input
-    /// (and the integration's new anchor, if plausible); boardings and
-    /// exitings through the integrator, whose occupancy is the sample
-    /// (exempt from `max_step_per_s`: a stop moves many at once).
+    /// One passenger count (see `passenger_count::feed`).
     fn passenger_count(&mut self, t_s: f64, kind: PassengerCount, v: f64) -> SampleOutcome {
-        let c = &self.counters;
-        Counters::inc(match kind {
-            PassengerCount::OnBoard => &c.passenger_counts_on_board,
-            PassengerCount::Boarded | PassengerCount::DoorIn(_) => &c.passenger_counts_boarding,
-            PassengerCount::Exited | PassengerCount::DoorOut(_) => &c.passenger_counts_exiting,
-        });
-        if kind == PassengerCount::OnBoard {
-            let outcome = self.passengers.sample(t_s, v);
-            if outcome != SampleOutcome::Rejected {
-                self.counter.report(kind, v);
-            }
-            return outcome;
-        }
-        match self.counter.report(kind, v) {
-            CountOutcome::Absolute(x) | CountOutcome::Integrated(x) | CountOutcome::Unchanged(Some(x)) => {
-                self.passengers.sample_integrated(t_s, x)
-            }
-            CountOutcome::Restarted(x) => {
-                Counters::inc(&self.counters.passenger_door_counter_resets);
-                self.passengers.sample_integrated(t_s, x)
-            }
-            CountOutcome::Unchanged(None) => SampleOutcome::Accepted,
-            CountOutcome::Rejected => {
-                self.passengers.last_rejected_s = t_s;
-                SampleOutcome::Rejected
-            }
-        }
+        passenger_count::feed(&mut self.counter, &mut self.passengers, &self.counters, t_s, kind, v)
     }
 
     /// Evaluate at `now_s` and return a message if one is due: the period
@@ -541,25 +512,6 @@ impl Pipeline {
             _ => (heat_c, cool_c),
         }
     }
-}
-
-/// The integrator's limits: the bus's capacity is `inputs.passengers.max`.
-fn count_spec(cfg: &DaemonConfig) -> CountSpec {
-    let p = &cfg.passenger_count;
-    CountSpec {
-        capacity: cfg.inputs.passengers.max.unwrap_or(f64::INFINITY),
-        drift_per_movement: p.drift_per_movement,
-        max_drift: p.max_drift,
-        door_counts: p.door_counts,
-    }
-}
-
-/// The comfort model's relative humidity the table was built at: the bus
-/// file's `comfort.phi_cab_pct`, kept in the table's header.
-fn table_rh_pct(table: &Table) -> Option<f64> {
-    let bus: toml::Table = table.header.bus_toml.parse().ok()?;
-    let v = bus.get("comfort")?.get("phi_cab_pct")?;
-    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
 #[cfg(test)]
