@@ -1,6 +1,9 @@
 //! The CAN mapping, pure (no I/O): the configured DBC signals mapped to
-//! model inputs, every received frame decoded and counted in exactly one
-//! frame bucket, and the optional setpoint output message encoded. The
+//! model inputs and the cabin feedback, every received frame decoded and
+//! counted in exactly one frame bucket, a passenger count read by its type
+//! (PGN 64960 SPN 3043: on board, boarding, exiting; any other type counted
+//! and not used), and the output frames encoded (the optional
+//! HVAC_SETPOINT message and the J1939 CM1 command, see `cm1_frame`). The
 //! socket and stdin readers (`can_socket`, `stdin_source`) and `replay`
 //! all go through [`CanMapping::on_frame`], so a frame counts the same
 //! wherever it came from.
@@ -10,9 +13,9 @@ use std::sync::{Arc, RwLock};
 use thiserror::Error;
 use tokio::sync::mpsc;
 
-use super::config::{DaemonConfig, Source};
+use super::config::{Cm1Config, DaemonConfig, Source};
 use super::counters::Counters;
-use super::event::{Event, InputId, InputName, MAX_READINGS_PER_FRAME, Reading};
+use super::event::{Event, InputId, InputName, MAX_READINGS_PER_FRAME, PassengerCount, Reading};
 use super::message::{SetpointMessage, Status};
 use crate::can::{DbcError, DecodeOutcome, Decoder, MessageIndex, RawFrame, SignalId, SignalReading};
 use crate::solver::Mode;
@@ -42,24 +45,50 @@ struct SetpointOutput {
     signals: [SignalId; 6],
 }
 
+/// The signals of the CM1 command (`output.cm1.message`).
+struct Cm1Output {
+    message: MessageIndex,
+    /// CabInteriorTempCommand (SPN 1691), RequestedPercentFanSpeed (SPN 986).
+    temperature: SignalId,
+    fan: SignalId,
+}
+
+/// The passenger counter's type and count signals (PGN 64960 SPN 3043,
+/// SPN 3047).
+#[derive(Clone, Copy)]
+struct CountSignals {
+    kind: SignalId,
+    count: SignalId,
+}
+
 /// The decoder, which of its signals feed which input, and the optional
-/// setpoint output message.
+/// output messages.
 pub struct CanMapping {
     pub decoder: Option<Decoder>,
     map: Vec<(SignalId, InputId)>,
+    /// The passenger count's type signal, when the count has one.
+    count: Option<CountSignals>,
     output: Option<SetpointOutput>,
+    cm1: Option<Cm1Output>,
 }
 
 impl CanMapping {
     /// Load the DBC (when CAN is used) and resolve the configured signals;
     /// an unknown message or signal is an error naming it.
     pub fn new(cfg: &DaemonConfig) -> Result<Self, MappingError> {
-        let uses_can = cfg.inputs.all().iter().any(|(_, s)| s.source == Source::Can);
+        let uses_can = cfg.inputs.all().iter().any(|(_, s)| s.source == Source::Can)
+            || cfg
+                .feedback
+                .all()
+                .iter()
+                .any(|(_, s)| s.enabled && s.source == Source::Can);
         if !cfg.can.enabled && !uses_can {
             return Ok(CanMapping {
                 decoder: None,
                 map: Vec::new(),
+                count: None,
                 output: None,
+                cm1: None,
             });
         }
         let decoder = Decoder::from_dbc_file(&cfg.dbc)?;
@@ -72,19 +101,58 @@ impl CanMapping {
                     signal.as_deref().unwrap_or_default(),
                 );
                 let id = decoder.signal(m, s).ok_or_else(|| {
-                    format!("inputs.{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
+                    format!("{name}: no signal {s:?} in message {m:?} of {dbc}; check the DBC or the config")
                 })?;
                 map.push((id, input));
                 Ok(())
             };
         for (name, spec) in cfg.inputs.all() {
             if spec.source == Source::Can {
-                add(name.as_str(), &spec.message, &spec.signal, InputId::of(name))?;
+                add(
+                    &format!("inputs.{name}"),
+                    &spec.message,
+                    &spec.signal,
+                    InputId::of(name),
+                )?;
                 if name == InputName::Irradiance {
-                    add(name.as_str(), &spec.message, &spec.max_signal, InputId::IrradianceMax)?;
+                    add(
+                        &format!("inputs.{name}"),
+                        &spec.message,
+                        &spec.max_signal,
+                        InputId::IrradianceMax,
+                    )?;
                 }
             }
         }
+        for ((name, spec), input) in cfg
+            .feedback
+            .all()
+            .into_iter()
+            .zip([InputId::CabTemperature, InputId::CabHumidity])
+        {
+            if spec.enabled && spec.source == Source::Can {
+                add(&format!("feedback.{name}"), &spec.message, &spec.signal, input)?;
+            }
+        }
+        let p = &cfg.inputs.passengers;
+        let type_signal = cfg.passenger_count.type_signal.as_str();
+        let count = match (p.source, type_signal) {
+            (Source::Can, t) if !t.is_empty() => {
+                let m = p.message.as_deref().unwrap_or_default();
+                let s = p.signal.as_deref().unwrap_or_default();
+                let kind = decoder.signal(m, t).ok_or_else(|| {
+                    format!(
+                        "passenger_count.type_signal: no signal {t:?} in message {m:?} of {dbc} (the Type of \
+                         Passenger Count, SPN 3043; \"\" for a counter that sends the count on board only)"
+                    )
+                })?;
+                let count = decoder
+                    .signal(m, s)
+                    .ok_or_else(|| format!("inputs.passengers: no signal {s:?} in message {m:?} of {dbc}"))?;
+                Some(CountSignals { kind, count })
+            }
+            _ => None,
+        };
         let name = cfg.output.can_message.as_str();
         let output =
             if name.is_empty() {
@@ -111,11 +179,54 @@ impl CanMapping {
                     .map_err(|_| "output.can_message: six signals expected".to_string())?;
                 Some(SetpointOutput { message, signals })
             };
+        let c = &cfg.output.cm1;
+        let cm1 = if c.enabled {
+            let name = c.message.as_str();
+            let message = decoder
+                .message(name)
+                .ok_or_else(|| format!("output.cm1.message: no message {name:?} in {dbc}"))?;
+            let sig = |s: &str| {
+                decoder
+                    .signal_in(message, s)
+                    .ok_or_else(|| format!("output.cm1.message: message {name:?} of {dbc} has no signal {s:?}"))
+            };
+            Some(Cm1Output {
+                message,
+                temperature: sig("CabInteriorTempCommand")?,
+                fan: sig("RequestedPercentFanSpeed")?,
+            })
+        } else {
+            None
+        };
         Ok(CanMapping {
             decoder: Some(decoder),
             map,
+            count,
             output,
+            cm1,
         })
+    }
+
+    /// The CM1 command for a target (°C), from `cfg`'s addresses; `None`
+    /// as the target sends "not available" (the daemon's last frame). The
+    /// fan speed is always "not requested" (0xFF): the controller's own fan
+    /// control runs. None without a CM1 output (or a DBC whose CM1 is no
+    /// J1939 message).
+    pub fn cm1_frame(&self, target_c: Option<f64>, cfg: &Cm1Config) -> Option<RawFrame> {
+        let (decoder, out) = (self.decoder.as_ref()?, self.cm1.as_ref()?);
+        let mut enc = decoder.encoder(out.message);
+        enc.source_address(cfg.source_address)
+            .ok()?
+            .destination(cfg.destination_address)
+            .ok()?;
+        match target_c {
+            Some(t) if t.is_finite() => {
+                enc.set(out.temperature, t).ok()?;
+            }
+            _ => enc.set_not_available(out.temperature).ok()?,
+        }
+        enc.set_not_available(out.fan).ok()?;
+        Some(enc.frame())
     }
 
     /// The setpoint as the configured output frame (None without one).
@@ -164,21 +275,37 @@ impl CanMapping {
             Counters::inc(&counters.frames_unknown_id);
             return;
         };
+        let reading = |r: SignalReading| match r {
+            SignalReading::Value(v) => Reading::Value(v),
+            SignalReading::NotAvailable | SignalReading::Error => Reading::Missing,
+        };
         let mut n = 0;
-        let outcome = decoder.decode(frame, |id, reading| {
+        // The passenger count and its type, read together after the frame.
+        let (mut count_type, mut count) = (None, None);
+        let outcome = decoder.decode(frame, |id, r| {
+            if let Some(c) = self.count {
+                if id == c.kind {
+                    count_type = Some(r);
+                    return;
+                }
+                if id == c.count {
+                    count = Some(r);
+                    return;
+                }
+            }
             if let Some(&(_, input)) = self.map.iter().find(|(s, _)| *s == id)
                 && n < MAX_READINGS_PER_FRAME
             {
                 n += 1;
-                emit(
-                    input,
-                    match reading {
-                        SignalReading::Value(v) => Reading::Value(v),
-                        SignalReading::NotAvailable | SignalReading::Error => Reading::Missing,
-                    },
-                );
+                emit(input, reading(r));
             }
         });
+        if let Some(r) = count {
+            match count_type.and_then(SignalReading::value).and_then(count_kind) {
+                Some(kind) => emit(InputId::Passengers(kind), reading(r)),
+                None => Counters::inc(&counters.passenger_counts_unknown_type),
+            }
+        }
         Counters::inc(match outcome {
             DecodeOutcome::Decoded { .. } => &counters.frames_decoded,
             DecodeOutcome::UnknownId => &counters.frames_unknown_id,
@@ -194,6 +321,16 @@ impl CanMapping {
         Counters::inc(&counters.frames);
         Counters::inc(&counters.frames_unsupported);
     }
+}
+
+/// What a PGN 64960 count counts, by its Type of Passenger Count (SPN
+/// 3043): 0 on board, 1 boarding, 2 exiting; None for any other type.
+fn count_kind(raw: f64) -> Option<PassengerCount> {
+    [PassengerCount::OnBoard, PassengerCount::Boarded, PassengerCount::Exited]
+        .into_iter()
+        .zip([0.0, 1.0, 2.0])
+        .find(|&(_, v)| v == raw)
+        .map(|(k, _)| k)
 }
 
 /// The mapping a reload may swap while the readers use it.
@@ -231,42 +368,5 @@ pub async fn forward(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::daemon::pipeline::Pipeline;
-    use crate::table::Table;
-    use std::path::Path;
-    use std::sync::Arc;
-
-    #[test]
-    fn setpoint_frame_round_trips_through_the_dbc() {
-        let text = crate::daemon::config::edit_bundled(&[
-            (
-                "dbc = \"bus.dbc\"",
-                concat!("dbc = \"", env!("CARGO_MANIFEST_DIR"), "/config/bus.dbc\""),
-            ),
-            ("can_message = \"\"", "can_message = \"HVAC_SETPOINT\""),
-        ]);
-        let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
-        let mapping = CanMapping::new(&cfg).unwrap();
-        let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table")).unwrap();
-        let counters = Arc::new(Counters::default());
-        let mut p = Pipeline::new(Arc::new(cfg), Arc::new(table), counters, 0.0).unwrap();
-        p.on_reading(0.0, InputId::Ambient, Reading::Value(-3.0));
-        let m = p.poll(0.0, 0.0).unwrap();
-        let frame = mapping.setpoint_frame(&m).unwrap();
-        let decoder = mapping.decoder.as_ref().unwrap();
-        let mut got = Vec::new();
-        decoder.decode(&frame, |id, r| got.push((decoder.qualified_name(id), r)));
-        let value = |name: &str| got.iter().find(|(n, _)| n.ends_with(name)).unwrap().1;
-        let heat = value("HeatingSetpoint").value().unwrap();
-        assert!(
-            (heat - m.heating_setpoint_c).abs() <= 0.03125 / 2.0 + 1e-9,
-            "{heat} vs {}",
-            m.heating_setpoint_c
-        );
-        assert_eq!(value("Mode"), SignalReading::Value(1.0)); // heating
-        assert_eq!(value("Status"), SignalReading::Value(1.0)); // degraded: optional inputs missing
-        assert!(matches!(value("ExpectedPower"), SignalReading::Value(_)));
-    }
-}
+#[path = "can_mapping_tests.rs"]
+mod tests;

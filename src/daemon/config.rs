@@ -9,6 +9,7 @@ use thiserror::Error;
 
 use super::condition::ScalarSpec;
 use super::event::InputName;
+pub use super::interface_config::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
 
 #[derive(Debug, Error)]
 pub enum DaemonConfigError {
@@ -191,6 +192,9 @@ pub struct OutputConfig {
     pub rate_limit_k_per_min: f64,
     /// DBC message to send the setpoint as on CAN ("" for none).
     pub can_message: String,
+    /// The J1939 CM1 cab temperature command (`daemon::cab_command`).
+    #[serde(default)]
+    pub cm1: Cm1Config,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -249,6 +253,10 @@ pub struct DaemonConfig {
     /// Optional: without it messages carry no baseline power.
     #[serde(default)]
     pub baseline: Option<BaselineConfig>,
+    #[serde(default)]
+    pub passenger_count: PassengerCountConfig,
+    #[serde(default)]
+    pub feedback: FeedbackConfig,
 }
 
 impl DaemonConfig {
@@ -397,6 +405,7 @@ impl DaemonConfig {
                     .into(),
             ));
         }
+        super::interface_config::validate(&cfg).map_err(invalid)?;
         Ok(cfg)
     }
 
@@ -410,7 +419,8 @@ impl DaemonConfig {
     /// subscriptions, the CAN socket): those that differ in `new`, by their
     /// dotted name. Everything else (table, window, DBC and signal names,
     /// conditioning, output period and limits, the CAN output message, the
-    /// fallback) a reload applies.
+    /// fallback, `[output.cm1]`, the CAN signals and limits of
+    /// `[passenger_count]` and `[feedback]`) a reload applies.
     pub fn restart_only_changes(&self, new: &DaemonConfig) -> Vec<String> {
         let mut changed = Vec::new();
         let mut check = |name: String, differs: bool| {
@@ -460,6 +470,7 @@ impl DaemonConfig {
                 x.source == Source::Zenoh && x.key != y.key,
             );
         }
+        super::interface_config::restart_only_changes(a, b, &mut check);
         changed
     }
 }
@@ -478,79 +489,5 @@ pub(crate) fn edit_bundled(edits: &[(&str, &str)]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const BUNDLED: &str = include_str!("../../config/daemon.toml");
-
-    /// The bundled file with `from` replaced by `to`; fails if `from` is
-    /// not in it (a test must never silently test the unedited file).
-    fn edited(from: &str, to: &str) -> String {
-        edit_bundled(&[(from, to)])
-    }
-
-    fn parse(text: &str) -> DaemonConfig {
-        DaemonConfig::from_toml_str(text, Path::new("daemon.toml")).unwrap()
-    }
-
-    #[test]
-    fn reload_sees_which_keys_need_a_restart() {
-        let old = parse(BUNDLED);
-        assert!(old.restart_only_changes(&old.clone()).is_empty());
-        // Live keys: no restart needed.
-        let live = parse(&edited("period_ms = 1000", "period_ms = 250").replace("grace_s = 300.0", "grace_s = 5.0"));
-        assert!(old.restart_only_changes(&live).is_empty());
-        // Restart-only keys are named.
-        let new = parse(
-            &edited("vehicle = \"bus-4201\"", "vehicle = \"bus-9\"")
-                .replace("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"tcp/127.0.0.1:7448\"]"),
-        );
-        assert_eq!(old.restart_only_changes(&new), ["vehicle", "zenoh.listen"]);
-        let new = parse(&edited("interface = \"vcan0\"", "interface = \"can0\""));
-        assert_eq!(old.restart_only_changes(&new), ["can.interface"]);
-    }
-
-    #[test]
-    fn zenoh_limits_are_required_positive_and_default_when_absent() {
-        let c = parse(BUNDLED);
-        assert_eq!(
-            (c.zenoh.accept_timeout_ms, c.zenoh.accept_pending, c.zenoh.max_sessions),
-            (2000, 16, 32)
-        );
-        let e = DaemonConfig::from_toml_str(
-            &edited("accept_pending = 16", "accept_pending = 0"),
-            Path::new("d.toml"),
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("zenoh.accept_pending"), "{e}");
-        let old_style = edited("accept_pending = 16\n", "");
-        assert_eq!(parse(&old_style).zenoh.accept_pending, 16);
-    }
-
-    #[test]
-    fn bundled_config_loads() {
-        let c = DaemonConfig::from_toml_str(BUNDLED, Path::new("daemon.toml")).unwrap();
-        assert_eq!(c.key(&c.output.key), "bus/bus-4201/hvac/setpoint");
-        assert_eq!(c.fallback.setpoints(Some(-30.0)), (18.0, 26.0));
-        assert_eq!(c.fallback.setpoints(Some(7.5)), (19.5, 26.0));
-        assert_eq!(c.fallback.setpoints(None), (19.0, 26.0));
-    }
-
-    #[test]
-    fn errors_name_the_key_and_file() {
-        let bad = edited("stale_after_s = 10.0\nmin = -40.0", "stale_after_s = -1.0\nmin = -40.0");
-        let e = DaemonConfig::from_toml_str(&bad, Path::new("x/daemon.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("inputs.ambient.stale_after_s") && e.contains("x/daemon.toml"),
-            "{e}"
-        );
-        let bad = edited("period_ms = 1000", "period_ms = 1000\nperiod = 3");
-        let e = DaemonConfig::from_toml_str(&bad, Path::new("daemon.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("period"), "{e}");
-    }
-}
+#[path = "config_tests.rs"]
+mod tests;

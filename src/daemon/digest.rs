@@ -218,7 +218,11 @@ mod tests {
         for t in 0..=100 {
             let t = t as f64;
             p.on_reading(t, InputId::Ambient, Reading::Value(-5.0));
-            p.on_reading(t, InputId::Passengers, Reading::Value(30.0));
+            p.on_reading(
+                t,
+                InputId::Passengers(crate::daemon::event::PassengerCount::OnBoard),
+                Reading::Value(30.0),
+            );
             p.on_reading(t, InputId::Doors, Reading::Value(2.0));
             if let Some(m) = p.poll(t, 1.7e9 + t) {
                 d.add(&m);
