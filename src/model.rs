@@ -45,6 +45,8 @@ pub struct BusModel {
     pub spots: Vec<PassengerSpot>,
     /// ρ∞·c_p·C_d·√(g·h³)/3·w_door of eq. (6) (W/K).
     pub door_coeff_w_per_k: f64,
+    /// The panels' edge scale relative to the bus file's layout.
+    panel_scale: f64,
 }
 
 impl BusModel {
@@ -61,18 +63,36 @@ impl BusModel {
     }
 
     fn build(config: BusConfig, panel_scale: f64, t_rh_target_c: f64) -> Result<Self, ModelError> {
+        Self::build_reusing(config, panel_scale, t_rh_target_c, None)
+    }
+
+    /// Build a model; `reuse` (panels and passenger spots) is used
+    /// instead of recomputing it when the caller knows it is what
+    /// `config` and `panel_scale` give.
+    fn build_reusing(
+        config: BusConfig,
+        panel_scale: f64,
+        t_rh_target_c: f64,
+        reuse: Option<(Vec<CeilingRect>, Vec<PassengerSpot>)>,
+    ) -> Result<Self, ModelError> {
         if !panel_scale.is_finite() || panel_scale < 0.0 {
             return Err(ModelError::PanelScale(panel_scale));
         }
         if !t_rh_target_c.is_finite() || t_rh_target_c <= -KELVIN_OFFSET {
             return Err(ModelError::PanelTemperature(t_rh_target_c));
         }
-        let panels = if panel_scale > 0.0 {
-            geometry::panel_layout(&config.radiant_heaters, &config.cabin, panel_scale)
-        } else {
-            Vec::new()
+        let (panels, spots) = match reuse {
+            Some(g) => g,
+            None => {
+                let panels = if panel_scale > 0.0 {
+                    geometry::panel_layout(&config.radiant_heaters, &config.cabin, panel_scale)
+                } else {
+                    Vec::new()
+                };
+                let spots = geometry::place_passengers(&config, &panels)?;
+                (panels, spots)
+            }
         };
-        let spots = geometry::place_passengers(&config, &panels)?;
         let d = &config.doors;
         let a = &config.air;
         let door_coeff = a.rho_inf_kg_per_m3 * a.c_p_air_j_per_kgk * d.c_d * (G_M_PER_S2 * d.h_door_m.powi(3)).sqrt()
@@ -91,7 +111,24 @@ impl BusModel {
             t_rh_target_c,
             spots,
             door_coeff_w_per_k: door_coeff,
+            panel_scale,
         })
+    }
+
+    /// [`BusModel::new`] for another configuration of the same bus: the
+    /// panels and passenger spots (random placement and view factors, the
+    /// expensive part) are reused when the sections they come from
+    /// (`passengers`, `cabin`, `radiant_heaters`) are unchanged, and
+    /// computed afresh otherwise. The result is the same as `new`'s.
+    pub fn with_config(&self, config: BusConfig) -> Result<Self, ModelError> {
+        let scale = if config.radiant_heaters.installed { 1.0 } else { 0.0 };
+        let t_rh = config.radiant_heaters.t_rh_target_c;
+        let same_geometry = scale == self.panel_scale
+            && config.passengers == self.config.passengers
+            && config.cabin == self.config.cabin
+            && config.radiant_heaters == self.config.radiant_heaters;
+        let reuse = same_geometry.then(|| (self.panels.clone(), self.spots.clone()));
+        Self::build_reusing(config, scale, t_rh, reuse)
     }
 
     /// The same bus with another heating concept (HP or PTC).
@@ -198,5 +235,29 @@ impl Scenario {
         range("passengers", self.passengers, 0.0, capacity as f64)?;
         range("door_open_frac", self.door_open_frac, 0.0, 1.0)?;
         range("zeta_sh", self.zeta_sh, 0.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn with_config_equals_new() {
+        let base = BusModel::bundled();
+        let mut thermal = base.config.clone();
+        thermal.shell.k_body_w_per_m2k *= 1.01;
+        let mut seat = base.config.clone();
+        seat.passengers.placement_seed += 1;
+        let mut off = base.config.clone();
+        off.radiant_heaters.installed = false;
+        for cfg in [thermal, seat, off] {
+            let reused = base.with_config(cfg.clone()).unwrap();
+            let fresh = BusModel::new(cfg).unwrap();
+            assert_eq!(reused.spots, fresh.spots);
+            assert_eq!(reused.panels, fresh.panels);
+            assert_eq!(reused.config, fresh.config);
+            assert_eq!(reused.door_coeff_w_per_k, fresh.door_coeff_w_per_k);
+        }
     }
 }

@@ -59,6 +59,19 @@ Outputs in --out DIR:
                          heating_to_cooling_heat_ratio, sensitivity, baselines,
                          comparison, runtime_s, …)
 
+Climate study (--climates, or --weather more than once; issue 14):
+  every climate of config/climates.toml × every concept: PTC-AC, today's
+  heat pump, R744, R134a and R1234yf heat pumps (config/hvac/), each heat
+  pump with and without its PTC backup, each with and without radiant
+  panels, with the units' heating and cooling capacities (hours the bus
+  cannot hold the window are counted as unmet, with their PMV); the
+  tipping points (the winner per climate and by how much); the sizing
+  sweep of each heat pump's heating capacity with the exact smallest
+  capacity that holds the window. Extra outputs: climates.csv,
+  tipping_points.csv, sizing.csv, sizing_required.csv, fig11_climates.svg,
+  fig12_sizing.svg, and the Climates and Sizing sections of
+  summary.md (the `climates` object of summary.json).
+
 --quick runs the documented subset of the study file's [quick] table
 (every 20th scenario, 5 windows, one radiant configuration per concept,
 the full sensitivity) in a few seconds.
@@ -67,6 +80,9 @@ Examples:
   hvac-setpoint study --out study-out
   hvac-setpoint study --quick --out /tmp/quick
   hvac-setpoint study --weather my_tmy.csv --lat 47.37 --lon 8.54 --out zurich
+  hvac-setpoint study --weather data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw --dst us --out chicago
+  hvac-setpoint study --climates --out climates
+  hvac-setpoint study --weather a.epw --weather b.csv --out two-climates
   hvac-setpoint study --scenarios-only --out /tmp/sc")]
 pub struct StudyArgs {
     /// Output directory (created if missing; files in it are replaced).
@@ -78,10 +94,22 @@ pub struct StudyArgs {
     /// Write only the scenario set (scenarios.csv, fig3_scenarios.svg).
     #[arg(long)]
     pub scenarios_only: bool,
-    /// Weather file (PVGIS hourly CSV with time(UTC), T2m, Gb(n), Gd(h));
-    /// default: the study file's location.weather_file.
+    /// Weather file: PVGIS CSV, NREL TMY3 CSV, TMY2 or EnergyPlus EPW (the
+    /// format is recognised from the content); default: the study file's
+    /// location.weather_file. Given once: the whole study on that year.
+    /// Given more than once (or with --climates): the climate study on
+    /// these years, the main study on the study file's.
     #[arg(long)]
-    pub weather: Option<PathBuf>,
+    pub weather: Vec<PathBuf>,
+    /// Also run the climate study (issue 14): every climate of
+    /// --climates-file (or every --weather file) × every concept of its
+    /// systems, the tipping points and the heat pumps' sizing sweep.
+    #[arg(long)]
+    pub climates: bool,
+    /// The climate study's configuration: climates, HVAC systems (unit
+    /// files of config/hvac/), variants, windows, sizing sweep.
+    #[arg(long, default_value = crate::study::climates::config::DEFAULT_CLIMATES_FILE)]
+    pub climates_file: PathBuf,
     /// Latitude (degrees north); default: the weather file's header, or the
     /// study file's location.
     #[arg(long, allow_hyphen_values = true)]
@@ -90,10 +118,12 @@ pub struct StudyArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub lon: Option<f64>,
     /// Standard-time UTC offset of the local civil time (hours), for the
-    /// service hours and day types; default: the study file's.
+    /// service hours and day types; default: the weather file's own time
+    /// zone (TMY2, TMY3, EPW), else the study file's.
     #[arg(long, allow_hyphen_values = true)]
     pub utc_offset: Option<f64>,
-    /// Summer-time rule of the local civil time; default: the study file's.
+    /// Summer-time rule of the local civil time; default: none for a
+    /// weather file with its own time zone, else the study file's.
     #[arg(long, value_enum)]
     pub dst: Option<DstRule>,
     /// Study configuration file.
@@ -134,10 +164,22 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
     {
         anyhow::bail!("--utc-offset {h} is not a UTC offset in hours (−12…14)");
     }
+    let climate_study = a.climates || a.weather.len() > 1;
+    let (main_weather, climate_weather) = if climate_study {
+        (None, a.weather.clone())
+    } else {
+        (a.weather.first().cloned(), Vec::new())
+    };
+    if climate_study && (a.lat.is_some() || a.lon.is_some() || a.utc_offset.is_some() || a.dst.is_some()) {
+        anyhow::bail!(
+            "--lat, --lon, --utc-offset and --dst apply to one --weather file; the climate study takes each \
+             climate's place and clock from its file and config/climates.toml"
+        );
+    }
     let opts = StudyOptions {
         study_file: a.study,
         bus_file: a.bus,
-        weather_file: a.weather,
+        weather_file: main_weather,
         lat_deg: a.lat,
         lon_deg: a.lon,
         utc_offset_h: a.utc_offset,
@@ -145,6 +187,11 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
         quick: a.quick,
         scenarios_only: a.scenarios_only,
         baselines_file: (!a.no_baselines).then_some(a.baselines),
+        climates: climate_study.then(|| crate::study::climates::ClimateOptions {
+            climates_file: a.climates_file.clone(),
+            weather_files: climate_weather,
+            quick: a.quick,
+        }),
         progress: !a.no_progress,
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -221,6 +268,40 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
             "  → {out}/{} and {out}/{}",
             crate::study::baseline_report::files::BASELINES,
             crate::study::baseline_report::files::SIDE_BY_SIDE
+        )?;
+    }
+    if let Some(c) = &r.climates {
+        use crate::study::climates::report as cr;
+        writeln!(
+            w,
+            "Climates ({} × {} concepts, PMV ±{}): winner, MWh per bus and year",
+            c.climates.len(),
+            c.climates.first().map_or(0, |x| x.concepts.len()),
+            c.half_widths[0]
+        )?;
+        for t in cr::tipping(c, 0) {
+            let cl = &c.climates[t.climate];
+            writeln!(
+                w,
+                "  {:<28} {} {:.1}{}; {:.1} s",
+                cl.spec.name,
+                t.winner,
+                t.winner_fig.energy_kwh / 1000.0,
+                if t.winner_fig.unmet_h > 0 {
+                    format!(" ({} h unmet)", t.winner_fig.unmet_h)
+                } else {
+                    String::new()
+                },
+                cl.runtime_s
+            )?;
+        }
+        writeln!(
+            w,
+            "  → {out}/{}, {out}/{}, {out}/{}; climate study {:.2} s",
+            cr::files::CLIMATES,
+            cr::files::TIPPING,
+            cr::files::SIZING,
+            c.runtime_s
         )?;
     }
     writeln!(w, "runtime_s {:.2}", r.runtime_s)?;

@@ -20,6 +20,14 @@ pub enum TableCommand {
     ///
     /// Uses all cores; shows a progress bar on a terminal. The same configs
     /// give the same bytes on every run and machine.
+    ///
+    /// For a bus in another climate, `--weather FILE` (PVGIS, TMY3, TMY2 or
+    /// EPW) takes the GHI decomposition's sun altitudes from that year
+    /// (median altitude of its daylight hours per GHI bin) and extends the
+    /// ambient axis to its coldest and hottest hour; `--unit` (and
+    /// `--backup`) price the states with that HVAC unit's COP curves and
+    /// capacities, so a query flags what the unit cannot deliver. Both are
+    /// recorded in the table (`table inspect` shows them).
     Build(BuildArgs),
     /// Interpolate the table at one operating point.
     ///
@@ -44,6 +52,24 @@ pub struct BuildArgs {
     /// half of one). Anything but a regular file is refused.
     #[arg(long, default_value = DEFAULT_TABLE)]
     pub out: PathBuf,
+    /// Weather year of the bus's climate (PVGIS CSV, NREL TMY3, TMY2 or
+    /// EnergyPlus EPW) for the GHI decomposition and the ambient range.
+    #[arg(long)]
+    pub weather: Option<PathBuf>,
+    /// Latitude (degrees north) of --weather, if its file names none.
+    #[arg(long, allow_hyphen_values = true, requires = "weather")]
+    pub lat: Option<f64>,
+    /// Longitude (degrees east) of --weather, if its file names none.
+    #[arg(long, allow_hyphen_values = true, requires = "weather")]
+    pub lon: Option<f64>,
+    /// HVAC unit file (config/hvac/*.toml) to price with: its heating
+    /// (and cooling, else the bus file's AC) COP curves and capacities.
+    #[arg(long)]
+    pub unit: Option<PathBuf>,
+    /// PTC backup heater file (a resistive unit) covering what --unit
+    /// cannot heat.
+    #[arg(long, requires = "unit")]
+    pub backup: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -107,7 +133,26 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
         TableCommand::Build(a) => {
             let t0 = Instant::now();
             let loaded = GridConfig::load(&a.grid)?;
-            let table = build::build(&loaded, true)?;
+            let mut opts = build::BuildOptions::default();
+            if let Some(w) = &a.weather {
+                opts.climate = Some(
+                    crate::table::climate::prepare(&loaded, w, a.lat, a.lon).map_err(|m| anyhow!("--weather {m}"))?,
+                );
+            }
+            if let Some(u) = &a.unit {
+                let read = |p: &Path| crate::config::read_file(p).map_err(|e| anyhow!("{e}"));
+                let unit_toml = read(u)?;
+                let backup_toml = a.backup.as_deref().map(read).transpose()?;
+                opts.unit = Some(file::UnitInfo {
+                    unit_file: u.display().to_string(),
+                    unit_sha256: file::sha256_hex(unit_toml.as_bytes()),
+                    unit_toml,
+                    backup_file: a.backup.as_ref().map(|b| b.display().to_string()),
+                    backup_sha256: backup_toml.as_ref().map(|t| file::sha256_hex(t.as_bytes())),
+                    backup_toml,
+                });
+            }
+            let table = build::build_with(&loaded, &opts, true)?;
             let bytes = file::encode(&table);
             // Never write a table the daemon would refuse.
             Table::from_bytes(&bytes).context("the table just built fails its own checks (a bug: please report it)")?;
@@ -227,12 +272,33 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
             "power {:.0} W (HVAC {:.0} W for {:.0} W of heat, panels {:.0} W); PMV {:+.2}, PPD {:.1} %",
             sp.p_tot_w, sp.p_hvac_w, sp.q_hvac_w, sp.p_rh_w, sp.pmv, sp.ppd
         )?;
+        if sp.exceeds_capacity {
+            writeln!(
+                out,
+                "beyond the unit's capacity: it runs at full capacity and the cabin falls short of the window"
+            )?;
+        }
         if !outside.is_empty() {
             writeln!(out, "outside the grid (clamped): {}", outside.join(", "))?;
         }
     }
     out.flush()?;
     Ok(())
+}
+
+/// The bus file's capacity limits as `inspect` shows them.
+fn bus_limits(h: &file::TableHeader) -> String {
+    match crate::config::BusConfig::from_toml_str(&h.bus_toml, Path::new("<embedded bus config>")) {
+        Ok(b) => match (b.hvac.q_heat_max_w, b.hvac.q_cool_max_w) {
+            (None, None) => "no capacity limit".into(),
+            (hq, cq) => format!(
+                "heating ≤ {}, cooling ≤ {}",
+                hq.map_or("∞".into(), |q| format!("{q:.0} W")),
+                cq.map_or("∞".into(), |q| format!("{q:.0} W"))
+            ),
+        },
+        Err(_) => "limits unreadable".into(),
+    }
 }
 
 fn inspect(file: &Path) -> anyhow::Result<()> {
@@ -255,6 +321,85 @@ fn inspect(file: &Path) -> anyhow::Result<()> {
         "  heating       {:?}; radiant branches {:?}",
         h.heating, h.branches
     )?;
+    match &h.climate {
+        Some(c) => {
+            writeln!(
+                out,
+                "  climate       {} ({}, {}, sha256 {}), {:.3}° N {:.3}° E{}; {} hours, T∞ {:.1} … {:.1} °C",
+                c.site.as_deref().unwrap_or("unnamed site"),
+                c.format,
+                c.weather_file,
+                c.weather_sha256,
+                c.lat_deg,
+                c.lon_deg,
+                c.utc_offset_h.map_or(String::new(), |o| format!(", UTC{o:+}")),
+                c.hours,
+                c.t_amb_min_c,
+                c.t_amb_max_c
+            )?;
+            writeln!(
+                out,
+                "                GHI decomposition from this year's sun altitudes; ambient axis reaches its range"
+            )?;
+        }
+        None => writeln!(
+            out,
+            "  climate       none given: the grid config's [ghi] decomposition and axes"
+        )?,
+    }
+    match (&h.unit, table.system()) {
+        (Some(u), Some(sys)) => {
+            let cap = |c: &crate::hvac::Capacity, at: f64| match c.q_rated_w {
+                None => "unlimited".to_string(),
+                Some(_) => format!("{:.1} kW at {at} °C", c.max_w(at) / 1000.0),
+            };
+            let cut = |c: &crate::hvac::Capacity| {
+                let mut v = Vec::new();
+                if let Some(t) = c.t_amb_min_c {
+                    v.push(format!("off below {t} °C"));
+                }
+                if let Some(t) = c.t_amb_max_c {
+                    v.push(format!("off above {t} °C"));
+                }
+                if v.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {}", v.join(", "))
+                }
+            };
+            writeln!(
+                out,
+                "  unit          {} (sha256 {}): heating {}, COP {:.2} at a 20 K lift, {}{}",
+                u.unit_file,
+                u.unit_sha256,
+                match sys.cop.heating {
+                    crate::config::Heating::Hp => "heat pump",
+                    crate::config::Heating::Ptc => "PTC",
+                },
+                sys.cop.heating_cop(20.0),
+                cap(&sys.heat, 0.0),
+                cut(&sys.heat)
+            )?;
+            writeln!(
+                out,
+                "                cooling COP {:.2} at 35 °C outside / 25 °C inside, {}{}",
+                sys.cop.cooling_cop(-10.0),
+                cap(&sys.cool, 35.0),
+                cut(&sys.cool)
+            )?;
+            if let (Some(b), Some(bc)) = (&u.backup_file, &sys.backup) {
+                writeln!(out, "                backup heater {b}, {}", cap(bc, 0.0))?;
+            }
+        }
+        _ => writeln!(
+            out,
+            "  unit          none given: the bus file's [hvac] curves and limits ({})",
+            match (table.header.heating, bus_limits(h)) {
+                (crate::config::Heating::Hp, l) => format!("heat pump, {l}"),
+                (crate::config::Heating::Ptc, l) => format!("PTC heating, {l}"),
+            }
+        )?,
+    }
     writeln!(
         out,
         "  size          {:.2} MB, {} points × {} fields (f32), loaded and checked in {load_ms:.1} ms",

@@ -139,6 +139,10 @@ pub struct PmvContext {
     icl_m2k_w: f64,
     fcl: f64,
     hcf_w_m2k: f64,
+    /// Below this |t_cl − t_a| (K) natural convection, 2.38·|t_cl − t_a|^0.25,
+    /// is certainly weaker than forced convection h_cf, so h_c = h_cf and
+    /// the power need not be evaluated (see [`Self::natural_hc`]).
+    forced_below_k: f64,
     /// Terms of eq. (1) that do not involve t_r or t_cl.
     heat_loss_fixed_w_m2: f64,
     /// Sensitivity factor 0.303·exp(−0.036 M) + 0.028 of eq. (1).
@@ -172,6 +176,9 @@ impl PmvContext {
             icl_m2k_w: icl,
             fcl,
             hcf_w_m2k: hcf,
+            // (h_cf/2.38)⁴, less a relative margin far larger than the
+            // rounding of powf and of the product.
+            forced_below_k: (hcf / 2.38).powi(4) * (1.0 - 1e-6),
             heat_loss_fixed_w_m2: hl1 + hl2 + hl3 + hl4,
             ts: 0.303 * (-0.036 * m).exp() + 0.028,
         }
@@ -185,8 +192,25 @@ impl PmvContext {
     /// Convective heat transfer coefficient h_c (W/m²K), Clause 4, eq. (3),
     /// at clothing surface temperature `tcl_c`.
     fn hc(&self, tcl_c: f64) -> f64 {
-        let hcn = 2.38 * (tcl_c - self.ta_c).abs().powf(0.25);
-        hcn.max(self.hcf_w_m2k)
+        match self.natural_hc(tcl_c - self.ta_c) {
+            Some(hcn) => hcn.max(self.hcf_w_m2k),
+            None => self.hcf_w_m2k,
+        }
+    }
+
+    /// Natural-convection coefficient 2.38·|d|^0.25 (W/m²K) for
+    /// d = t_cl − t_a, or `None` where it is certainly below h_cf (then
+    /// h_c = h_cf, Clause 4 eq. 3, whatever its exact value). Skipping the
+    /// power there changes no result: the comparison it would feed has the
+    /// same outcome. (`powf` was half the time of the year-round study.)
+    #[inline]
+    fn natural_hc(&self, d: f64) -> Option<f64> {
+        let a = d.abs();
+        if a < self.forced_below_k {
+            None
+        } else {
+            Some(2.38 * a.powf(0.25))
+        }
     }
 
     /// Clothing surface temperature (°C), the root of Clause 4, eq. (2):
@@ -210,12 +234,10 @@ impl PmvContext {
         let residual = |tcl: f64| -> (f64, f64) {
             let t_k = tcl + 273.0;
             let d = tcl - self.ta_c;
-            let hcn = 2.38 * d.abs().powf(0.25);
-            let (hc, dhc) = if hcn > self.hcf_w_m2k {
+            let (hc, dhc) = match self.natural_hc(d) {
                 // d(h_c·d)/dt_cl = 1.25·h_cn for natural convection.
-                (hcn, 0.25 * hcn)
-            } else {
-                (self.hcf_w_m2k, 0.0)
+                Some(hcn) if hcn > self.hcf_w_m2k => (hcn, 0.25 * hcn),
+                _ => (self.hcf_w_m2k, 0.0),
             };
             let f = tcl - c + k * (3.96e-8 * (t_k.powi(4) - tra4) + hc * d);
             let df = 1.0 + k * (4.0 * 3.96e-8 * t_k.powi(3) + hc + dhc);
@@ -313,6 +335,28 @@ mod tests {
             - 0.028 * 1.2 * 58.15
             - icl * (3.96e-8 * fcl * ((tcl + 273.0).powi(4) - 295.0f64.powi(4)) + fcl * hc * (tcl - 22.0));
         assert!((tcl - rhs).abs() < 1e-9, "{tcl} vs {rhs}");
+    }
+
+    #[test]
+    fn skipping_natural_convection_only_where_it_cannot_win() {
+        // Around the forced/natural threshold (h_cf/2.38)⁴ ≈ 6.68 K at
+        // 0.1 m/s the shortcut must give the exact h_c of Clause 4 eq. (3).
+        let ctx = PmvContext::new(22.0, 0.1, 40.0, 1.2, 1.0, 0.0);
+        let d0 = (12.1 * 0.1f64.sqrt() / 2.38).powi(4);
+        let mut skipped = 0;
+        for i in -2000..=2000 {
+            let d = d0 * (1.0 + f64::from(i) * 1e-7);
+            for sign in [1.0, -1.0] {
+                let tcl = 22.0 + sign * d;
+                let exact = (2.38 * (tcl - 22.0f64).abs().powf(0.25)).max(ctx.hcf_w_m2k);
+                assert_eq!(ctx.hc(tcl).to_bits(), exact.to_bits(), "d = {d}");
+                if ctx.natural_hc(sign * d).is_none() {
+                    skipped += 1;
+                    assert!(2.38 * d.powf(0.25) < ctx.hcf_w_m2k);
+                }
+            }
+        }
+        assert!(skipped > 0);
     }
 
     #[test]

@@ -273,6 +273,15 @@ impl<'a> ScenarioSolver<'a> {
         root::state_at_pmv(self.branch(rh_on)?, &p, target)
     }
 
+    /// The state with HVAC heat `q_hvac_w` (positive heats): where a unit
+    /// delivering only that much leaves the cabin. `toward` is a state of
+    /// the same branch that needed more (in magnitude), e.g. the one at the
+    /// window's limit; it only guides the search.
+    pub fn at_q_hvac(&self, q_hvac_w: f64, toward: &State, rh_on: bool) -> Result<State, SolveError> {
+        let p = self.passive(rh_on)?;
+        root::state_at_q_hvac(self.branch(rh_on)?, &p, toward, q_hvac_w)
+    }
+
     /// The state at a fixed cabin air temperature (°C), whatever Q_hvac it
     /// takes (no search: the shell and the heat inputs follow from T_cab).
     pub fn at_t_cab(&self, t_cab_c: f64, rh_on: bool) -> Result<State, SolveError> {

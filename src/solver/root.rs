@@ -188,6 +188,27 @@ pub(super) fn state_at_t_cab(b: &Branch, t_cab_c: f64) -> Result<State, SolveErr
     finish_state(b, s.temps, s.q_hvac_w, s.p_rh_w, r.evaluations.get())
 }
 
+/// The state whose HVAC heat is `q_hvac_w` (eq. 16 row 1 solved for
+/// T_cab): where a unit at full capacity leaves the cabin when the comfort
+/// window needs more. Q_hvac rises with T_cab, so the root is unique; the
+/// search starts between the passive state `p` (Q_hvac = 0) and `toward`,
+/// a state that needed more heat than `q_hvac_w`.
+pub(super) fn state_at_q_hvac(b: &Branch, p: &State, toward: &State, q_hvac_w: f64) -> Result<State, SolveError> {
+    let r = Reducer::new(b);
+    let share = if toward.q_hvac_w != 0.0 {
+        (q_hvac_w / toward.q_hvac_w).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let guess_c = (p.t_cab_c + share * (toward.t_cab_c - p.t_cab_c)).clamp(T_CAB_MIN_C + 3.0, T_CAB_MAX_C - 3.0);
+    let s = r.solve_t_cab(
+        guess_c,
+        || format!("Q_hvac = {q_hvac_w:.0} W"),
+        |x| x.q_hvac_w - q_hvac_w,
+    )?;
+    finish_state(b, s.temps, s.q_hvac_w, s.p_rh_w, r.evaluations.get() + p.iterations)
+}
+
 /// Minimum power within the window given the passive state `p`: passive if
 /// it complies, else the state at the violated limit (Sec. 3.2).
 pub(super) fn solve_branch(b: &Branch, p: &State, window: PmvWindow) -> Result<State, SolveError> {

@@ -5,7 +5,8 @@
 //! sets the headline numbers beside the paper's claims.
 //!
 //! - [`config`]: `config/study.toml`, every assumption with its source.
-//! - [`weather`], [`clock`], [`passengers`], [`scenarios`]: the scenarios.
+//! - [`clock`], [`passengers`], [`scenarios`]: the scenarios, from a
+//!   weather year of [`crate::weather`].
 //! - [`concepts`]: PTC-AC, HP-AC, each with the radiant sweep; solving.
 //! - [`aggregate`]: monthly means, then the mean of the months.
 //! - [`pareto`]: power against PPD, fronts, savings at equal comfort.
@@ -21,12 +22,16 @@
 //!   derived from the optimal states), [`savings`] (the savings),
 //!   [`side_by_side`] (optimum, table, curve and baselines at one window),
 //!   [`baseline_report`] and [`baseline_plots`] (outputs).
+//! - Other climates, other heat pumps, capacity limits (issue 14):
+//!   [`climates`] (every climate × concept with unmet hours, the tipping
+//!   points, the sizing sweep), run with `--climates`.
 
 pub mod aggregate;
 pub mod all_windows;
 pub mod baseline_plots;
 pub mod baseline_report;
 pub mod baselines;
+pub mod climates;
 pub mod clock;
 pub mod concepts;
 pub mod config;
@@ -42,7 +47,6 @@ pub mod savings;
 pub mod scenarios;
 pub mod sensitivity;
 pub mod side_by_side;
-pub mod weather;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -59,6 +63,7 @@ use self::scenarios::{Place, ScenarioSet};
 use self::sensitivity::SensitivityResult;
 use crate::config::{BusConfig, ConfigError};
 use crate::model::BusModel;
+use crate::weather;
 
 #[derive(Debug, Error)]
 pub enum StudyError {
@@ -71,8 +76,8 @@ pub enum StudyError {
     #[error("{path}: {message}")]
     Model { path: PathBuf, message: String },
     #[error(
-        "{0}: the weather file names no place (no `Latitude`/`Longitude (decimal degrees)` header lines); \
-         give --lat and --lon"
+        "{0}: the weather file names no place (a PVGIS file without `Latitude`/`Longitude (decimal degrees)` \
+         header lines); give --lat and --lon"
     )]
     NoPlace(PathBuf),
     #[error("sensitivity study: {0}")]
@@ -103,6 +108,9 @@ pub struct StudyOptions {
     /// The baselines file for the savings against today's setpoint
     /// curves; `None` leaves the savings out.
     pub baselines_file: Option<PathBuf>,
+    /// The climate study (issue 14) after the main study; `None` leaves
+    /// it out.
+    pub climates: Option<climates::ClimateOptions>,
     pub progress: bool,
 }
 
@@ -119,6 +127,7 @@ impl Default for StudyOptions {
             quick: false,
             scenarios_only: false,
             baselines_file: Some(baselines::DEFAULT_BASELINES_FILE.into()),
+            climates: None,
             progress: false,
         }
     }
@@ -145,6 +154,8 @@ pub struct StudyResults {
     pub sensitivity: Option<SensitivityResult>,
     /// The savings against today's setpoint curves (with a baselines file).
     pub baselines: Option<savings::BaselineStudy>,
+    /// The climate study (with [`StudyOptions::climates`]).
+    pub climates: Option<climates::ClimateStudy>,
     /// Service hours of the full year by calendar month.
     pub full_hours_by_month: [u64; 12],
     pub runtime_s: f64,
@@ -181,13 +192,20 @@ pub fn scenarios(
     } else {
         (opts.lat_deg.unwrap_or(loc.lat_deg), opts.lon_deg.unwrap_or(loc.lon_deg))
     };
+    // A file with its own time zone (TMY2, TMY3, EPW) is read in it, with
+    // no summer time unless one is asked for; a UTC file (PVGIS) takes the
+    // study file's clock.
+    let (utc_offset_h, dst) = match (opts.weather_file.is_some(), w.utc_offset_h) {
+        (true, Some(tz)) => (opts.utc_offset_h.unwrap_or(tz), opts.dst.unwrap_or(DstRule::None)),
+        _ => (
+            opts.utc_offset_h.unwrap_or(loc.utc_offset_h),
+            opts.dst.unwrap_or(loc.dst),
+        ),
+    };
     let place = Place {
         lat_deg: lat,
         lon_deg: lon,
-        clock: LocalClock {
-            utc_offset_h: opts.utc_offset_h.unwrap_or(loc.utc_offset_h),
-            dst: opts.dst.unwrap_or(loc.dst),
-        },
+        clock: LocalClock { utc_offset_h, dst },
         weather_file,
     };
     let full = scenarios::build(&w, &place, study, model)?;
@@ -260,6 +278,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
         headline: None,
         sensitivity: None,
         baselines: None,
+        climates: None,
         full_hours_by_month,
         runtime_s: 0.0,
         timings: Timings::default(),
@@ -339,6 +358,9 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
         let b = savings::run(&results, prepared, full_hours_by_month, opts.progress)?;
         results.baselines = Some(b);
         results.timings.baselines_s = t0.elapsed().as_secs_f64();
+    }
+    if let Some(c) = &opts.climates {
+        results.climates = Some(climates::run(c, &study, &bus, &opts.bus_file)?);
     }
     results.runtime_s = started.elapsed().as_secs_f64();
     Ok(results)

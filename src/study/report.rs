@@ -85,6 +85,19 @@ pub fn write_all(r: &StudyResults, dir: &Path) -> Result<(), StudyError> {
         json["baselines"] = baselines;
         json["comparison"] = comparison;
     }
+    if let Some(c) = &r.climates {
+        use super::climates::{plots as cp, report as cr};
+        write(dir, cr::files::CLIMATES, &cr::climates_csv(c))?;
+        write(dir, cr::files::TIPPING, &cr::tipping_csv(c))?;
+        let (sizing, required) = cr::sizing_csv(c);
+        write(dir, cr::files::SIZING, &sizing)?;
+        write(dir, cr::files::REQUIRED, &required)?;
+        plot(cr::files::FIG11, cp::climates_svg(c))?;
+        plot(cr::files::FIG12, cp::sizing_svg(c))?;
+        md.push('\n');
+        md.push_str(&super::climates::summary::summary_md(c));
+        json["climates"] = cr::summary_json(c);
+    }
     write(dir, files::SUMMARY_MD, &md)?;
     let json = serde_json::to_string_pretty(&json).expect("serialisable");
     write(dir, files::SUMMARY_JSON, &(json + "\n"))?;

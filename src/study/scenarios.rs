@@ -17,14 +17,15 @@ use std::path::PathBuf;
 use chrono::{DateTime, Datelike, NaiveDateTime, Timelike, Utc};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use thiserror::Error;
 
 use super::clock::{DayType, LocalClock};
 use super::config::StudyConfig;
 use super::passengers::{self, FitError, Gamma, PassengerFit};
-use super::weather::Weather;
 use crate::model::{BusModel, Scenario, ScenarioError};
 use crate::solar::{self, SolarError};
+use crate::weather::Weather;
 
 #[derive(Debug, Error)]
 pub enum ScenarioSetError {
@@ -116,36 +117,48 @@ pub fn build(
     counts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let fit = passengers::fit(&counts, pm)?;
     let capacity = model.capacity();
+    // The random numbers are drawn in row order; the quantiles and the sun
+    // positions (pure functions of their row) are computed on all cores.
     let mut rng = ChaCha8Rng::seed_from_u64(pm.seed);
-    let mut scenarios = Vec::with_capacity(rows.len());
-    for (index, (h, local, day_type, m)) in rows.into_iter().enumerate() {
-        let time = h.time_utc.format("%Y-%m-%dT%H:%M:%SZ").to_string();
-        let u: f64 = rng.r#gen();
-        let drawn = Gamma {
-            mean: fit.level * m,
-            shape: fit.shape,
-        }
-        .quantile(u);
-        let n = round_to(drawn.min(capacity as f64), 0.01);
-        let sun = solar::sun_position(&h.time_utc, place.lat_deg, place.lon_deg).map_err(|source| {
-            ScenarioSetError::Solar {
-                time: time.clone(),
-                source,
+    let draws: Vec<f64> = rows.iter().map(|_| rng.r#gen()).collect();
+    let computed: Vec<Result<(f64, f64), ScenarioSetError>> = rows
+        .par_iter()
+        .zip(&draws)
+        .map(|((h, _, _, m), &u)| {
+            let drawn = Gamma {
+                mean: fit.level * m,
+                shape: fit.shape,
             }
-        })?;
+            .quantile(u);
+            let sun = solar::sun_position(&h.sun_time_utc, place.lat_deg, place.lon_deg).map_err(|source| {
+                ScenarioSetError::Solar {
+                    time: h.time_utc.format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+                    source,
+                }
+            })?;
+            Ok((drawn, sun.altitude_deg))
+        })
+        .collect();
+    let mut scenarios = Vec::with_capacity(rows.len());
+    for (index, ((h, local, day_type, m), c)) in rows.into_iter().zip(computed).enumerate() {
+        let (drawn, altitude_deg) = c?;
+        let n = round_to(drawn.min(capacity as f64), 0.01);
         let month = local.month();
         let scenario = Scenario {
             t_amb_c: h.t_amb_c,
             dni_w_m2: h.dni_w_m2,
             dhi_w_m2: h.dhi_w_m2,
-            sun_altitude_deg: round_to(sun.altitude_deg, 1e-4),
+            sun_altitude_deg: round_to(altitude_deg, 1e-4),
             passengers: n,
             door_open_frac: passengers::door_open_frac(&study.doors, n),
             zeta_sh: model.zeta_sh(Some(month)),
         };
         scenario
             .validate(capacity)
-            .map_err(|source| ScenarioSetError::Invalid { time, source })?;
+            .map_err(|source| ScenarioSetError::Invalid {
+                time: h.time_utc.format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+                source,
+            })?;
         scenarios.push(StudyScenario {
             index,
             time_utc: h.time_utc,
@@ -214,7 +227,7 @@ mod tests {
     fn bundled_set() -> ScenarioSet {
         let study = StudyConfig::bundled();
         let text = include_str!("../../data/weather/pvgis_tmy_45.000N_8.000E_2005_2016.csv");
-        let w = super::super::weather::parse(text, Path::new("bundled.csv")).unwrap();
+        let w = crate::weather::parse(text, Path::new("bundled.csv")).unwrap();
         let place = Place {
             lat_deg: 45.0,
             lon_deg: 8.0,

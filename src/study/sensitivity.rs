@@ -138,12 +138,17 @@ fn scenario_with(sc: &Scenario, keys: &[String], factor: f64, capacity: usize) -
     s
 }
 
-/// HP-AC without panels for a bus configuration.
-fn hp_ac_model(cfg: &BusConfig) -> Result<BusModel, String> {
+/// HP-AC without panels for a bus configuration; the geometry of `base`
+/// is reused where the configuration leaves it unchanged.
+fn hp_ac_model(cfg: &BusConfig, base: Option<&BusModel>) -> Result<BusModel, String> {
     let mut c = cfg.clone();
     c.radiant_heaters.installed = false;
     c.hvac.heating = Heating::Hp;
-    BusModel::new(c).map_err(|e| e.to_string())
+    match base {
+        Some(b) => b.with_config(c),
+        None => BusModel::new(c),
+    }
+    .map_err(|e| e.to_string())
 }
 
 struct Run {
@@ -197,7 +202,7 @@ pub fn run(
     progress: &ProgressBar,
 ) -> Result<SensitivityResult, String> {
     let window = PmvWindow::new(-half_width, half_width).map_err(|e| e.to_string())?;
-    let base_model = hp_ac_model(bus)?;
+    let base_model = hp_ac_model(bus, None)?;
     let base = run_all(&base_model, scenarios, &[], 1.0, window);
     progress.inc(scenarios.len() as u64);
     let months: Vec<u32> = scenarios.iter().map(|s| s.month).collect();
@@ -214,7 +219,7 @@ pub fn run(
             let cfg = perturbed(bus, &p.keys, factor)?;
             cfg.validate(Path::new("config/bus.toml (perturbed)"))
                 .map_err(|e| format!("{} × {factor}: {e}", p.name))?;
-            let model = hp_ac_model(&cfg)?;
+            let model = hp_ac_model(&cfg, Some(&base_model))?;
             let r = run_all(&model, scenarios, &p.keys, factor, window);
             progress.inc(scenarios.len() as u64);
             Ok(r)

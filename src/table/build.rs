@@ -1,12 +1,15 @@
 //! Building a setpoint table: solve the bus at every grid point (all cores,
 //! rayon) for every window and radiant branch, in grid order, so the same
-//! configs always give the same bytes.
+//! configs always give the same bytes. Optionally for one climate (its GHI
+//! decomposition and ambient range, [`super::climate`]) and priced with one
+//! HVAC unit (its COP and capacities; the stored states do not depend on
+//! it).
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use thiserror::Error;
 
-use super::file::{AxisInfo, TableFile, TableHeader, sha256_hex};
+use super::file::{AxisInfo, ClimateInfo, TableFile, TableHeader, UnitInfo, sha256_hex};
 use super::grid::{AxisName, LoadedGrid};
 use super::interp::RectGrid;
 use super::{NB, field_list};
@@ -19,6 +22,8 @@ pub enum BuildError {
     Model { grid: String, source: ModelError },
     #[error("grid point {point}: {source}")]
     Solve { point: String, source: SolveError },
+    #[error("{file}: {message}")]
+    Unit { file: String, message: String },
 }
 
 /// The scenario at a grid point: axes first, then defaults, then the GHI
@@ -89,9 +94,42 @@ fn record(model: &BusModel, loaded: &LoadedGrid, sc: &Scenario, branches: usize)
     Ok(rec)
 }
 
+/// What a table is built for beyond its grid config.
+#[derive(Debug, Clone, Default)]
+pub struct BuildOptions {
+    /// The climate and the decomposition from its weather year
+    /// ([`super::climate::prepare`]).
+    pub climate: Option<(ClimateInfo, crate::ghi::GhiDecomposition)>,
+    /// The HVAC unit to price with (its heating concept is the table's).
+    pub unit: Option<UnitInfo>,
+}
+
 /// Build the table of a loaded grid config. `progress` shows a bar on a
 /// terminal.
 pub fn build(loaded: &LoadedGrid, progress: bool) -> Result<TableFile, BuildError> {
+    build_with(loaded, &BuildOptions::default(), progress)
+}
+
+/// [`build`] for a climate and a unit.
+pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> Result<TableFile, BuildError> {
+    let adjusted;
+    let loaded = match &opts.climate {
+        Some((info, ghi)) => {
+            adjusted = super::climate::apply(loaded, info, Some(ghi));
+            &adjusted
+        }
+        None => loaded,
+    };
+    let heating = match &opts.unit {
+        Some(u) => {
+            let system = super::pricing::unit_system(u, &loaded.bus).map_err(|message| BuildError::Unit {
+                file: u.unit_file.clone(),
+                message,
+            })?;
+            system.cop.heating
+        }
+        None => loaded.grid.heating,
+    };
     let model = table_model(loaded)?;
     let g = &loaded.grid;
     let branches: Vec<String> = if model.has_radiant_heaters() {
@@ -156,13 +194,15 @@ pub fn build(loaded: &LoadedGrid, progress: bool) -> Result<TableFile, BuildErro
             fields: field_list(&branches),
             branches,
             windows: g.windows.clone(),
-            heating: g.heating,
+            heating,
             defaults: g.defaults,
             ghi: g.ghi.clone(),
             bus_sha256: sha256_hex(loaded.bus_toml.as_bytes()),
             bus_toml: loaded.bus_toml.clone(),
             grid_sha256: sha256_hex(loaded.grid_toml.as_bytes()),
             grid_toml: loaded.grid_toml.clone(),
+            climate: opts.climate.as_ref().map(|c| c.0.clone()),
+            unit: opts.unit.clone(),
         },
         data,
     })

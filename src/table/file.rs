@@ -24,7 +24,9 @@ use crate::config::Heating;
 use crate::ghi::GhiDecomposition;
 
 pub const MAGIC: [u8; 8] = *b"HVACTBL\0";
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: the header carries the climate (weather year of the GHI
+/// decomposition) and the HVAC unit the table was built for.
+pub const FORMAT_VERSION: u32 = 2;
 const PREAMBLE_LEN: usize = 8 + 4 + 8 + 32;
 
 /// One axis as stored.
@@ -40,6 +42,39 @@ pub struct AxisInfo {
 pub struct FieldInfo {
     pub name: String,
     pub unit: String,
+}
+
+/// The weather year a table was built for (`table build --weather`): its
+/// GHI decomposition's sun altitudes are that year's, and the ambient axis
+/// reaches its coldest and hottest hour.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClimateInfo {
+    /// The file as named on the command line, its SHA-256 and format.
+    pub weather_file: String,
+    pub weather_sha256: String,
+    pub format: String,
+    pub site: Option<String>,
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    /// The file's standard time zone (h east of UTC), if it names one.
+    pub utc_offset_h: Option<f64>,
+    /// Rows of the year and its lowest and highest T∞ (°C).
+    pub hours: u64,
+    pub t_amb_min_c: f64,
+    pub t_amb_max_c: f64,
+}
+
+/// The HVAC unit a table prices its states with (`table build --unit`):
+/// the unit file and the optional backup heater's file, verbatim, with
+/// their SHA-256. Without it, the bus file's curves and limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnitInfo {
+    pub unit_file: String,
+    pub unit_toml: String,
+    pub unit_sha256: String,
+    pub backup_file: Option<String>,
+    pub backup_toml: Option<String>,
+    pub backup_sha256: Option<String>,
 }
 
 /// Everything about a table except its numbers.
@@ -61,6 +96,10 @@ pub struct TableHeader {
     pub bus_sha256: String,
     pub grid_toml: String,
     pub grid_sha256: String,
+    /// The climate (`None`: the grid config's own [ghi] table and axes).
+    pub climate: Option<ClimateInfo>,
+    /// The HVAC unit (`None`: the bus file's [hvac]).
+    pub unit: Option<UnitInfo>,
 }
 
 /// The serialised body.

@@ -15,9 +15,11 @@
 //! cheaper branch wins. So switching boundaries stay sharp.
 
 pub mod build;
+pub mod climate;
 pub mod file;
 pub mod grid;
 pub mod interp;
+pub mod pricing;
 pub mod validate;
 
 use std::path::Path;
@@ -28,6 +30,7 @@ use thiserror::Error;
 use crate::comfort::pmv::ppd_from_pmv;
 use crate::config::{BusConfig, Heating};
 use crate::cop::CopModel;
+use crate::hvac::{Delivery, HvacSystem};
 use crate::solver::Mode;
 use file::{FileError, TableFile, TableHeader};
 use grid::{AxisName, LoadedGrid};
@@ -119,6 +122,9 @@ pub struct Table {
     branches: usize,
     cop: CopModel,
     limits: [f64; 3],
+    /// The unit of the header (`table build --unit`), pricing with its
+    /// capacities; `None`: the bus file's curves and limits.
+    system: Option<HvacSystem>,
 }
 
 /// The data layout: window-major, then grid point (row-major), then one
@@ -210,6 +216,10 @@ impl Table {
             bus.hvac.q_cool_max_w.unwrap_or(f64::INFINITY),
             bus.hvac.p_rh_max_w.unwrap_or(f64::INFINITY),
         ];
+        let system = match &header.unit {
+            None => None,
+            Some(u) => Some(pricing::unit_system(u, &bus).map_err(bad)?),
+        };
         Ok(Table {
             header,
             identity,
@@ -219,6 +229,7 @@ impl Table {
             branches,
             cop,
             limits,
+            system,
         })
     }
 
@@ -229,6 +240,15 @@ impl Table {
             path: table_path.to_string(),
             grid: loaded.path.display().to_string(),
             what,
+        };
+        // A climate table's ambient axis reaches its year's range.
+        let extended;
+        let loaded = match &self.header.climate {
+            Some(c) => {
+                extended = climate::apply(loaded, c, None);
+                &extended
+            }
+            None => loaded,
         };
         let g = &loaded.grid;
         if g.axes.len() != self.header.axes.len() {
@@ -250,7 +270,7 @@ impl Table {
         if self.header.windows != g.windows {
             return Err(mismatch("the comfort windows differ".into()));
         }
-        if self.header.heating != g.heating {
+        if self.header.unit.is_none() && self.header.heating != g.heating {
             return Err(mismatch("the heating concept differs".into()));
         }
         if self.header.grid_sha256 != file::sha256_hex(loaded.grid_toml.as_bytes()) {
@@ -334,7 +354,14 @@ impl Table {
             } else {
                 p_on = Some(br.p_tot_w);
             }
-            if best.as_ref().is_none_or(|(_, o)| br.p_tot_w < o.p_tot_w) {
+            // A branch the unit can hold beats one it cannot; then the
+            // cheaper (without a unit every branch is held).
+            let wins = |o: &Branch| match (br.held, o.held) {
+                (true, false) => true,
+                (false, true) => false,
+                _ => br.p_tot_w < o.p_tot_w,
+            };
+            if best.as_ref().is_none_or(|(_, o)| wins(o)) {
                 best = Some((b, br));
             }
         }
@@ -354,8 +381,8 @@ impl Table {
             ppd: ppd_from_pmv(br.pmv),
             p_tot_rh_off_w: p_off,
             p_tot_rh_on_w: p_on,
-            exceeds_capacity: br.q_hvac_w > self.limits[0]
-                || -br.q_hvac_w > self.limits[1]
+            exceeds_capacity: !br.held
+                || (self.system.is_none() && (br.q_hvac_w > self.limits[0] || -br.q_hvac_w > self.limits[1]))
                 || (b == 1 && br.p_rh_w > self.limits[2]),
             outside: loc.outside,
         }
@@ -395,7 +422,13 @@ impl Table {
                 passive_pmv.max(pmv_min).min(pmv_max),
             )
         };
-        let p_hvac = self.cop.electric_power_w(q, t_cab - t_amb_c);
+        let (p_hvac, held) = match &self.system {
+            None => (self.cop.electric_power_w(q, t_cab - t_amb_c), true),
+            Some(sys) => match sys.price(q, t_cab - t_amb_c, t_amb_c) {
+                Delivery::Held(p) => (p.p_hvac_w, true),
+                Delivery::Short { .. } => (sys.price_at_capacity(q, t_cab - t_amb_c, t_amb_c).p_hvac_w, false),
+            },
+        };
         Branch {
             mode,
             t_cab_c: t_cab,
@@ -407,7 +440,13 @@ impl Table {
             p_rh_w: p_rh.max(0.0),
             p_tot_w: p_hvac + p_rh.max(0.0),
             pmv,
+            held,
         }
+    }
+
+    /// The unit the table prices with, if it was built with one.
+    pub fn system(&self) -> Option<&HvacSystem> {
+        self.system.as_ref()
     }
 }
 
@@ -423,4 +462,6 @@ struct Branch {
     p_rh_w: f64,
     p_tot_w: f64,
     pmv: f64,
+    /// The unit delivers the branch's heat (always without a unit).
+    held: bool,
 }

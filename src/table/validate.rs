@@ -19,6 +19,11 @@
 //!   the windows the heating setpoint rises strictly with Ψ_min and the
 //!   cooling setpoint with Ψ_max (equal Ψ, equal setpoint).
 //!
+//! The header's climate record (format 2) is checked too: a place on the
+//! globe, a year with hours and T∞ in order, SHA-256 digests that are
+//! digests, and an ambient axis that reaches the year's range (the build
+//! extends it; a table whose axis does not was not built from that year).
+//!
 //! A failed check names the field, the window, the branch and the grid
 //! point. All of it runs at load (tens of ms for the default table).
 
@@ -51,17 +56,62 @@ const TOL_W: f64 = 1.0;
 /// Within this of the passive temperature the sign of a heat is not judged.
 const SIGN_DEAD_BAND_K: f64 = 0.05;
 
-const FIELD_NAMES: [&str; NB] = [
-    "passive_t_cab_c",
-    "passive_pmv",
-    "passive_p_rh_w",
-    "heating_setpoint_c",
-    "q_heat_w",
-    "p_rh_heat_w",
-    "cooling_setpoint_c",
-    "q_cool_w",
-    "p_rh_cool_w",
-];
+/// The name of field `k` of a branch's record (the layout of
+/// [`super::POINT_FIELDS`] then [`super::WINDOW_FIELDS`]).
+fn field_name(k: usize) -> &'static str {
+    super::POINT_FIELDS
+        .iter()
+        .chain(super::WINDOW_FIELDS.iter())
+        .nth(k)
+        .map_or("?", |f| f.0)
+}
+
+fn is_sha256(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
+/// The header's climate record (see the module comment).
+pub fn check_climate(header: &TableHeader) -> Result<(), String> {
+    let Some(c) = &header.climate else {
+        return Ok(());
+    };
+    let on_earth = (-90.0..=90.0).contains(&c.lat_deg) && (-180.0..=180.0).contains(&c.lon_deg);
+    if !on_earth {
+        return Err(format!(
+            "climate: {}° N {}° E is no place on Earth",
+            c.lat_deg, c.lon_deg
+        ));
+    }
+    if c.hours == 0 || !(c.t_amb_min_c.is_finite() && c.t_amb_max_c.is_finite() && c.t_amb_min_c <= c.t_amb_max_c) {
+        return Err(format!(
+            "climate: {} hours with T∞ {} … {} °C is no weather year",
+            c.hours, c.t_amb_min_c, c.t_amb_max_c
+        ));
+    }
+    if let Some(o) = c.utc_offset_h
+        && !(o.is_finite() && (-12.0..=14.0).contains(&o))
+    {
+        return Err(format!("climate: time zone {o} h is no UTC offset"));
+    }
+    if !is_sha256(&c.weather_sha256) {
+        return Err("climate: the weather file's SHA-256 is not 64 hex digits".into());
+    }
+    if let Some(a) = header.axes.iter().find(|a| a.name == AxisName::TAmbC) {
+        let (lo, hi) = (a.breakpoints[0], a.breakpoints[a.breakpoints.len() - 1]);
+        if lo > c.t_amb_min_c || hi < c.t_amb_max_c {
+            return Err(format!(
+                "climate: the ambient axis {lo} … {hi} °C does not reach the year's {} … {} °C",
+                c.t_amb_min_c, c.t_amb_max_c
+            ));
+        }
+    }
+    if let Some(u) = &header.unit
+        && (!is_sha256(&u.unit_sha256) || u.backup_sha256.as_deref().is_some_and(|h| !is_sha256(h)))
+    {
+        return Err("unit: a SHA-256 is not 64 hex digits".into());
+    }
+    Ok(())
+}
 
 /// Where a bad value sits, for the message.
 struct At<'a> {
@@ -96,6 +146,7 @@ impl At<'_> {
 /// Check `data` (the table's layout: window-major, then grid point, then
 /// per branch the [`NB`] fields). The error says what is wrong and where.
 pub fn check(header: &TableHeader, grid: &RectGrid, data: &[f32]) -> Result<(), String> {
+    check_climate(header)?;
     let branches = header.branches.len();
     let record = branches * NB;
     let points = grid.points();
@@ -126,7 +177,7 @@ pub fn check(header: &TableHeader, grid: &RectGrid, data: &[f32]) -> Result<(), 
                     branch: b,
                 };
                 let v: [f64; NB] = std::array::from_fn(|k| value(w, p, b, k));
-                check_record(&v, b, t_amb_c).map_err(|(k, why)| format!("{}: {why}", at.describe(FIELD_NAMES[k])))?;
+                check_record(&v, b, t_amb_c).map_err(|(k, why)| format!("{}: {why}", at.describe(field_name(k))))?;
             }
             // Across the windows: the setpoints rise with Ψ.
             for (order, k, psi) in [
@@ -153,7 +204,7 @@ pub fn check(header: &TableHeader, grid: &RectGrid, data: &[f32]) -> Result<(), 
                         return Err(format!(
                             "{}: {t_hi} °C against {t_lo} °C in window {} (PMV {psi_hi} vs {psi_lo}): \
                              a setpoint must rise with its PMV bound",
-                            at.describe(FIELD_NAMES[k]),
+                            at.describe(field_name(k)),
                             header.windows[lo].name
                         ));
                     }
