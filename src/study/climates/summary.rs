@@ -9,6 +9,16 @@ use super::ClimateStudy;
 use super::report::{Figures, figures, files, pct_saving, tipping};
 use crate::hvac::{CopSpec, HvacUnit};
 
+/// A signed percentage with one decimal, never "−0.0".
+fn signed_pct(x: f64) -> String {
+    let r = (x * 10.0).round() / 10.0;
+    if r == 0.0 {
+        "±0.0 %".into()
+    } else {
+        format!("{r:+.1} %")
+    }
+}
+
 fn mwh(kwh: f64) -> String {
     format!("{:.1}", kwh / 1000.0)
 }
@@ -121,16 +131,24 @@ pub fn summary_md(s: &ClimateStudy) -> String {
     for t in tipping(s, 0) {
         let c = &s.climates[t.climate];
         let margin = match &t.runner_up {
-            Some((l, f)) => format!(
-                "{:.1} % less than {l}{}",
-                pct_saving(f.energy_kwh, t.winner_fig.energy_kwh),
-                t.ptc_ac
-                    .map(|p| format!(
+            Some((l, f)) => {
+                let vs_ptc = match t.ptc_ac {
+                    Some(p) if l != "PTC-AC" && t.winner != "PTC-AC" => format!(
                         "; {:.0} % less than PTC-AC",
                         pct_saving(p.energy_kwh, t.winner_fig.energy_kwh)
-                    ))
-                    .unwrap_or_default()
-            ),
+                    ),
+                    _ => String::new(),
+                };
+                let fewer = if f.unmet_h > t.winner_fig.unmet_h {
+                    format!(", {} fewer unmet hours", f.unmet_h - t.winner_fig.unmet_h)
+                } else {
+                    String::new()
+                };
+                format!(
+                    "{} energy against {l}{fewer}{vs_ptc}",
+                    signed_pct(-pct_saving(f.energy_kwh, t.winner_fig.energy_kwh))
+                )
+            }
             None => String::new(),
         };
         let _ = writeln!(
@@ -163,16 +181,27 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         if let (Some(a), Some(b)) = (t.r744, t.r134a) {
             let name = &s.climates[t.climate].spec.name;
             let d = 100.0 * (a.energy_kwh / b.energy_kwh - 1.0);
-            if a.unmet_h < b.unmet_h || (a.unmet_h == b.unmet_h && a.energy_kwh < b.energy_kwh) {
-                r744_wins.push(format!("{name} ({d:+.1} %)"));
+            let why = if a.unmet_h != b.unmet_h {
+                format!(
+                    "unmet hours {} against {}, energy {}",
+                    a.unmet_h,
+                    b.unmet_h,
+                    signed_pct(d)
+                )
             } else {
-                r134a_wins.push(format!("{name} ({d:+.1} %)"));
+                format!("energy {}", signed_pct(d))
+            };
+            if a.unmet_h < b.unmet_h || (a.unmet_h == b.unmet_h && a.energy_kwh < b.energy_kwh) {
+                r744_wins.push(format!("{name} ({why})"));
+            } else {
+                r134a_wins.push(format!("{name} ({why})"));
             }
         }
     }
     let _ = writeln!(
         m,
-        "**R744 against R134a** (both with the backup, no panels; R744's energy relative to R134a's): R744 wins in {}; \
+        "**R744 against R134a** (both with the backup, no panels; fewer unmet hours first, then less energy; \
+         R744's figures first): R744 wins in {}; \
          R134a wins in {}.",
         if r744_wins.is_empty() {
             "no climate".into()
