@@ -7,7 +7,10 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use hvac_setpoint::hvac::HvacUnit;
+use hvac_setpoint::daemon::baseline::LiveBaseline;
+use hvac_setpoint::hvac::{Delivery, HvacUnit};
+use hvac_setpoint::model::{BusModel, Scenario};
+use hvac_setpoint::solver::state_at_t_cab;
 use hvac_setpoint::table::build::{self, BuildOptions};
 use hvac_setpoint::table::file::{self, UnitInfo};
 use hvac_setpoint::table::grid::GridConfig;
@@ -135,6 +138,49 @@ fn a_table_for_northway_with_the_r744_unit() {
         mild.p_hvac_w,
         mild.q_hvac_w / cop
     );
+
+    // The daemon's live baseline (issue 11) on this table is priced by the
+    // table's unit, as the table prices its setpoints: holding 22 °C at
+    // 5 °C at the R744 curve's COP, and at −40 °C (R744 cut out) only the
+    // backup's 20 kW at COP 1, the cabin colder than 22 °C.
+    let b = LiveBaseline::load(&root().join("config/baselines.toml"), "fixed 22 °C", &t).unwrap();
+    let mut bus_t = hvac_setpoint::config::BusConfig::from_toml_str(&t.header.bus_toml, Path::new("embedded")).unwrap();
+    bus_t.hvac.heating = t.heating();
+    bus_t.hvac.q_heat_max_w = None;
+    bus_t.hvac.q_cool_max_w = None;
+    bus_t.hvac.p_rh_max_w = None;
+    let model = BusModel::new(bus_t).unwrap();
+    let backup = HvacUnit::load(root().join("config/hvac/ptc_backup.toml"), &bus).unwrap();
+    let sys_b = hvac_setpoint::hvac::HvacSystem::from_units(&unit, Some(&backup), &unit).unwrap();
+    let at_22 = |t_amb_c: f64| {
+        let sc = Scenario {
+            t_amb_c,
+            dni_w_m2: 0.0,
+            dhi_w_m2: 0.0,
+            sun_altitude_deg: t.header.ghi.decompose(0.0, None).sun_altitude_deg,
+            passengers: 20.0,
+            door_open_frac: 0.2,
+            zeta_sh: t.header.defaults.zeta_sh.unwrap_or(0.0),
+        };
+        state_at_t_cab(&model, &sc, 22.0, false).unwrap()
+    };
+    let s5 = at_22(5.0);
+    let want = match sys_b.price(s5.q_hvac_w, 22.0 - 5.0, 5.0) {
+        Delivery::Held(p) => p.p_hvac_w,
+        d => panic!("22 °C at 5 °C should be within capacity: {d:?}"),
+    };
+    assert!(s5.q_hvac_w > 0.0 && (want - s5.q_hvac_w / sys.cop.heating_cop(17.0)).abs() < 1e-9);
+    let got = b.power_w(5.0, 0.0, 20.0, 0.2).unwrap();
+    assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+    assert!(
+        (got - s5.p_tot_w).abs() > 0.01 * got,
+        "the unit's curve, not the bus file's: {got} vs {}",
+        s5.p_tot_w
+    );
+    let s40 = at_22(-40.0);
+    assert!(s40.q_hvac_w > 20_000.0, "{}", s40.q_hvac_w);
+    let got = b.power_w(-40.0, 0.0, 20.0, 0.2).unwrap();
+    assert!((got - 20_000.0).abs() < 1e-6, "{got}");
 
     // A climate record the axis does not reach is refused at load.
     let (mut body, _) = file::decode(&bytes).unwrap();
