@@ -4,7 +4,12 @@
 //! cooling, idle in between (`study::baselines::hold`) — in the very
 //! conditions of each published setpoint, from the same model the table was
 //! built from (the bus config the table embeds, its heating concept, its
-//! GHI decomposition and default shading). The study prices the same
+//! GHI decomposition and default shading) and priced by the same HVAC unit:
+//! a table built with `--unit` (issue 14) prices the baseline's heat with
+//! that unit's COP curves and capacities, as it prices its own setpoints;
+//! where the unit cannot hold the baseline's setpoint, the baseline draws
+//! what the unit draws at full capacity (the state the cabin reaches
+//! there, as the climate study solves it). The study prices the same
 //! baselines over the weather year; here each message carries
 //! `p_baseline_w`, and the status queryable the energy both drew.
 //!
@@ -20,8 +25,9 @@ use thiserror::Error;
 
 use crate::config::{BusConfig, ConfigError};
 use crate::ghi::GhiDecomposition;
+use crate::hvac::{Delivery, HvacSystem};
 use crate::model::{BusModel, ModelError, Scenario};
-use crate::solver::ScenarioSolver;
+use crate::solver::{ScenarioSolver, State};
 use crate::study::baselines::{BaselinesConfig, RadiantUse, SetpointCurve, hold};
 use crate::table::Table;
 
@@ -49,6 +55,9 @@ pub struct LiveBaseline {
     model: BusModel,
     ghi: GhiDecomposition,
     zeta_sh: f64,
+    /// The table's HVAC unit (`table build --unit`); `None`: the bus
+    /// file's curves, no capacity limits (the model's own pricing).
+    system: Option<HvacSystem>,
 }
 
 impl std::fmt::Debug for LiveBaseline {
@@ -93,6 +102,7 @@ impl LiveBaseline {
             panels: b.radiant_panels == RadiantUse::WhenHeating && model.has_radiant_heaters(),
             ghi: table.header.ghi.clone(),
             zeta_sh: table.header.defaults.zeta_sh.unwrap_or(0.0),
+            system: table.system().cloned(),
             model,
         })
     }
@@ -114,7 +124,29 @@ impl LiveBaseline {
         let solver = ScenarioSolver::new(&self.model, &sc).ok()?;
         let (heat_c, cool_c) = self.curve.setpoints_c(t_amb_c);
         let state = hold(&solver, heat_c, cool_c, self.panels).ok()?;
-        state.p_tot_w.is_finite().then_some(state.p_tot_w)
+        let p = match &self.system {
+            None => state.p_tot_w,
+            Some(sys) => priced_by(sys, &solver, &state, t_amb_c)?,
+        };
+        p.is_finite().then_some(p)
+    }
+}
+
+/// The power (W) of `state` drawn through `sys`: HVAC at the unit's COP
+/// with the backup at COP 1, plus the panels; beyond the unit's capacity,
+/// the state at full capacity, priced there.
+fn priced_by(sys: &HvacSystem, solver: &ScenarioSolver, state: &State, t_amb_c: f64) -> Option<f64> {
+    match sys.price(state.q_hvac_w, state.t_cab_c - t_amb_c, t_amb_c) {
+        Delivery::Held(p) => Some(p.p_hvac_w + state.p_rh_w),
+        Delivery::Short { q_max_w } => {
+            let at_max = if q_max_w == 0.0 {
+                solver.passive(state.rh_on).ok()?
+            } else {
+                solver.at_q_hvac(q_max_w, state, state.rh_on).ok()?
+            };
+            let p = sys.price_at_capacity(at_max.q_hvac_w, at_max.t_cab_c - t_amb_c, t_amb_c);
+            Some(p.p_hvac_w + at_max.p_rh_w)
+        }
     }
 }
 
