@@ -147,6 +147,32 @@ pub struct Weather {
 }
 
 impl Weather {
+    /// A year as a reader parsed it (the sun not yet aligned: shift 0, no
+    /// closure), or `Empty` naming `path` when it has no hour. The one
+    /// place the four readers finish.
+    pub(crate) fn parsed(
+        format: Format,
+        hours: Vec<WeatherHour>,
+        site: Option<String>,
+        (lat_deg, lon_deg): (Option<f64>, Option<f64>),
+        utc_offset_h: Option<f64>,
+        path: &Path,
+    ) -> Result<Weather, WeatherError> {
+        if hours.is_empty() {
+            return Err(WeatherError::Empty { path: path.to_owned() });
+        }
+        Ok(Weather {
+            format,
+            hours,
+            site,
+            lat_deg,
+            lon_deg,
+            utc_offset_h,
+            sun_shift_min: 0,
+            closure_w_m2: None,
+        })
+    }
+
     /// Lowest and highest T∞ of the year (°C).
     pub fn t_amb_range_c(&self) -> (f64, f64) {
         self.hours

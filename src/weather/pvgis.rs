@@ -109,19 +109,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             ghi_w_m2,
         });
     }
-    if hours.is_empty() {
-        return Err(WeatherError::Empty { path: path.to_owned() });
-    }
-    Ok(Weather {
-        format: Format::Pvgis,
-        hours,
-        site: None,
-        lat_deg: lat,
-        lon_deg: lon,
-        utc_offset_h: None,
-        sun_shift_min: 0,
-        closure_w_m2: None,
-    })
+    Weather::parsed(Format::Pvgis, hours, None, (lat, lon), None, path)
 }
 
 #[cfg(test)]

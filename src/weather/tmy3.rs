@@ -129,19 +129,14 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             ghi_w_m2: Some(ghi.max(0.0) + 0.0),
         });
     }
-    if hours.is_empty() {
-        return Err(WeatherError::Empty { path: path.to_owned() });
-    }
-    Ok(Weather {
-        format: Format::Tmy3,
+    Weather::parsed(
+        Format::Tmy3,
         hours,
-        site: name,
-        lat_deg: Some(lat),
-        lon_deg: Some(lon),
-        utc_offset_h: Some(utc_offset_h),
-        sun_shift_min: 0,
-        closure_w_m2: None,
-    })
+        name,
+        (Some(lat), Some(lon)),
+        Some(utc_offset_h),
+        path,
+    )
 }
 
 #[cfg(test)]
