@@ -289,17 +289,59 @@ impl<'a> ScenarioSolver<'a> {
     }
 
     /// Minimum power within `window` (Sec. 3.2). With `prune`, the panels'
-    /// branch is skipped when the branch without them is passive: it costs
-    /// 0 W there and the panels always draw power, so the result is the same.
+    /// branch is skipped where it cannot be the cheaper one, so the result
+    /// is the same:
+    /// - the branch without them is passive: it costs 0 W there and the
+    ///   panels always draw power;
+    /// - the branch without them cools: with the panels on, the passive
+    ///   PMV is higher still, so that branch cools too, to the same PMV
+    ///   limit; the panels raise T_mr, so its cabin is colder, and they add
+    ///   heat, so Q_hvac,on(T_cab,on) ≤ Q_hvac,on(T_cab,off) ≤
+    ///   Q_hvac,off(T_cab,off) < 0 (Q_hvac rises with T_cab): more heat to
+    ///   remove, at a cooling COP no higher (eq. 15's COP falls with the
+    ///   lift T∞ − T_cab), plus P_rh > 0.
     pub fn min_power(&self, window: PmvWindow, radiant: RadiantChoice, prune: bool) -> Result<Solution, SolveError> {
         let (try_off, try_on) = branches(self.model, radiant)?;
-        let run = |rh_on: bool| -> Result<State, SolveError> {
-            let p = self.passive(rh_on)?;
-            root::solve_branch(self.branch(rh_on)?, &p, window)
-        };
-        let off = try_off.then(|| run(false));
-        let skip_on = prune && matches!(&off, Some(Ok(s)) if s.p_tot_w == 0.0);
-        let on = (try_on && !skip_on).then(|| run(true));
+        let off = try_off.then(|| self.min_power_off(window));
+        self.min_power_with_off(window, off, try_on, prune)
+    }
+
+    /// The panels-off branch of [`Self::min_power`] alone.
+    pub fn min_power_off(&self, window: PmvWindow) -> Result<State, SolveError> {
+        let p = self.passive(false)?;
+        root::solve_branch(&self.off, &p, window)
+    }
+
+    /// [`Self::min_power`] with [`RadiantChoice::Auto`] and the panels-off
+    /// branch already solved, by this solver's [`Self::min_power_off`] or
+    /// by that of the same scenario on a bus that differs only in its
+    /// panels (a radiant sweep): with the panels off, their size and
+    /// temperature enter no term (A_rh = 0 zeroes eqs. 11 and 14, and a
+    /// view fraction of 0 removes T_rh from eq. 18), so that branch is the
+    /// same, bit for bit, on every bus of the sweep with the same heating
+    /// (its powers follow the COP) and is solved once.
+    pub fn min_power_given_off(
+        &self,
+        window: PmvWindow,
+        off: Result<State, SolveError>,
+        prune: bool,
+    ) -> Result<Solution, SolveError> {
+        let try_on = self.model.has_radiant_heaters();
+        self.min_power_with_off(window, Some(off), try_on, prune)
+    }
+
+    fn min_power_with_off(
+        &self,
+        window: PmvWindow,
+        off: Option<Result<State, SolveError>>,
+        try_on: bool,
+        prune: bool,
+    ) -> Result<Solution, SolveError> {
+        let skip_on = prune && matches!(&off, Some(Ok(s)) if s.p_tot_w == 0.0 || s.mode == Mode::Cooling);
+        let on = (try_on && !skip_on).then(|| -> Result<State, SolveError> {
+            let p = self.passive(true)?;
+            root::solve_branch(self.branch(true)?, &p, window)
+        });
         cheaper(off, on, Method::Root)
     }
 }

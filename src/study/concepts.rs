@@ -5,8 +5,10 @@
 //! Every scenario is solved exactly (root finding, Sec. 3.2) for every
 //! panel configuration and PMV window with a [`ScenarioSolver`], which
 //! computes the passive states once per scenario and configuration and
-//! reuses them for all windows; the panels' branch is pruned where the bus
-//! without them is passive (it would cost 0 W there). PTC-AC and HP-AC with
+//! reuses them for all windows; the panels-off branch is the same for every
+//! panel configuration and solved once per scenario and window; the
+//! panels' branch is pruned where the bus without them is passive or cools
+//! (it cannot be cheaper there: `ScenarioSolver::min_power`). PTC-AC and HP-AC with
 //! the same panels share the solve: the states do not depend on the heating
 //! COP, so each concept prices both branches with its own COP and keeps the
 //! cheaper ([`Outcome::choose`]). Scenarios run on all cores (rayon) in
@@ -22,7 +24,7 @@ use super::scenarios::StudyScenario;
 use crate::config::Heating;
 use crate::cop::CopModel;
 use crate::model::{BusModel, ModelError};
-use crate::solver::{Mode, PmvWindow, RadiantChoice, ScenarioSolver, Solution, State};
+use crate::solver::{Mode, PmvWindow, ScenarioSolver, Solution, SolveError, State};
 
 /// The four concept families of Fig. 8.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -354,12 +356,28 @@ pub fn evaluate(
             .par_iter()
             .map(|s| {
                 let mut row: Vec<Result<Outcome, String>> = vec![Err(String::new()); concepts.len() * nw];
+                // The panels-off branch is the same for every group with
+                // the same heating (see `ScenarioSolver::min_power_given_off`;
+                // the states carry their COP's power): solved once per
+                // heating, by the first such group's solver, in the order
+                // each group's own solver would have run it.
+                let mut offs: Vec<(Heating, Vec<Result<State, SolveError>>)> = Vec::new();
                 for (solved, members) in &groups {
+                    let heating = concepts[*solved].heating;
                     let solver = ScenarioSolver::new(&concepts[*solved].model, &s.scenario);
+                    if let Ok(sv) = &solver
+                        && !offs.iter().any(|o| o.0 == heating)
+                    {
+                        offs.push((heating, windows.iter().map(|w| sv.min_power_off(*w)).collect()));
+                    }
+                    let off = offs.iter().find(|o| o.0 == heating).map(|o| &o.1);
                     for (wi, w) in windows.iter().enumerate() {
-                        let sol = match &solver {
-                            Ok(sv) => sv.min_power(*w, RadiantChoice::Auto, true).map_err(|e| e.to_string()),
-                            Err(e) => Err(e.to_string()),
+                        let sol = match (&solver, off) {
+                            (Ok(sv), Some(off)) => sv
+                                .min_power_given_off(*w, off[wi].clone(), true)
+                                .map_err(|e| e.to_string()),
+                            (Err(e), _) => Err(e.to_string()),
+                            (Ok(_), None) => unreachable!("a valid solver solved the off branch just above"),
                         };
                         for &ci in members {
                             row[ci * nw + wi] = sol
@@ -404,7 +422,7 @@ pub fn evaluate(
 mod tests {
     use super::*;
     use crate::model::Scenario;
-    use crate::solver::ScenarioSolver;
+    use crate::solver::{RadiantChoice, ScenarioSolver};
 
     #[test]
     fn shared_solve_prices_ptc_like_a_direct_ptc_solve() {
@@ -458,5 +476,65 @@ mod tests {
             }
         }
         assert!(n_on > 0, "the test should include states with the panels on");
+    }
+
+    /// The two shortcuts of [`evaluate`] change no result: the panels-off
+    /// branch solved on the bus without panels is the panels' bus's own,
+    /// bit for bit, and pruning the panels where the bus without them cools
+    /// or is passive keeps the state the full solve keeps.
+    #[test]
+    fn shared_off_branch_and_pruning_change_no_state() {
+        let concepts = build_concepts(&BusModel::bundled(), &[0.5, 1.0, 2.0], &[60.0, 90.0]).unwrap();
+        let bare = &concepts[0].model;
+        let (mut cooling_checked, mut heating_checked) = (0, 0);
+        for t in [-15.0, -5.0, 5.0, 15.0, 22.0, 28.0, 35.0] {
+            for (dni, pass) in [(0.0, 5.0), (400.0, 35.0), (800.0, 70.0)] {
+                let sc = Scenario {
+                    t_amb_c: t,
+                    dni_w_m2: dni,
+                    dhi_w_m2: 80.0,
+                    sun_altitude_deg: 40.0,
+                    passengers: pass,
+                    door_open_frac: 0.15,
+                    zeta_sh: 0.4,
+                };
+                for c in concepts
+                    .iter()
+                    .filter(|c| c.radiant.is_some() && c.heating == concepts[0].heating)
+                {
+                    // Fresh solvers, each run through the windows in order
+                    // as `evaluate` does (a solver's PMV evaluations start
+                    // from its previous ones, which moves the last bits).
+                    let (bare_solver, sv_full, sv) = (
+                        ScenarioSolver::new(bare, &sc).unwrap(),
+                        ScenarioSolver::new(&c.model, &sc).unwrap(),
+                        ScenarioSolver::new(&c.model, &sc).unwrap(),
+                    );
+                    for w in [0.0, 0.3, 1.0] {
+                        let win = PmvWindow::new(-w, w).unwrap();
+                        let full = sv_full.min_power(win, RadiantChoice::Auto, false).unwrap();
+                        let shared = sv
+                            .min_power_given_off(win, bare_solver.min_power_off(win), true)
+                            .unwrap();
+                        assert_eq!(shared.rh_off, full.rh_off, "T {t}, ±{w}: the off branch differs");
+                        assert_eq!(
+                            shared.best,
+                            full.best,
+                            "T {t}, ±{w}, {}: pruning changed the state",
+                            c.label()
+                        );
+                        match full.rh_off.map(|s| s.mode) {
+                            Some(Mode::Cooling) if full.rh_on.is_some() => cooling_checked += 1,
+                            Some(Mode::Heating) => heating_checked += 1,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            cooling_checked > 20 && heating_checked > 20,
+            "the grid should cover cooling with the panels' branch solved ({cooling_checked}) and heating ({heating_checked})"
+        );
     }
 }
