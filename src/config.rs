@@ -379,6 +379,7 @@ impl BusConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     const BUNDLED: &str = include_str!("../config/bus.toml");
 
@@ -400,31 +401,31 @@ mod tests {
 
     #[test]
     fn unknown_key_is_named() {
-        let text = BUNDLED.replace("c_d = 0.6", "c_d = 0.6\ncd_typo = 1.0");
+        let text = BUNDLED.edit("c_d = 0.6", "c_d = 0.6\ncd_typo = 1.0");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("cd_typo") && e.contains("test/bus.toml"), "{e}");
     }
 
     #[test]
     fn missing_key_is_named() {
-        let text = BUNDLED.replace("tau_win = 0.8", "");
+        let text = BUNDLED.edit("tau_win = 0.8", "");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("tau_win") && e.contains("test/bus.toml"), "{e}");
     }
 
     #[test]
     fn negative_area_is_named() {
-        let text = BUNDLED.replace("a_roof_m2 = 48.6", "a_roof_m2 = -48.6");
+        let text = BUNDLED.edit("a_roof_m2 = 48.6", "a_roof_m2 = -48.6");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("shell.a_roof_m2") && e.contains("test/bus.toml"), "{e}");
     }
 
     #[test]
     fn fraction_out_of_range_is_named() {
-        let text = BUNDLED.replace("zeta_win = 0.35", "zeta_win = 1.35");
+        let text = BUNDLED.edit("zeta_win = 0.35", "zeta_win = 1.35");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("shell.zeta_win"), "{e}");
-        let text = BUNDLED.replace("[0.55, 0.50, 0.45", "[0.55, -0.50, 0.45");
+        let text = BUNDLED.edit("[0.55, 0.50, 0.45", "[0.55, -0.50, 0.45");
         let e = load(&text).unwrap_err().to_string();
         assert!(e.contains("zeta_sh_by_month[2]"), "{e}");
     }

@@ -25,4 +25,6 @@ pub mod solar;
 pub mod solver;
 pub mod study;
 pub mod table;
+#[doc(hidden)]
+pub mod testing;
 pub mod weather;

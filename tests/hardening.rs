@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 
 use common::{Daemon, ROOT, TempDir, bin, counter, edit, peak_rss_kb, shipped_config, zenoh_inputs};
 use hvac_setpoint::table::file;
+use hvac_setpoint::testing::Edit;
 use zenoh::Wait;
 
 fn run(args: &[&str]) -> (i32, String, String) {
@@ -166,7 +167,7 @@ fn reloads_are_all_or_nothing() {
     // A restart-only key: refused, named in the log; the vehicle stays.
     std::fs::write(
         &d.config,
-        good_config.replace("vehicle = \"hard-bus\"", "vehicle = \"other-bus\""),
+        good_config.edit("vehicle = \"hard-bus\"", "vehicle = \"other-bus\""),
     )
     .unwrap();
     d.signal("HUP");
@@ -184,7 +185,7 @@ fn reloads_are_all_or_nothing() {
     assert_eq!(d.status(&s)["latest"]["vehicle"], "hard-bus");
 
     // Live keys apply: the period drops to 200 ms.
-    std::fs::write(&d.config, good_config.replace("period_ms = 1000", "period_ms = 200")).unwrap();
+    std::fs::write(&d.config, good_config.edit("period_ms = 1000", "period_ms = 200")).unwrap();
     d.signal("HUP");
     d.wait_status(&s, "the period change applied", common::SLOW, |v| {
         counter(v, "reloads_ok") == 1
@@ -502,7 +503,7 @@ fn table_build_writes_safely() {
     // A small grid over the shipped bus.
     let grid = std::fs::read_to_string(format!("{ROOT}/config/grid.toml"))
         .unwrap()
-        .replace("bus = \"bus.toml\"", &format!("bus = \"{ROOT}/config/bus.toml\""));
+        .edit("bus = \"bus.toml\"", &format!("bus = \"{ROOT}/config/bus.toml\""));
     let small = grid
         .lines()
         .map(|l| {

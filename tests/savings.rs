@@ -16,6 +16,7 @@ use hvac_setpoint::study::concepts::Family;
 use hvac_setpoint::study::policies::Hour;
 use hvac_setpoint::study::savings::BaselineStudy;
 use hvac_setpoint::study::{self, StudyOptions, StudyResults, curve};
+use hvac_setpoint::testing::Edit;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -705,7 +706,7 @@ fn a_bad_baselines_file_is_named() {
         !out.status.success() && err.contains("mine.toml") && err.contains("baseline[1].curve[1]"),
         "{err}"
     );
-    std::fs::write(&bad, text.replace("window = \"B\"", "window = \"nope\"")).unwrap();
+    std::fs::write(&bad, text.edit("window = \"B\"", "window = \"nope\"")).unwrap();
     let out = bin()
         .args(["study", "--quick", "--no-progress", "--baselines"])
         .arg(&bad)

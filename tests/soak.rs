@@ -26,6 +26,7 @@ use common::vcan::{Dbc, backlog_drops, iface, open_can};
 use common::{Daemon, ROOT, counter, edit, shipped_config};
 use hvac_setpoint::can::RawFrame;
 use hvac_setpoint::table::file;
+use hvac_setpoint::testing::Edit;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use socketcan::{CanFrame, Socket};
@@ -117,8 +118,8 @@ fn the_daemon_survives_a_fault_soak() {
         std::fs::write(&nan_table, file::encode(&t)).unwrap();
     }
     let bad_configs = [
-        good_config.replace("[output]", "[output\nbroken = "),
-        good_config.replace(
+        good_config.edit("[output]", "[output\nbroken = "),
+        good_config.edit(
             &d.dir.0.join("default.table").display().to_string(),
             &nan_table.display().to_string(),
         ),

@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 
 use hvac_setpoint::study::aggregate::{MonthlyMean, annual_mean};
 use hvac_setpoint::study::{self, StudyOptions};
+use hvac_setpoint::testing::Edit;
 
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"));
@@ -250,7 +251,7 @@ fn errors_name_the_problem() {
     // An unknown key in the study file is named with the file.
     let bad = dir.join("study.toml");
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("config/study.toml")).unwrap();
-    std::fs::write(&bad, text.replace("seed = 2023", "seed = 2023\nsed = 1")).unwrap();
+    std::fs::write(&bad, text.edit("seed = 2023", "seed = 2023\nsed = 1")).unwrap();
     let out = bin()
         .args(["study", "--quick", "--no-progress", "--study"])
         .arg(&bad)
@@ -264,7 +265,7 @@ fn errors_name_the_problem() {
         "{err}"
     );
     // A sensitivity key that is not in the bus file.
-    std::fs::write(&bad, text.replace("\"shell.k_body_w_per_m2k\"", "\"shell.k_bdy\"")).unwrap();
+    std::fs::write(&bad, text.edit("\"shell.k_body_w_per_m2k\"", "\"shell.k_bdy\"")).unwrap();
     let out = bin()
         .args(["study", "--quick", "--no-progress", "--study"])
         .arg(&bad)

@@ -8,6 +8,7 @@ use chrono::{NaiveDateTime, TimeZone, Utc};
 use hvac_setpoint::table::file::{self, FORMAT_VERSION};
 use hvac_setpoint::table::grid::GridConfig;
 use hvac_setpoint::table::{Table, build};
+use hvac_setpoint::testing::Edit;
 
 const GRID: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/config/grid.toml");
 const DEFAULT_TABLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table");
@@ -72,7 +73,7 @@ fn a_table_that_does_not_match_the_grid_config_is_refused() {
     let dir = tempdir();
     let text = std::fs::read_to_string(GRID)
         .unwrap()
-        .replace("-22.5, -20.0", "-22.0, -20.0");
+        .edit("-22.5, -20.0", "-22.0, -20.0");
     let path = dir.join("grid.toml");
     std::fs::write(&path, text).unwrap();
     std::fs::copy(
@@ -104,22 +105,22 @@ fn grid_error(edit: impl Fn(String) -> String) -> String {
 
 #[test]
 fn bad_grid_configs_are_refused_with_the_key_named() {
-    let e = grid_error(|t| t.replace("[0.0, 5.0, 10.0, 20.0", "[0.0, 10.0, 5.0, 20.0"));
+    let e = grid_error(|t| t.edit("[0.0, 5.0, 10.0, 20.0", "[0.0, 10.0, 5.0, 20.0"));
     assert!(
         e.contains("passengers") && e.contains("strictly increasing") && e.contains("test/grid.toml"),
         "{e}"
     );
-    let e = grid_error(|t| t.replace("[0.0, 0.03, 0.07, 0.12, 0.2, 0.3, 0.45, 0.65, 1.0]", "[]"));
+    let e = grid_error(|t| t.edit("[0.0, 0.03, 0.07, 0.12, 0.2, 0.3, 0.45, 0.65, 1.0]", "[]"));
     assert!(e.contains("door_open_frac") && e.contains("empty"), "{e}");
-    let e = grid_error(|t| t.replace("heating = \"hp\"", "heating = \"hp\"\nresolution = 3"));
+    let e = grid_error(|t| t.edit("heating = \"hp\"", "heating = \"hp\"\nresolution = 3"));
     assert!(e.contains("resolution"), "{e}");
-    let e = grid_error(|t| t.replace("name = \"passengers\"", "name = \"passenger_count\""));
+    let e = grid_error(|t| t.edit("name = \"passengers\"", "name = \"passenger_count\""));
     assert!(e.contains("passenger_count"), "{e}");
-    let e = grid_error(|t| t.replace("name = \"passengers\"", "name = \"t_amb_c\""));
+    let e = grid_error(|t| t.edit("name = \"passengers\"", "name = \"t_amb_c\""));
     assert!(e.contains("twice"), "{e}");
-    let e = grid_error(|t| t.replace("pmv_min = -0.2", "pmv_min = 0.9"));
+    let e = grid_error(|t| t.edit("pmv_min = -0.2", "pmv_min = 0.9"));
     assert!(e.contains("\"A\""), "{e}");
-    let e = grid_error(|t| t.replace("zeta_sh = 0.425", ""));
+    let e = grid_error(|t| t.edit("zeta_sh = 0.425", ""));
     assert!(e.contains("zeta_sh"), "{e}");
 }
 

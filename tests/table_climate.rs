@@ -15,6 +15,7 @@ use hvac_setpoint::table::build::{self, BuildOptions};
 use hvac_setpoint::table::file::{self, UnitInfo};
 use hvac_setpoint::table::grid::GridConfig;
 use hvac_setpoint::table::{Table, TableInputs, climate};
+use hvac_setpoint::testing::Edit;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -26,15 +27,15 @@ fn small_grid() -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     let text = std::fs::read_to_string(root().join("config/grid.toml"))
         .unwrap()
-        .replace(
+        .edit(
             "[-25.0, -22.5, -20.0, -17.5, -15.0, -12.5, -10.0, -7.5, -5.0, -2.5, 0.0, 2.5, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0, 22.5, 25.0, 27.5, 30.0, 32.5, 35.0, 37.5, 40.0]",
             "[-25.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0]",
         )
-        .replace(
+        .edit(
             "[0.0, 5.0, 10.0, 20.0, 35.0, 50.0, 70.0, 100.0, 130.0, 160.0]",
             "[0.0, 20.0, 100.0]",
         )
-        .replace("[0.0, 0.03, 0.07, 0.12, 0.2, 0.3, 0.45, 0.65, 1.0]", "[0.0, 0.2, 1.0]");
+        .edit("[0.0, 0.03, 0.07, 0.12, 0.2, 0.3, 0.45, 0.65, 1.0]", "[0.0, 0.2, 1.0]");
     std::fs::write(d.join("grid.toml"), text).unwrap();
     std::fs::copy(root().join("config/bus.toml"), d.join("bus.toml")).unwrap();
     d.join("grid.toml")

@@ -480,10 +480,10 @@ impl DaemonConfig {
 /// tests the unedited file after a key is renamed.
 #[cfg(test)]
 pub(crate) fn edit_bundled(edits: &[(&str, &str)]) -> String {
+    use crate::testing::Edit;
     let mut text = include_str!("../../config/daemon.toml").to_string();
     for (from, to) in edits {
-        assert!(text.contains(from), "config/daemon.toml has no {from:?}");
-        text = text.replace(from, to);
+        text = text.edit(from, to);
     }
     text
 }

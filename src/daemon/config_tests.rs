@@ -2,6 +2,7 @@
 //! shipped file, errors naming the key, defaults, restart-only keys.
 
 use super::*;
+use crate::testing::Edit;
 
 const BUNDLED: &str = include_str!("../../config/daemon.toml");
 
@@ -21,13 +22,13 @@ fn reload_sees_which_keys_need_a_restart() {
     assert!(old.restart_only_changes(&old.clone()).is_empty());
     // Live keys: no restart needed.
     let live = parse(
-        &edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 250").replace("grace_s = 300.0", "grace_s = 5.0"),
+        &edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 250").edit("grace_s = 300.0", "grace_s = 5.0"),
     );
     assert!(old.restart_only_changes(&live).is_empty());
     // Restart-only keys are named.
     let new = parse(
         &edited("vehicle = \"bus-4201\"", "vehicle = \"bus-9\"")
-            .replace("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"tcp/127.0.0.1:7448\"]"),
+            .edit("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"tcp/127.0.0.1:7448\"]"),
     );
     assert_eq!(old.restart_only_changes(&new), ["vehicle", "zenoh.listen"]);
     let new = parse(&edited("interface = \"vcan0\"", "interface = \"can0\""));
@@ -39,12 +40,12 @@ fn reload_sees_which_keys_need_a_restart() {
             "enabled = false\nmessage = \"CM1\"",
             "enabled = true\nmessage = \"CM1\"",
         )
-        .replace("period_ms = 1000\n# J1939", "period_ms = 100\n# J1939")
-        .replace("destination_address = 0x19", "destination_address = 0x1A")
-        .replace("type_signal = \"PassengerCountType\"", "type_signal = \"\"")
-        .replace("max_drift = 10.0", "max_drift = 4.0")
-        .replace("margin_k = 2.0", "margin_k = 1.0")
-        .replace("signal = \"RelativeHumidity\"", "signal = \"Other\""),
+        .edit("period_ms = 1000\n# J1939", "period_ms = 100\n# J1939")
+        .edit("destination_address = 0x19", "destination_address = 0x1A")
+        .edit("type_signal = \"PassengerCountType\"", "type_signal = \"\"")
+        .edit("max_drift = 10.0", "max_drift = 4.0")
+        .edit("margin_k = 2.0", "margin_k = 1.0")
+        .edit("signal = \"RelativeHumidity\"", "signal = \"Other\""),
     );
     assert!(live.output.cm1.enabled && live.output.cm1.period_ms == 100);
     assert_eq!(live.output.cm1.destination_address, 0x1A);
@@ -56,8 +57,8 @@ fn reload_sees_which_keys_need_a_restart() {
     // … their Zenoh subscriptions are not.
     let new = parse(
         &edited("door_counts = \"increments\"", "door_counts = \"totals\"")
-            .replace("door/*\"", "doors/*\"")
-            .replace(
+            .edit("door/*\"", "doors/*\"")
+            .edit(
                 "source = \"can\"\nmessage = \"AAI\"",
                 "source = \"zenoh\"\nkey = \"bus/{vehicle}/cabin/rh\"\nmessage = \"AAI\"",
             ),

@@ -270,6 +270,7 @@ mod tests {
     use super::*;
     use crate::config::Heating;
     use crate::cop::CopModel;
+    use crate::testing::Edit;
 
     const HP: &str = r#"
 name = "test heat pump"
@@ -309,26 +310,26 @@ cop = { form = "bus" }
 
     #[test]
     fn errors_name_file_and_key() {
-        let e = load(&HP.replace("anchor_cop = 2.4", "anchor_cop = 6.0"))
+        let e = load(&HP.edit("anchor_cop = 2.4", "anchor_cop = 6.0"))
             .unwrap_err()
             .to_string();
         assert!(
             e.contains("test/unit.toml") && e.contains("heating.cop.anchor_cop"),
             "{e}"
         );
-        let e = load(&HP.replace("q_rated_w = 30000.0", "q_rated_w = -3.0"))
+        let e = load(&HP.edit("q_rated_w = 30000.0", "q_rated_w = -3.0"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("heating.capacity") && e.contains("q_rated_w"), "{e}");
-        let e = load(&HP.replace("cop = { form = \"bus\" }", "cop = { form = \"resistive\" }"))
+        let e = load(&HP.edit("cop = { form = \"bus\" }", "cop = { form = \"resistive\" }"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("cooling.cop.form"), "{e}");
-        let e = load(&HP.replace("refrigerant = \"R744\"", "refrigerant = \"R744\"\ncolour = 1"))
+        let e = load(&HP.edit("refrigerant = \"R744\"", "refrigerant = \"R744\"\ncolour = 1"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("colour"), "{e}");
-        let e = load(&HP.replace("form = \"bus\"", "form = \"magic\""))
+        let e = load(&HP.edit("form = \"bus\"", "form = \"magic\""))
             .unwrap_err()
             .to_string();
         assert!(e.contains("magic") || e.contains("variant"), "{e}");

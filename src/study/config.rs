@@ -373,6 +373,7 @@ impl StudyConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     const BUNDLED: &str = include_str!("../../config/study.toml");
 
@@ -390,11 +391,11 @@ mod tests {
 
     #[test]
     fn unknown_and_missing_keys_are_named() {
-        let e = load(&BUNDLED.replace("seed = 2023", "seed = 2023\nsede = 1"))
+        let e = load(&BUNDLED.edit("seed = 2023", "seed = 2023\nsede = 1"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("sede") && e.contains("test/study.toml"), "{e}");
-        let e = load(&BUNDLED.replace("stops_per_hour = 37.5", ""))
+        let e = load(&BUNDLED.edit("stops_per_hour = 37.5", ""))
             .unwrap_err()
             .to_string();
         assert!(e.contains("stops_per_hour") && e.contains("test/study.toml"), "{e}");
@@ -402,18 +403,18 @@ mod tests {
 
     #[test]
     fn bad_values_are_named() {
-        let e = load(&BUNDLED.replace("tercile_high = 19.0", "tercile_high = 5.0"))
+        let e = load(&BUNDLED.edit("tercile_high = 19.0", "tercile_high = 5.0"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("passengers.tercile_high"), "{e}");
-        let e = load(&BUNDLED.replace(
+        let e = load(&BUNDLED.edit(
             "weekday = [0.0, 0.0, 0.0, 0.0, 0.0, 0.66",
             "weekday = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0",
         ))
         .unwrap_err()
         .to_string();
         assert!(e.contains("passengers.weekday[5]"), "{e}");
-        let e = load(&BUNDLED.replace("dst = \"eu\"", "dst = \"cet\""))
+        let e = load(&BUNDLED.edit("dst = \"eu\"", "dst = \"cet\""))
             .unwrap_err()
             .to_string();
         assert!(e.contains("dst") || e.contains("cet"), "{e}");

@@ -115,6 +115,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     const SAMPLE: &str = "Latitude (decimal degrees): 45.000\nLongitude (decimal degrees): 8.000\n\
         Elevation (m): 250.0\nmonth,year\n1,2009\n\
@@ -140,19 +141,19 @@ mod tests {
 
     #[test]
     fn errors_name_line_and_column() {
-        let e = parse(&SAMPLE.replace("2.68,", "x,"), Path::new("x.csv"))
+        let e = parse(&SAMPLE.edit("2.68,", "x,"), Path::new("x.csv"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("x.csv, line 8") && e.contains("T2m"), "{e}");
-        let e = parse(&SAMPLE.replace("Gb(n)", "DNI"), Path::new("x.csv"))
+        let e = parse(&SAMPLE.edit("Gb(n)", "DNI"), Path::new("x.csv"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("Gb(n)") && e.contains("line 6"), "{e}");
-        let e = parse(&SAMPLE.replace(",99537.0\n", "\n"), Path::new("x.csv"))
+        let e = parse(&SAMPLE.edit(",99537.0\n", "\n"), Path::new("x.csv"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 8") && e.contains("9 fields"), "{e}");
-        let e = parse(&SAMPLE.replace("20090101:0800", "2009-01-01 08:00"), Path::new("x.csv"))
+        let e = parse(&SAMPLE.edit("20090101:0800", "2009-01-01 08:00"), Path::new("x.csv"))
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 8") && e.contains("time"), "{e}");

@@ -139,6 +139,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     /// The site line and two hours of pvlib's 12839.tm2 (Miami, FL): the
     /// first hour of the year and the overcast 13:00 of 1 January.
@@ -197,9 +198,7 @@ mod tests {
         bad.replace_range(66..68, "é");
         assert!(parse(&with(2, bad), p).is_err());
         // A bad hemisphere letter on the site line.
-        let e = parse(&with(0, lines[0].replace(" N ", " X ")), p)
-            .unwrap_err()
-            .to_string();
+        let e = parse(&with(0, lines[0].edit(" N ", " X ")), p).unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");
     }
 }

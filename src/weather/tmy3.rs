@@ -142,6 +142,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     /// The first lines of pvlib's 723170TYA.CSV (Greensboro, NC), cut to
     /// the columns up to dry bulb.
@@ -176,29 +177,25 @@ mod tests {
     #[test]
     fn malformed_lines_are_named_by_number() {
         let p = Path::new("g.csv");
-        let e = parse(&SAMPLE.replace(",469,", ",x,"), p).unwrap_err().to_string();
+        let e = parse(&SAMPLE.edit(",469,", ",x,"), p).unwrap_err().to_string();
         assert!(e.contains("g.csv, line 4") && e.contains("DNI (W/m^2)"), "{e}");
-        let e = parse(&SAMPLE.replace("01/01/1976,24:00", "01/01/1976,24:30"), p)
+        let e = parse(&SAMPLE.edit("01/01/1976,24:00", "01/01/1976,24:30"), p)
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 5") && e.contains("24:30"), "{e}");
-        let e = parse(&SAMPLE.replace("01/01/1976,10:00", "13/01/1976,10:00"), p)
+        let e = parse(&SAMPLE.edit("01/01/1976,10:00", "13/01/1976,10:00"), p)
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 4") && e.contains("MM/DD/YYYY"), "{e}");
-        let e = parse(&SAMPLE.replace(",12.8\n", "\n"), p).unwrap_err().to_string();
+        let e = parse(&SAMPLE.edit(",12.8\n", "\n"), p).unwrap_err().to_string();
         assert!(e.contains("line 4") && e.contains("13 fields"), "{e}");
-        let e = parse(&SAMPLE.replace(",12.8\n", ",-9900\n"), p)
-            .unwrap_err()
-            .to_string();
+        let e = parse(&SAMPLE.edit(",12.8\n", ",-9900\n"), p).unwrap_err().to_string();
         assert!(e.contains("line 4") && e.contains("missing-value"), "{e}");
-        let e = parse(&SAMPLE.replace("Dry-bulb (C)", "Temp"), p)
-            .unwrap_err()
-            .to_string();
+        let e = parse(&SAMPLE.edit("Dry-bulb (C)", "Temp"), p).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("Dry-bulb (C)"), "{e}");
-        let e = parse(&SAMPLE.replace(",-5.0,", ",EST,"), p).unwrap_err().to_string();
+        let e = parse(&SAMPLE.edit(",-5.0,", ",EST,"), p).unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("time zone"), "{e}");
-        let e = parse(&SAMPLE.replace("36.100", "136.1"), p).unwrap_err().to_string();
+        let e = parse(&SAMPLE.edit("36.100", "136.1"), p).unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("latitude"), "{e}");
     }
 }

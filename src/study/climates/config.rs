@@ -312,6 +312,7 @@ pub struct ResolvedSystem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Edit;
 
     const FILE: &str = include_str!("../../../config/climates.toml");
 
@@ -325,16 +326,16 @@ mod tests {
     fn bundled_file_loads_and_bad_keys_are_named() {
         let c = ClimatesConfig::from_toml_str(FILE, Path::new("c.toml")).unwrap();
         assert!(c.climates.len() >= 6);
-        let e = err(|t| t.replace("half_widths = [0.5, 1.0]", "half_widths = [0.5, 4.0]"));
+        let e = err(|t| t.edit("half_widths = [0.5, 1.0]", "half_widths = [0.5, 4.0]"));
         assert!(
             e.contains("comparison.half_widths[2]") && e.contains("test/climates.toml"),
             "{e}"
         );
-        let e = err(|t| t.replace("id = \"chicago\"", "id = \"northway\""));
+        let e = err(|t| t.edit("id = \"chicago\"", "id = \"northway\""));
         assert!(e.contains("climate[4]") && e.contains("unique"), "{e}");
-        let e = err(|t| t.replace("[sizing]", "[sizing]\ncolour = 1"));
+        let e = err(|t| t.edit("[sizing]", "[sizing]\ncolour = 1"));
         assert!(e.contains("colour"), "{e}");
-        let e = err(|t| t.replace("dst = \"eu\"", "dst = \"cet\""));
+        let e = err(|t| t.edit("dst = \"eu\"", "dst = \"cet\""));
         assert!(e.contains("cet"), "{e}");
     }
 }
