@@ -177,3 +177,68 @@ fn ghi_altitudes_are_the_weather_years_medians() {
         );
     }
 }
+
+/// One default comfort window (issue 15): without a window, `solve` and
+/// `table query` answer for EN ISO 7730 category B (PMV ±0.5), the
+/// window the shipped daemon config serves, and `table query` finds it by
+/// its limits, not as the table's first window (A, ±0.2, in the bundled
+/// grid: the two used to differ by about 2 K of setpoint without a word).
+#[test]
+fn solve_table_query_and_the_daemon_default_to_the_same_window() {
+    let bin = env!("CARGO_BIN_EXE_hvac-setpoint");
+    let json = |args: &[&str]| -> serde_json::Value {
+        let o = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let t = Table::from_bytes(&default_bytes()).unwrap();
+    let i = t.default_window_index().unwrap();
+    let w = &t.header.windows[i];
+    assert_eq!((w.name.as_str(), w.pmv_min, w.pmv_max), ("B", -0.5, 0.5));
+    assert_ne!(i, 0, "the bundled grid lists window A first, so this tests the choice");
+
+    let q = json(&[
+        "table",
+        "query",
+        "--table",
+        DEFAULT_TABLE,
+        "--ambient",
+        "0",
+        "--ghi",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(q["window"], "B", "{q}");
+    let qb = json(&[
+        "table",
+        "query",
+        "--table",
+        DEFAULT_TABLE,
+        "--ambient",
+        "0",
+        "--ghi",
+        "0",
+        "--window",
+        "B",
+        "--json",
+    ]);
+    assert_eq!(q, qb);
+
+    let s = json(&["solve", "--ambient", "0", "--ghi", "0", "--json"]);
+    assert_eq!(
+        (s["window"]["min"].as_f64(), s["window"]["max"].as_f64()),
+        (Some(-0.5), Some(0.5)),
+        "{s}"
+    );
+
+    let daemon =
+        hvac_setpoint::daemon::config::DaemonConfig::load(concat!(env!("CARGO_MANIFEST_DIR"), "/config/daemon.toml"))
+            .unwrap();
+    assert_eq!(daemon.window, w.name);
+
+    // A table without such a window says so and lists what it has.
+    let mut other = t.clone();
+    other.header.windows[i].pmv_min = -0.4;
+    let e = other.default_window_index().unwrap_err().to_string();
+    assert!(e.contains("--window NAME") && e.contains("A, B"), "{e}");
+}

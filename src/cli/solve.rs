@@ -69,11 +69,12 @@ pub struct SolveArgs {
     /// file, by month with --time).
     #[arg(long)]
     pub shade: Option<f64>,
-    /// Lower PMV limit Ψ_min.
-    #[arg(long, default_value_t = -0.5, allow_hyphen_values = true)]
+    /// Lower PMV limit Ψ_min (default: EN ISO 7730 category B, the same
+    /// window `table query` and the shipped daemon config use).
+    #[arg(long, default_value_t = PmvWindow::DEFAULT.min, allow_hyphen_values = true)]
     pub pmv_min: f64,
-    /// Upper PMV limit Ψ_max.
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    /// Upper PMV limit Ψ_max (default: category B, as above).
+    #[arg(long, default_value_t = PmvWindow::DEFAULT.max, allow_hyphen_values = true)]
     pub pmv_max: f64,
     /// Solution method: root finding (fast) or constrained optimisation.
     #[arg(long, value_enum, default_value_t = Method::Root)]

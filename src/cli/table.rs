@@ -95,7 +95,9 @@ pub struct QueryArgs {
     /// Shading fraction, if the table has that axis.
     #[arg(long)]
     pub shade: Option<f64>,
-    /// Comfort window by name (see `table inspect`); default: the first.
+    /// Comfort window by name (see `table inspect`); default: the table's
+    /// window with the limits of EN ISO 7730 category B (PMV −0.5…+0.5),
+    /// the window `solve` uses and the shipped daemon config serves.
     #[arg(long)]
     pub window: Option<String>,
     /// Also refuse the table unless it matches this grid config (and its bus).
@@ -222,7 +224,7 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
     }
     let window = match &a.window {
         Some(n) => table.window_index(n)?,
-        None => 0,
+        None => table.default_window_index()?,
     };
     let inputs = TableInputs {
         t_amb_c: a.ambient,

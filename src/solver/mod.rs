@@ -57,6 +57,13 @@ pub struct PmvWindow {
 }
 
 impl PmvWindow {
+    /// The default comfort window everywhere a window is not given: EN ISO
+    /// 7730:2005 Annex A, Table A.1, category B (−0.5 < PMV < +0.5; PPD <
+    /// 10 %). `solve` uses it, `table query` picks the table's window with
+    /// these limits, and the shipped `config/daemon.toml` serves it
+    /// (window "B" of `config/grid.toml`).
+    pub const DEFAULT: PmvWindow = PmvWindow { min: -0.5, max: 0.5 };
+
     pub fn new(min: f64, max: f64) -> Result<Self, SolveError> {
         if !min.is_finite() || !max.is_finite() || min > max || min < -3.0 || max > 3.0 {
             return Err(SolveError::Window { min, max });

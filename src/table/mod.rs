@@ -67,6 +67,11 @@ pub enum TableError {
     Mismatch { path: String, grid: String, what: String },
     #[error("no window {name:?} in the table; it has {available}")]
     NoWindow { name: String, available: String },
+    #[error(
+        "the table has no window with the default limits PMV {min:+}…{max:+} (EN ISO 7730 category B); \
+         pass --window NAME, one of {available}"
+    )]
+    NoDefaultWindow { min: f64, max: f64, available: String },
 }
 
 /// The inputs of one query, in model units. Inputs that are not axes of
@@ -298,14 +303,29 @@ impl Table {
             .position(|w| w.name == name)
             .ok_or_else(|| TableError::NoWindow {
                 name: name.to_string(),
-                available: self
-                    .header
-                    .windows
-                    .iter()
-                    .map(|w| w.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                available: self.window_names(),
             })
+    }
+
+    /// The index of the window with the default limits
+    /// ([`PmvWindow::DEFAULT`](crate::solver::PmvWindow::DEFAULT)), whatever
+    /// its name.
+    pub fn default_window_index(&self) -> Result<usize, TableError> {
+        let d = crate::solver::PmvWindow::DEFAULT;
+        self.header
+            .windows
+            .iter()
+            .position(|w| w.pmv_min == d.min && w.pmv_max == d.max)
+            .ok_or_else(|| TableError::NoDefaultWindow {
+                min: d.min,
+                max: d.max,
+                available: self.window_names(),
+            })
+    }
+
+    fn window_names(&self) -> String {
+        let names: Vec<&str> = self.header.windows.iter().map(|w| w.name.as_str()).collect();
+        names.join(", ")
     }
 
     /// Grid points and file-body bytes (for `inspect`).
