@@ -162,51 +162,60 @@ fn winter(t_amb_c: f64, passengers: f64) -> Scenario {
     }
 }
 
-#[test]
-fn in_heating_more_passengers_never_raise_power() {
-    let w = PmvWindow::new(-0.5, 0.5).unwrap();
+/// Walk each series of scenarios (what varies, and the scenario there) for
+/// both heating technologies while the bus heats: the power must never
+/// rise. A series ends where the bus stops heating.
+fn heating_power_never_rises(series: &[Vec<(String, Scenario)>]) {
+    let w = PmvWindow::DEFAULT;
     for heating in [Heating::Hp, Heating::Ptc] {
         let m = model().with_heating(heating);
-        for t in [-25.0, -10.0, 0.0, 8.0] {
-            let mut prev = f64::INFINITY;
-            for n in 0..=160 {
-                let s = solve(&m, &winter(t, n as f64), w, opts(Method::Root)).unwrap().best;
+        for steps in series {
+            let mut prev: Option<(&str, f64)> = None;
+            for (what, sc) in steps {
+                let s = solve(&m, sc, w, opts(Method::Root)).unwrap().best;
                 if s.mode != Mode::Heating {
                     break;
                 }
-                assert!(
-                    s.p_tot_w <= prev + 1e-6,
-                    "{heating:?} T∞ {t}: {n} passengers need {} W > {prev} W",
-                    s.p_tot_w
-                );
-                prev = s.p_tot_w;
+                if let Some((prev_what, prev_w)) = prev {
+                    assert!(
+                        s.p_tot_w <= prev_w + 1e-6,
+                        "{heating:?}: {what} needs {} W > {prev_w} W at {prev_what}",
+                        s.p_tot_w
+                    );
+                }
+                prev = Some((what, s.p_tot_w));
             }
         }
     }
 }
 
 #[test]
+fn in_heating_more_passengers_never_raise_power() {
+    let series: Vec<_> = [-25.0, -10.0, 0.0, 8.0]
+        .into_iter()
+        .map(|t| {
+            (0..=160)
+                .map(|n| (format!("T∞ {t}, {n} passengers"), winter(t, n as f64)))
+                .collect()
+        })
+        .collect();
+    heating_power_never_rises(&series);
+}
+
+#[test]
 fn in_heating_warmer_ambient_never_raises_power() {
-    let w = PmvWindow::new(-0.5, 0.5).unwrap();
-    for heating in [Heating::Hp, Heating::Ptc] {
-        let m = model().with_heating(heating);
-        for n in [0.0, 30.0, 100.0] {
-            let mut prev = f64::INFINITY;
-            for i in 0..=300 {
-                let t = -25.0 + 0.1 * i as f64;
-                let s = solve(&m, &winter(t, n), w, opts(Method::Root)).unwrap().best;
-                if s.mode != Mode::Heating {
-                    break;
-                }
-                assert!(
-                    s.p_tot_w <= prev + 1e-6,
-                    "{heating:?} {n} passengers: T∞ {t} needs {} W > {prev} W",
-                    s.p_tot_w
-                );
-                prev = s.p_tot_w;
-            }
-        }
-    }
+    let series: Vec<_> = [0.0, 30.0, 100.0]
+        .into_iter()
+        .map(|n| {
+            (0..=300)
+                .map(|i| {
+                    let t = -25.0 + 0.1 * i as f64;
+                    (format!("{n} passengers, T∞ {t}"), winter(t, n))
+                })
+                .collect()
+        })
+        .collect();
+    heating_power_never_rises(&series);
 }
 
 #[test]

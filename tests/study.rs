@@ -248,33 +248,30 @@ fn summary_has_the_documented_keys_and_quick_is_fast() {
 fn errors_name_the_problem() {
     let dir = scratch("errors");
     std::fs::create_dir_all(&dir).unwrap();
+    let out_dir = dir.join("o");
+    // `hvac-setpoint study ARGS… --out DIR`: its success and its stderr.
+    let study = |args: &[&std::ffi::OsStr]| {
+        let out = bin()
+            .arg("study")
+            .args(args)
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
     // An unknown key in the study file is named with the file.
     let bad = dir.join("study.toml");
     let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("config/study.toml")).unwrap();
+    let quick_with_bad = [os("--quick"), os("--no-progress"), os("--study"), bad.as_os_str()];
     std::fs::write(&bad, text.edit("seed = 2023", "seed = 2023\nsed = 1")).unwrap();
-    let out = bin()
-        .args(["study", "--quick", "--no-progress", "--study"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("sed") && err.contains("study.toml"),
-        "{err}"
-    );
+    let (ok, err) = study(&quick_with_bad);
+    assert!(!ok && err.contains("sed") && err.contains("study.toml"), "{err}");
     // A sensitivity key that is not in the bus file.
     std::fs::write(&bad, text.edit("\"shell.k_body_w_per_m2k\"", "\"shell.k_bdy\"")).unwrap();
-    let out = bin()
-        .args(["study", "--quick", "--no-progress", "--study"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("shell.k_bdy"), "{err}");
+    let (ok, err) = study(&quick_with_bad);
+    assert!(!ok && err.contains("shell.k_bdy"), "{err}");
     // A weather file without a place needs --lat/--lon.
     let w = dir.join("w.csv");
     std::fs::write(
@@ -282,32 +279,24 @@ fn errors_name_the_problem() {
         "time(UTC),T2m,Gb(n),Gd(h)\n20090101:0800,2.0,500.0,30.0\n20090101:0900,3.0,500.0,30.0\n",
     )
     .unwrap();
-    let out = bin()
-        .args(["study", "--scenarios-only", "--no-progress", "--weather"])
-        .arg(&w)
-        .arg("--out")
-        .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("--lat"), "{err}");
-    let out = bin()
-        .args([
-            "study",
-            "--scenarios-only",
-            "--no-progress",
-            "--lat",
-            "45",
-            "--lon",
-            "8",
-            "--weather",
-        ])
-        .arg(&w)
-        .arg("--out")
-        .arg(dir.join("o"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (ok, err) = study(&[
+        os("--scenarios-only"),
+        os("--no-progress"),
+        os("--weather"),
+        w.as_os_str(),
+    ]);
+    assert!(!ok && err.contains("--lat"), "{err}");
+    let (ok, err) = study(&[
+        os("--scenarios-only"),
+        os("--no-progress"),
+        os("--lat"),
+        os("45"),
+        os("--lon"),
+        os("8"),
+        os("--weather"),
+        w.as_os_str(),
+    ]);
+    assert!(ok, "{err}");
     let sc = std::fs::read_to_string(dir.join("o/scenarios.csv")).unwrap();
     assert_eq!(sc.lines().count(), 3, "{sc}");
 }

@@ -197,7 +197,7 @@ fn solve_table_query_and_the_daemon_default_to_the_same_window() {
     assert_eq!((w.name.as_str(), w.pmv_min, w.pmv_max), ("B", -0.5, 0.5));
     assert_ne!(i, 0, "the bundled grid lists window A first, so this tests the choice");
 
-    let q = json(&[
+    let query = [
         "table",
         "query",
         "--table",
@@ -207,21 +207,10 @@ fn solve_table_query_and_the_daemon_default_to_the_same_window() {
         "--ghi",
         "0",
         "--json",
-    ]);
+    ];
+    let q = json(&query);
     assert_eq!(q["window"], "B", "{q}");
-    let qb = json(&[
-        "table",
-        "query",
-        "--table",
-        DEFAULT_TABLE,
-        "--ambient",
-        "0",
-        "--ghi",
-        "0",
-        "--window",
-        "B",
-        "--json",
-    ]);
+    let qb = json(&[&query[..], &["--window", "B"]].concat());
     assert_eq!(q, qb);
 
     let s = json(&["solve", "--ambient", "0", "--ghi", "0", "--json"]);

@@ -22,17 +22,6 @@ fn panel(x0_m: f64, x1_m: f64, y0_m: f64, y1_m: f64) -> CeilingRect {
     CeilingRect { x0_m, x1_m, y0_m, y1_m }
 }
 
-fn aligned(facing: Facing, plane_m: f64, u: (f64, f64), v: (f64, f64)) -> AlignedRect {
-    AlignedRect {
-        facing,
-        plane_m,
-        u0_m: u.0,
-        u1_m: u.1,
-        v0_m: v.0,
-        v1_m: v.1,
-    }
-}
-
 /// The paper's passenger: 0.25 m × 0.25 m × 1.7 m.
 fn passenger(x_m: f64, y_m: f64) -> Cuboid {
     Cuboid {
@@ -79,12 +68,12 @@ fn catalogue_values_for_unit_squares() {
 /// facing inwards.
 fn box_faces(a: f64, b: f64, c: f64) -> [AlignedRect; 6] {
     [
-        aligned(Facing::PlusX, 0.0, (0.0, b), (0.0, c)),
-        aligned(Facing::MinusX, a, (0.0, b), (0.0, c)),
-        aligned(Facing::PlusY, 0.0, (0.0, a), (0.0, c)),
-        aligned(Facing::MinusY, b, (0.0, a), (0.0, c)),
-        aligned(Facing::PlusZ, 0.0, (0.0, a), (0.0, b)),
-        aligned(Facing::MinusZ, c, (0.0, a), (0.0, b)),
+        AlignedRect::new(Facing::PlusX, 0.0, (0.0, b), (0.0, c)),
+        AlignedRect::new(Facing::MinusX, a, (0.0, b), (0.0, c)),
+        AlignedRect::new(Facing::PlusY, 0.0, (0.0, a), (0.0, c)),
+        AlignedRect::new(Facing::MinusY, b, (0.0, a), (0.0, c)),
+        AlignedRect::new(Facing::PlusZ, 0.0, (0.0, a), (0.0, b)),
+        AlignedRect::new(Facing::MinusZ, c, (0.0, a), (0.0, b)),
     ]
 }
 
@@ -427,24 +416,24 @@ fn monte_carlo_agrees_for_single_pairs_in_general_position() {
     let pairs = [
         // Parallel with offsets.
         (
-            aligned(Facing::PlusZ, 0.0, (0.0, 1.0), (0.0, 2.0)),
-            aligned(Facing::MinusZ, 0.7, (0.5, 2.5), (-1.0, 0.5)),
+            AlignedRect::new(Facing::PlusZ, 0.0, (0.0, 1.0), (0.0, 2.0)),
+            AlignedRect::new(Facing::MinusZ, 0.7, (0.5, 2.5), (-1.0, 0.5)),
         ),
         // Perpendicular, receiver straddling the emitter's plane and offset
         // along the common axis; emitter partly above the receiver's plane.
         (
-            aligned(Facing::MinusY, 1.0, (0.0, 2.0), (0.0, 3.0)),
-            aligned(Facing::MinusZ, 2.0, (1.0, 3.5), (-2.0, 1.5)),
+            AlignedRect::new(Facing::MinusY, 1.0, (0.0, 2.0), (0.0, 3.0)),
+            AlignedRect::new(Facing::MinusZ, 2.0, (1.0, 3.5), (-2.0, 1.5)),
         ),
         // Perpendicular, floor seen from a wall, no common edge.
         (
-            aligned(Facing::PlusX, -0.5, (0.5, 1.5), (0.3, 1.0)),
-            aligned(Facing::PlusZ, 0.0, (0.0, 2.0), (-1.0, 1.0)),
+            AlignedRect::new(Facing::PlusX, -0.5, (0.5, 1.5), (0.3, 1.0)),
+            AlignedRect::new(Facing::PlusZ, 0.0, (0.0, 2.0), (-1.0, 1.0)),
         ),
         // Perpendicular walls (x- and y-facing).
         (
-            aligned(Facing::PlusX, 0.0, (0.0, 1.0), (0.0, 1.0)),
-            aligned(Facing::MinusY, 1.5, (-0.5, 1.0), (0.5, 2.0)),
+            AlignedRect::new(Facing::PlusX, 0.0, (0.0, 1.0), (0.0, 1.0)),
+            AlignedRect::new(Facing::MinusY, 1.5, (-0.5, 1.0), (0.5, 2.0)),
         ),
     ];
     for (i, (a, b)) in pairs.iter().enumerate() {
@@ -475,7 +464,7 @@ fn any_rect() -> impl Strategy<Value = AlignedRect> {
     // zero widths and common edges come up often.
     let c = || (-8i32..=8).prop_map(|k| k as f64 * 0.25);
     (any_facing(), c(), c(), c(), c(), c())
-        .prop_map(|(facing, plane_m, u0, u1, v0, v1)| aligned(facing, plane_m, (u0, u1), (v0, v1)))
+        .prop_map(|(facing, plane_m, u0, u1, v0, v1)| AlignedRect::new(facing, plane_m, (u0, u1), (v0, v1)))
 }
 
 proptest! {

@@ -294,14 +294,9 @@ pub fn parse_frame(s: &str) -> Result<LogFrame, String> {
             [b'8', b'_', d] if nibble(*d).is_some_and(|v| v > 8) => 8,
             _ => return Err("a remote frame is `ID#R` or `ID#R<length 0-8>`".into()),
         };
-        return Ok(LogFrame::Can(RawFrame {
-            id,
-            extended,
-            remote: true,
-            error: false,
-            len,
-            data: [0; 8],
-        }));
+        return RawFrame::new_remote(id, extended, len)
+            .map(LogFrame::Can)
+            .ok_or_else(|| format!("{id:#X} is not a valid remote frame id"));
     }
     let (data_text, dlc) = match rest.split_once('_') {
         Some((d, dlc)) => (d, Some(dlc)),

@@ -98,6 +98,19 @@ pub struct AlignedRect {
 }
 
 impl AlignedRect {
+    /// The rectangle facing `facing` in the plane at `plane_m`, spanning
+    /// `u` and `v` (each (start, end) in m) along its two in-plane axes.
+    pub fn new(facing: Facing, plane_m: f64, u: (f64, f64), v: (f64, f64)) -> Self {
+        AlignedRect {
+            facing,
+            plane_m,
+            u0_m: u.0,
+            u1_m: u.1,
+            v0_m: v.0,
+            v1_m: v.1,
+        }
+    }
+
     /// Area (m²).
     pub fn area_m2(&self) -> f64 {
         (self.u1_m - self.u0_m).abs() * (self.v1_m - self.v0_m).abs()
@@ -157,27 +170,15 @@ pub struct HorizontalRect {
 
 impl From<&VerticalRect> for AlignedRect {
     fn from(r: &VerticalRect) -> Self {
-        AlignedRect {
-            facing: if r.faces_plus_x { Facing::PlusX } else { Facing::MinusX },
-            plane_m: r.x_m,
-            u0_m: r.y0_m,
-            u1_m: r.y1_m,
-            v0_m: r.z0_m,
-            v1_m: r.z1_m,
-        }
+        let facing = if r.faces_plus_x { Facing::PlusX } else { Facing::MinusX };
+        AlignedRect::new(facing, r.x_m, (r.y0_m, r.y1_m), (r.z0_m, r.z1_m))
     }
 }
 
 impl From<&HorizontalRect> for AlignedRect {
     fn from(r: &HorizontalRect) -> Self {
-        AlignedRect {
-            facing: if r.faces_up { Facing::PlusZ } else { Facing::MinusZ },
-            plane_m: r.z_m,
-            u0_m: r.rect.x0_m,
-            u1_m: r.rect.x1_m,
-            v0_m: r.rect.y0_m,
-            v1_m: r.rect.y1_m,
-        }
+        let facing = if r.faces_up { Facing::PlusZ } else { Facing::MinusZ };
+        AlignedRect::new(facing, r.z_m, (r.rect.x0_m, r.rect.x1_m), (r.rect.y0_m, r.rect.y1_m))
     }
 }
 
@@ -424,14 +425,7 @@ impl Cuboid {
         let h = self.height_m.max(0.0);
         let (x0, x1) = (self.x_m - hx, self.x_m + hx);
         let (y0, y1) = (self.y_m - hy, self.y_m + hy);
-        let face = |facing, plane_m, u: (f64, f64), v: (f64, f64)| AlignedRect {
-            facing,
-            plane_m,
-            u0_m: u.0,
-            u1_m: u.1,
-            v0_m: v.0,
-            v1_m: v.1,
-        };
+        let face = AlignedRect::new;
         [
             face(Facing::PlusZ, h, (x0, x1), (y0, y1)),
             face(Facing::PlusX, x1, (y0, y1), (0.0, h)),
