@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use hvac_setpoint::comfort::pmv::PmvContext;
-use hvac_setpoint::model::{BusModel, Scenario};
+use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::{Method, PmvWindow, RadiantChoice, SolveOptions, solve};
 
 fn winter() -> Scenario {

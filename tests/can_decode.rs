@@ -11,11 +11,11 @@
 use std::path::PathBuf;
 
 use hvac_setpoint::can::candump::{self, parse_line};
-use hvac_setpoint::can::service_day::{self, Expected, ServiceDayConfig};
 use hvac_setpoint::can::{
     CandumpReader, DEFAULT_DBC, DEFAULT_DBC_PATH, DecodeOutcome, Decoder, LogFrame, RawFrame, SignalId, SignalReading,
     Timestamp,
 };
+use hvac_setpoint::sim::service_day::{self, Expected, ServiceDayConfig};
 use proptest::prelude::*;
 
 fn default_decoder() -> Decoder {

@@ -11,9 +11,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use hvac_setpoint::config::{BusConfig, Heating};
 use hvac_setpoint::hvac::{Capacity, HvacSystem};
-use hvac_setpoint::model::BusModel;
+use hvac_setpoint::physics::config::{BusConfig, Heating};
+use hvac_setpoint::physics::model::BusModel;
 use hvac_setpoint::solver::PmvWindow;
 use hvac_setpoint::study::climates::config::{ClimatesConfig, ResolvedSystem};
 use hvac_setpoint::study::climates::evaluate::{self, HourOutcome};
@@ -325,7 +325,7 @@ fn r744_against_r134a_in_the_coldest_and_warmest_climate() {
     };
     let (a, b) = (curve("r744"), curve("r134a"));
     for lift in [5.0, 20.0, 40.0, 60.0] {
-        let cop = |c: &hvac_setpoint::config::HeatPumpCurve| {
+        let cop = |c: &hvac_setpoint::physics::config::HeatPumpCurve| {
             (c.eta * c.t_cond_ref_k / (lift + c.approach_k)).clamp(c.cop_min, c.cop_max)
         };
         assert!(cop(&a) < cop(&b), "lift {lift}");

@@ -470,8 +470,10 @@ fn junk_frames_are_counted_and_survived() {
 
     // Every frame written is counted, each in its bucket.
     let written = bus.written;
+    // `frames` counts a frame on arrival, its bucket after the decode: wait
+    // for the buckets too, or a status reply between the two sees one short.
     let st = d.wait_status(&s, &format!("frames = {written}"), Duration::from_secs(20), |st| {
-        counter(st, "frames") >= written
+        counter(st, "frames") >= written && BUCKETS.iter().map(|b| counter(st, b)).sum::<u64>() >= written
     });
     let c = &st["counters"];
     let got: BTreeMap<&str, u64> = BUCKETS.iter().map(|b| (*b, counter(&st, b))).collect();
@@ -1003,7 +1005,7 @@ fn canplayer_replay_matches_offline_replay() {
 
     // Every frame reached the daemon and decoded.
     let st = d.wait_status(&s, &format!("frames = {n}"), Duration::from_secs(20), |st| {
-        counter(st, "frames") >= n as u64
+        counter(st, "frames") >= n as u64 && counter(st, "frames_decoded") >= n as u64
     });
     assert_eq!(counter(&st, "frames"), n as u64, "{}", st["counters"]);
     assert_eq!(counter(&st, "frames_decoded"), n as u64, "{}", st["counters"]);

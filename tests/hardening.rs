@@ -284,8 +284,10 @@ fn stdin_survives_bad_bytes_and_endless_lines() {
     }
     stdin.write_all(b"\n").unwrap();
     stdin.write_all(AMB_LINE).unwrap();
+    // `frames` counts a frame on arrival, its bucket after the decode: a
+    // status reply can fall between the two, so wait for the bucket.
     let st = d.wait_status(&s, "a frame after a 300 MB line", common::SLOW, |v| {
-        counter(v, "frames") >= 3
+        counter(v, "frames") >= 3 && counter(v, "frames_decoded") >= 3
     });
     assert_eq!(counter(&st, "stdin_lines_malformed"), 2, "{}", st["counters"]);
     assert_eq!(counter(&st, "frames_decoded"), 3);

@@ -1,8 +1,8 @@
 //! The two minimum-power methods (paper Sec. 3.1 and 3.2) against each
 //! other and against the balance they must satisfy, plus physical sanity.
 
-use hvac_setpoint::config::Heating;
-use hvac_setpoint::model::{BusModel, Scenario};
+use hvac_setpoint::physics::config::Heating;
+use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::{
     Method, Mode, PmvWindow, RadiantChoice, SolveError, SolveOptions, State, passive_state, solve, state_at_pmv,
     state_at_t_cab,
@@ -239,7 +239,7 @@ fn ptc_never_needs_less_than_heat_pump() {
 
 #[test]
 fn capacity_limit_is_a_typed_error() {
-    let mut cfg = hvac_setpoint::config::BusConfig::bundled();
+    let mut cfg = hvac_setpoint::physics::config::BusConfig::bundled();
     cfg.hvac.q_heat_max_w = Some(30_000.0);
     cfg.hvac.p_rh_max_w = Some(5_000.0);
     let m = BusModel::new(cfg).unwrap();

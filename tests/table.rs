@@ -150,7 +150,7 @@ fn ghi_altitudes_are_the_weather_years_medians() {
             continue;
         }
         let mid = Utc.from_utc_datetime(&t) + chrono::Duration::minutes(30);
-        let alt = hvac_setpoint::solar::sun_position(&mid, 45.0, 8.0)
+        let alt = hvac_setpoint::physics::solar::sun_position(&mid, 45.0, 8.0)
             .unwrap()
             .altitude_deg;
         hours.push((ghi, alt));

@@ -9,7 +9,7 @@ use std::process::Command;
 
 use hvac_setpoint::daemon::baseline::LiveBaseline;
 use hvac_setpoint::hvac::{Delivery, HvacUnit};
-use hvac_setpoint::model::{BusModel, Scenario};
+use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::state_at_t_cab;
 use hvac_setpoint::table::build::{self, BuildOptions};
 use hvac_setpoint::table::file::{self, UnitInfo};
@@ -69,7 +69,7 @@ fn a_table_for_northway_with_the_r744_unit() {
         .hours
         .iter()
         .map(|h| {
-            let alt = hvac_setpoint::solar::sun_position(&h.sun_time_utc, 62.967, -141.933)
+            let alt = hvac_setpoint::physics::solar::sun_position(&h.sun_time_utc, 62.967, -141.933)
                 .unwrap()
                 .altitude_deg;
             (h.ghi_w_m2.unwrap(), alt)
@@ -128,7 +128,7 @@ fn a_table_for_northway_with_the_r744_unit() {
     assert!((cold.p_hvac_w - 20_000.0).abs() < 1e-6, "{}", cold.p_hvac_w);
     // At 5 °C it heats within capacity at the R744 curve's COP.
     let mild = q(5.0);
-    let bus = hvac_setpoint::config::BusConfig::bundled();
+    let bus = hvac_setpoint::physics::config::BusConfig::bundled();
     let unit = HvacUnit::load(root().join("config/hvac/r744.toml"), &bus).unwrap();
     let sys = hvac_setpoint::hvac::HvacSystem::from_units(&unit, None, &unit).unwrap();
     assert!(!mild.exceeds_capacity && mild.q_hvac_w > 0.0);
@@ -145,7 +145,8 @@ fn a_table_for_northway_with_the_r744_unit() {
     // 5 °C at the R744 curve's COP, and at −40 °C (R744 cut out) only the
     // backup's 20 kW at COP 1, the cabin colder than 22 °C.
     let b = LiveBaseline::load(&root().join("config/baselines.toml"), "fixed 22 °C", &t).unwrap();
-    let mut bus_t = hvac_setpoint::config::BusConfig::from_toml_str(&t.header.bus_toml, Path::new("embedded")).unwrap();
+    let mut bus_t =
+        hvac_setpoint::physics::config::BusConfig::from_toml_str(&t.header.bus_toml, Path::new("embedded")).unwrap();
     bus_t.hvac.heating = t.heating();
     bus_t.hvac.q_heat_max_w = None;
     bus_t.hvac.q_cool_max_w = None;

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hvac_setpoint::solar::sun_position;
+use hvac_setpoint::physics::solar::sun_position;
 use hvac_setpoint::table::file::sha256_hex;
 use hvac_setpoint::weather::{self, Format};
 use proptest::prelude::*;

@@ -19,8 +19,10 @@
 //! - [`decode`]: the per-frame, allocation-free decoding path.
 //! - [`encode`]: physical values to frames (logs, the CAN setpoint output).
 //! - [`candump`]: reading and writing `candump -L` logs, streaming.
-//! - [`service_day`]: the deterministic synthetic service day
-//!   (`data/service-day.log`).
+//!
+//! The synthetic service day that `data/service-day.log` holds is made by
+//! [`crate::sim::service_day`], beside this module: it is test and
+//! demonstration data, not part of the CAN path.
 //!
 //! The default database is `config/bus.dbc` (J1939 / Bus-FMS messages AMB,
 //! AMB2, DC1, DC2, the passenger counter, and the proprietary
@@ -33,7 +35,6 @@ pub mod encode;
 pub mod frame;
 pub mod j1939;
 pub mod layout;
-pub mod service_day;
 
 pub use candump::{CandumpError, CandumpReader, CandumpRecord, FdFrame, LogFrame, Timestamp};
 pub use dbc::DbcError;

@@ -9,9 +9,9 @@ use std::io::Write;
 
 use clap::Args;
 
-use crate::config::{BusConfig, Heating};
 use crate::daemon::config::FallbackConfig;
-use crate::model::BusModel;
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::model::BusModel;
 use crate::solver::PmvWindow;
 use crate::study::config::{DstRule, StudyConfig};
 use crate::study::curve;
@@ -99,7 +99,7 @@ pub struct CurveArgs {
     #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
     pub study: PathBuf,
     /// Bus parameter file.
-    #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
+    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
 }
 

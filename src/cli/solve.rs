@@ -9,9 +9,9 @@ use chrono::{DateTime, Utc};
 use clap::Args;
 use serde::Serialize;
 
-use crate::config::{BusConfig, Heating};
-use crate::model::{BusModel, Scenario};
-use crate::solar;
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::model::{BusModel, Scenario};
+use crate::physics::solar;
 use crate::solver::{self, Method, PmvWindow, RadiantChoice, Solution, SolveOptions, State};
 
 #[derive(Debug, Args)]
@@ -93,7 +93,7 @@ pub struct SolveArgs {
     #[arg(long, allow_hyphen_values = true, conflicts_with = "method")]
     pub t_cab: Option<f64>,
     /// Bus parameter file.
-    #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
+    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
     /// Print one JSON object instead of the table.
     #[arg(long)]

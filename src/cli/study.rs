@@ -130,7 +130,7 @@ pub struct StudyArgs {
     #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
     pub study: PathBuf,
     /// Bus parameter file.
-    #[arg(long, default_value = crate::config::DEFAULT_BUS_FILE)]
+    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
     pub bus: PathBuf,
     /// Baseline setpoint curves to measure the savings against (format:
     /// config/baselines.toml).

@@ -142,7 +142,7 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
                 );
             }
             if let Some(u) = &a.unit {
-                let read = |p: &Path| crate::config::read_file(p).map_err(|e| anyhow!("{e}"));
+                let read = |p: &Path| crate::physics::config::read_file(p).map_err(|e| anyhow!("{e}"));
                 let unit_toml = read(u)?;
                 let backup_toml = a.backup.as_deref().map(read).transpose()?;
                 opts.unit = Some(file::UnitInfo {
@@ -290,7 +290,7 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
 
 /// The bus file's capacity limits as `inspect` shows them.
 fn bus_limits(h: &file::TableHeader) -> String {
-    match crate::config::BusConfig::from_toml_str(&h.bus_toml, Path::new("<embedded bus config>")) {
+    match crate::physics::config::BusConfig::from_toml_str(&h.bus_toml, Path::new("<embedded bus config>")) {
         Ok(b) => match (b.hvac.q_heat_max_w, b.hvac.q_cool_max_w) {
             (None, None) => "no capacity limit".into(),
             (hq, cq) => format!(
@@ -375,8 +375,8 @@ fn inspect(file: &Path) -> anyhow::Result<()> {
                 u.unit_file,
                 u.unit_sha256,
                 match sys.cop.heating {
-                    crate::config::Heating::Hp => "heat pump",
-                    crate::config::Heating::Ptc => "PTC",
+                    crate::physics::config::Heating::Hp => "heat pump",
+                    crate::physics::config::Heating::Ptc => "PTC",
                 },
                 sys.cop.heating_cop(20.0),
                 cap(&sys.heat, 0.0),
@@ -397,8 +397,8 @@ fn inspect(file: &Path) -> anyhow::Result<()> {
             out,
             "  unit          none given: the bus file's [hvac] curves and limits ({})",
             match (table.header.heating, bus_limits(h)) {
-                (crate::config::Heating::Hp, l) => format!("heat pump, {l}"),
-                (crate::config::Heating::Ptc, l) => format!("PTC heating, {l}"),
+                (crate::physics::config::Heating::Hp, l) => format!("heat pump, {l}"),
+                (crate::physics::config::Heating::Ptc, l) => format!("PTC heating, {l}"),
             }
         )?,
     }

@@ -23,10 +23,10 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use crate::config::{BusConfig, ConfigError};
-use crate::ghi::GhiDecomposition;
 use crate::hvac::{Delivery, HvacSystem};
-use crate::model::{BusModel, ModelError, Scenario};
+use crate::physics::config::{BusConfig, ConfigError};
+use crate::physics::ghi::GhiDecomposition;
+use crate::physics::model::{BusModel, ModelError, Scenario};
 use crate::solver::{ScenarioSolver, State};
 use crate::study::baselines::{BaselinesConfig, RadiantUse, SetpointCurve, hold};
 use crate::table::Table;

@@ -15,8 +15,8 @@
 
 use super::capacity::Capacity;
 use super::unit::{HeatingCop, HvacUnit};
-use crate::config::{BusConfig, Heating};
-use crate::cop::CopModel;
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::cop::CopModel;
 
 /// Relative slack on a capacity (a state solved at full capacity lands on
 /// it only to the root solver's tolerance).
@@ -201,8 +201,8 @@ impl HvacSystem {
 
 /// A PTC heater has no heat-pump curve; the COP model still needs one
 /// (it is never used with [`Heating::Ptc`]): the cooling curve's numbers.
-fn cool_cop_placeholder(c: &crate::config::AirConditionerCurve) -> crate::config::HeatPumpCurve {
-    crate::config::HeatPumpCurve {
+fn cool_cop_placeholder(c: &crate::physics::config::AirConditionerCurve) -> crate::physics::config::HeatPumpCurve {
+    crate::physics::config::HeatPumpCurve {
         eta: c.eta,
         t_cond_ref_k: c.t_evap_ref_k,
         approach_k: c.approach_k,

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::capacity::Capacity;
-use crate::config::{AirConditionerCurve, BusConfig, ConfigError, HeatPumpCurve};
+use crate::physics::config::{AirConditionerCurve, BusConfig, ConfigError, HeatPumpCurve};
 
 /// A COP curve as written in a unit file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -184,12 +184,12 @@ impl HvacUnit {
     /// Read, parse, check and resolve a unit file against `bus`.
     pub fn load(path: impl AsRef<Path>, bus: &BusConfig) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::config::read_file(path)?, path, bus)
+        Self::from_toml_str(&crate::physics::config::read_file(path)?, path, bus)
     }
 
     /// [`Self::load`] from text; `path` is used in messages only.
     pub fn from_toml_str(text: &str, path: &Path, bus: &BusConfig) -> Result<Self, ConfigError> {
-        let file: UnitFile = crate::config::parse_toml(text, path)?;
+        let file: UnitFile = crate::physics::config::parse_toml(text, path)?;
         if file.heating.is_none() && file.cooling.is_none() {
             return Err(invalid(
                 path,
@@ -268,8 +268,8 @@ impl HvacUnit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Heating;
-    use crate::cop::CopModel;
+    use crate::physics::config::Heating;
+    use crate::physics::cop::CopModel;
     use crate::testing::Edit;
 
     const HP: &str = r#"

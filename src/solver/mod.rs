@@ -14,6 +14,7 @@
 //! and keep the cheaper (Sec. 3.1). Both report the whole state, built by
 //! the same [`finish_state`] from the same heat-flow functions.
 
+pub mod numeric;
 mod optimize;
 mod root;
 
@@ -23,9 +24,9 @@ use thiserror::Error;
 use crate::comfort::clothing::clothing_insulation_clo;
 use crate::comfort::mrt::mean_radiant_temperature_c;
 use crate::comfort::pmv::{PmvContext, ppd_from_pmv};
-use crate::geometry::comfort_weights;
-use crate::heat::{BalanceTerms, HeatFlows, Temps, balance_residuals_w};
-use crate::model::{BusModel, KELVIN_OFFSET, Scenario, ScenarioError};
+use crate::physics::geometry::comfort_weights;
+use crate::physics::heat::{BalanceTerms, HeatFlows, Temps, balance_residuals_w};
+use crate::physics::model::{BusModel, KELVIN_OFFSET, Scenario, ScenarioError};
 
 /// Which algorithm finds the minimum power.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]

@@ -18,8 +18,8 @@ use cobyla::{Func, RhoBeg, StopTols, minimize};
 use nalgebra::{Matrix4, Vector4};
 
 use super::{Branch, PmvWindow, SolveError, State, finish_state};
-use crate::heat::{Temps, balance_residuals_w};
-use crate::model::{KELVIN_OFFSET, SIGMA_W_PER_M2K4};
+use crate::physics::heat::{Temps, balance_residuals_w};
+use crate::physics::model::{KELVIN_OFFSET, SIGMA_W_PER_M2K4};
 
 /// A solved forward model: the state for given heat inputs.
 #[derive(Clone, Copy)]

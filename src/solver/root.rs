@@ -11,9 +11,9 @@
 use std::cell::Cell;
 
 use super::{Branch, PmvWindow, SolveError, State, finish_state};
-use crate::heat::Temps;
-use crate::model::{KELVIN_OFFSET, SIGMA_W_PER_M2K4};
-use crate::numeric::{RootError, bracket_increasing, brent};
+use crate::physics::heat::Temps;
+use crate::physics::model::{KELVIN_OFFSET, SIGMA_W_PER_M2K4};
+use crate::solver::numeric::{RootError, bracket_increasing, brent};
 
 /// Cabin temperatures searched (°C).
 const T_CAB_MIN_C: f64 = -60.0;

@@ -218,7 +218,7 @@ pub fn fronts(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{BusModel, Scenario};
+    use crate::physics::model::{BusModel, Scenario};
 
     #[test]
     fn hull_drops_points_above_the_chord() {

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::physics::config::ConfigError;
 use crate::solver::{ScenarioSolver, SolveError, State};
 
 /// The default baselines file, relative to the working directory.
@@ -153,13 +153,13 @@ impl BaselinesConfig {
     /// Read, parse and validate a baselines file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::config::read_file(path)?, path)
+        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
     }
 
     /// Parse and validate baselines-file text; `path` is only used in
     /// messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: BaselinesConfig = crate::config::parse_toml(text, path)?;
+        let cfg: BaselinesConfig = crate::physics::config::parse_toml(text, path)?;
         cfg.validate(path)?;
         Ok(cfg)
     }

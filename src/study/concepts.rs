@@ -21,9 +21,9 @@ use serde::Serialize;
 
 use super::aggregate::MonthlyMean;
 use super::scenarios::StudyScenario;
-use crate::config::Heating;
-use crate::cop::CopModel;
-use crate::model::{BusModel, ModelError};
+use crate::physics::config::Heating;
+use crate::physics::cop::CopModel;
+use crate::physics::model::{BusModel, ModelError};
 use crate::solver::{Mode, PmvWindow, ScenarioSolver, Solution, SolveError, State};
 
 /// The four concept families of Fig. 8.
@@ -421,7 +421,7 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Scenario;
+    use crate::physics::model::Scenario;
     use crate::solver::{RadiantChoice, ScenarioSolver};
 
     #[test]

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::physics::config::ConfigError;
 
 /// The default study file, relative to the repository root.
 pub const DEFAULT_STUDY_FILE: &str = "config/study.toml";
@@ -138,12 +138,12 @@ impl StudyConfig {
     /// Read, parse and validate a study file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::config::read_file(path)?, path)
+        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
     }
 
     /// Parse and validate study-file text; `path` is only used in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: StudyConfig = crate::config::parse_toml(text, path)?;
+        let cfg: StudyConfig = crate::physics::config::parse_toml(text, path)?;
         cfg.validate(path)?;
         Ok(cfg)
     }

@@ -40,7 +40,7 @@ use serde::Serialize;
 
 use super::baselines::SetpointCurve;
 use super::scenarios::StudyScenario;
-use crate::model::BusModel;
+use crate::physics::model::BusModel;
 use crate::solver::{PmvWindow, ScenarioSolver, SolveError, State};
 
 /// One hour of the year at the comfort window.

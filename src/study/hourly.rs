@@ -238,7 +238,7 @@ pub fn all_hours(
 /// bus without panels), priced for each of `families`; `Err` where the
 /// solve failed.
 pub fn curve_hours(
-    model: &crate::model::BusModel,
+    model: &crate::physics::model::BusModel,
     curve: &super::baselines::SetpointCurve,
     families: &[FamilyRef],
     scenarios: &[StudyScenario],

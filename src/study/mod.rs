@@ -61,8 +61,8 @@ use self::headline::Headline;
 use self::pareto::ParetoPoint;
 use self::scenarios::{Place, ScenarioSet};
 use self::sensitivity::SensitivityResult;
-use crate::config::{BusConfig, ConfigError};
-use crate::model::BusModel;
+use crate::physics::config::{BusConfig, ConfigError};
+use crate::physics::model::BusModel;
 use crate::weather;
 
 #[derive(Debug, Error)]
@@ -118,7 +118,7 @@ impl Default for StudyOptions {
     fn default() -> Self {
         StudyOptions {
             study_file: config::DEFAULT_STUDY_FILE.into(),
-            bus_file: crate::config::DEFAULT_BUS_FILE.into(),
+            bus_file: crate::physics::config::DEFAULT_BUS_FILE.into(),
             weather_file: None,
             lat_deg: None,
             lon_deg: None,
@@ -247,7 +247,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyResults, StudyError> {
         Some(p) if !opts.scenarios_only => Some(savings::prepare(p.clone())?),
         _ => None,
     };
-    let model_err = |e: crate::model::ModelError| StudyError::Model {
+    let model_err = |e: crate::physics::model::ModelError| StudyError::Model {
         path: opts.bus_file.clone(),
         message: e.to_string(),
     };

@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::aggregate::MonthlyMean;
 use super::concepts::{Concept, Family, Outcome};
-use crate::cop::CopModel;
+use crate::physics::cop::CopModel;
 use crate::solver::{Mode, State};
 
 /// One concept family as the savings see it: the family, the concept of
@@ -165,7 +165,7 @@ impl PolicySummary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{BusModel, Scenario};
+    use crate::physics::model::{BusModel, Scenario};
     use crate::solver::ScenarioSolver;
 
     #[test]
@@ -185,7 +185,7 @@ mod tests {
         assert_eq!(warm.mode, Mode::Heating);
         let h = price(&warm, &m.cop, sc.t_amb_c);
         assert!((h.p_tot_w - warm.p_tot_w).abs() < 1e-9 && h.p_heat_w == h.p_tot_w && h.p_cool_w == 0.0);
-        let ptc = m.with_heating(crate::config::Heating::Ptc);
+        let ptc = m.with_heating(crate::physics::config::Heating::Ptc);
         assert!((price(&warm, &ptc.cop, sc.t_amb_c).p_tot_w - warm.q_hvac_w).abs() < 1e-9);
         let cold = sv.at_t_cab(-5.0, false).unwrap();
         assert_eq!(cold.mode, Mode::Cooling);

@@ -241,7 +241,8 @@ pub fn run(
         .find(|a| a.name == AxisName::TAmbC)
         .map(|a| a.breakpoints.clone())
         .ok_or_else(|| bad("the comparison table has no t_amb_c axis for the curve's breakpoints".into()))?;
-    let embedded = crate::config::BusConfig::from_toml_str(&table.header.bus_toml, std::path::Path::new("<table>"));
+    let embedded =
+        crate::physics::config::BusConfig::from_toml_str(&table.header.bus_toml, std::path::Path::new("<table>"));
     let table_note = match embedded {
         Ok(b) if b == r.bus => None,
         _ => Some(format!(

@@ -23,8 +23,8 @@ use thiserror::Error;
 use super::clock::{DayType, LocalClock};
 use super::config::StudyConfig;
 use super::passengers::{self, FitError, Gamma, PassengerFit};
-use crate::model::{BusModel, Scenario, ScenarioError};
-use crate::solar::{self, SolarError};
+use crate::physics::model::{BusModel, Scenario, ScenarioError};
+use crate::physics::solar::{self, SolarError};
 use crate::weather::Weather;
 
 #[derive(Debug, Error)]

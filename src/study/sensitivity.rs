@@ -20,8 +20,8 @@ use serde_json::Value;
 use super::aggregate::{annual_mean, percentile_sorted};
 use super::config::{SCENARIO_KEYS, SensitivityParameter};
 use super::scenarios::StudyScenario;
-use crate::config::{BusConfig, ConfigError, Heating};
-use crate::model::{BusModel, Scenario};
+use crate::physics::config::{BusConfig, ConfigError, Heating};
+use crate::physics::model::{BusModel, Scenario};
 use crate::solver::{Mode, PmvWindow, RadiantChoice, ScenarioSolver};
 
 /// Bus-file keys that may be absent (optional multipliers, 1 when absent).

@@ -13,7 +13,7 @@ use super::file::{AxisInfo, ClimateInfo, TableFile, TableHeader, UnitInfo, sha25
 use super::grid::{AxisName, LoadedGrid};
 use super::interp::RectGrid;
 use super::{NB, field_list};
-use crate::model::{BusModel, ModelError, Scenario};
+use crate::physics::model::{BusModel, ModelError, Scenario};
 use crate::solver::{ScenarioSolver, SolveError};
 
 #[derive(Debug, Error)]
@@ -99,7 +99,7 @@ fn record(model: &BusModel, loaded: &LoadedGrid, sc: &Scenario, branches: usize)
 pub struct BuildOptions {
     /// The climate and the decomposition from its weather year
     /// ([`super::climate::prepare`]).
-    pub climate: Option<(ClimateInfo, crate::ghi::GhiDecomposition)>,
+    pub climate: Option<(ClimateInfo, crate::physics::ghi::GhiDecomposition)>,
     /// The HVAC unit to price with (its heating concept is the table's).
     pub unit: Option<UnitInfo>,
 }

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use super::file::ClimateInfo;
 use super::grid::{AxisName, LoadedGrid};
-use crate::ghi::GhiDecomposition;
+use crate::physics::ghi::GhiDecomposition;
 use crate::weather::Weather;
 
 /// The lowest sun altitude (°) a decomposition entry may take (the
@@ -38,7 +38,7 @@ pub fn sun_altitude_medians(
 ) -> Result<Vec<[f64; 2]>, String> {
     let mut hours: Vec<(f64, f64)> = Vec::with_capacity(weather.hours.len());
     for h in &weather.hours {
-        let alt = crate::solar::sun_position(&h.sun_time_utc, lat_deg, lon_deg)
+        let alt = crate::physics::solar::sun_position(&h.sun_time_utc, lat_deg, lon_deg)
             .map_err(|e| e.to_string())?
             .altitude_deg;
         let ghi = ghi_of(h, alt);

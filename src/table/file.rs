@@ -20,8 +20,8 @@ use sha2::{Digest, Sha256};
 use thiserror::Error;
 
 use super::grid::{AxisName, Defaults, WindowSpec};
-use crate::config::Heating;
-use crate::ghi::GhiDecomposition;
+use crate::physics::config::Heating;
+use crate::physics::ghi::GhiDecomposition;
 
 pub const MAGIC: [u8; 8] = *b"HVACTBL\0";
 /// 2: the header carries the climate (weather year of the GHI

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::config::{BusConfig, ConfigError, Heating};
-use crate::ghi::GhiDecomposition;
+use crate::physics::config::{BusConfig, ConfigError, Heating};
+use crate::physics::ghi::GhiDecomposition;
 
 /// The scenario inputs a grid axis may span.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -232,7 +232,7 @@ impl GridConfig {
             })?;
         let grid = Self::from_toml_str(&grid_toml, path)?;
         let bus_path = path.parent().unwrap_or(Path::new(".")).join(&grid.bus);
-        let bus_toml = crate::config::read_file(&bus_path).map_err(|source| GridError::Bus {
+        let bus_toml = crate::physics::config::read_file(&bus_path).map_err(|source| GridError::Bus {
             grid: path.to_owned(),
             source,
         })?;

@@ -28,9 +28,9 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::comfort::pmv::ppd_from_pmv;
-use crate::config::{BusConfig, Heating};
-use crate::cop::CopModel;
 use crate::hvac::{Delivery, HvacSystem};
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::cop::CopModel;
 use crate::solver::Mode;
 use file::{FileError, TableFile, TableHeader};
 use grid::{AxisName, LoadedGrid};

@@ -6,8 +6,8 @@
 use std::path::Path;
 
 use super::file;
-use crate::config::BusConfig;
 use crate::hvac::{HvacSystem, HvacUnit};
+use crate::physics::config::BusConfig;
 
 /// The system of a table's unit: the unit's heating (a resistive unit is a
 /// PTC heater) and, if it has one, its cooling (else the bus file's AC

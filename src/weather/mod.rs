@@ -258,7 +258,7 @@ pub fn align_sun(w: &mut Weather) {
         let mut e = 0.0;
         for h in &judged {
             let t = h.sun_time_utc + Duration::minutes(shift_min);
-            let beta = crate::solar::sun_position(&t, lat, lon).ok()?.altitude_deg;
+            let beta = crate::physics::solar::sun_position(&t, lat, lon).ok()?.altitude_deg;
             e += (beta.to_radians().sin().max(0.0) * h.dni_w_m2 + h.dhi_w_m2 - h.ghi_w_m2?).abs();
         }
         Some(e / judged.len() as f64)

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{BusConfig, ConfigError};
 use crate::hvac::{HvacSystem, HvacUnit};
+use crate::physics::config::{BusConfig, ConfigError};
 use crate::study::config::DstRule;
 
 /// The default climate-study file, relative to the repository root.
@@ -103,12 +103,12 @@ impl ClimatesConfig {
     /// Read, parse and validate.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::config::read_file(path)?, path)
+        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
     }
 
     /// Parse and validate text; `path` is used in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let c: ClimatesConfig = crate::config::parse_toml(text, path)?;
+        let c: ClimatesConfig = crate::physics::config::parse_toml(text, path)?;
         c.validate(path)?;
         Ok(c)
     }

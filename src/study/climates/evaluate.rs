@@ -20,7 +20,7 @@ use rayon::prelude::*;
 
 use super::config::ResolvedSystem;
 use crate::hvac::{Delivery, HvacSystem};
-use crate::model::BusModel;
+use crate::physics::model::BusModel;
 use crate::solver::{Mode, PmvWindow, RadiantChoice, ScenarioSolver, SolveError, State};
 use crate::study::aggregate::MonthlyMean;
 use crate::study::scenarios::StudyScenario;

@@ -38,8 +38,8 @@ use super::clock::LocalClock;
 use super::concepts::RadiantConfig;
 use super::config::{DstRule, StudyConfig};
 use super::scenarios::{self, Place, ScenarioSet};
-use crate::config::BusConfig;
-use crate::model::BusModel;
+use crate::physics::config::BusConfig;
+use crate::physics::model::BusModel;
 use crate::solver::{Mode, PmvWindow};
 use crate::weather::{self, Format};
 
@@ -195,7 +195,7 @@ pub fn run(
     bus.hvac.q_heat_max_w = None;
     bus.hvac.q_cool_max_w = None;
     bus.hvac.p_rh_max_w = None;
-    let model_err = |e: crate::model::ModelError| err(bus_file, e.to_string());
+    let model_err = |e: crate::physics::model::ModelError| err(bus_file, e.to_string());
     let base = BusModel::new(bus).map_err(model_err)?;
     let bare = base.with_radiant_heaters(0.0, base.t_rh_target_c).map_err(model_err)?;
     let mut radiant = Vec::new();

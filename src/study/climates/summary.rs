@@ -224,13 +224,13 @@ pub fn summary_md(s: &ClimateStudy) -> String {
                         .and_then(|h| h.1.t_amb_min_c)
                         .map_or("never".into(), |x| format!("below {x:.0} °C"))
                 };
-                let bus_ac = crate::cop::CopModel {
-                    heating: crate::config::Heating::Hp,
-                    heat_pump: crate::config::BusConfig::bundled().hvac.heat_pump,
-                    air_conditioner: crate::config::BusConfig::bundled().hvac.air_conditioner,
+                let bus_ac = crate::physics::cop::CopModel {
+                    heating: crate::physics::config::Heating::Hp,
+                    heat_pump: crate::physics::config::BusConfig::bundled().hvac.heat_pump,
+                    air_conditioner: crate::physics::config::BusConfig::bundled().hvac.air_conditioner,
                 };
                 let cool_ratio = r744.cooling.as_ref().map(|(c, _)| {
-                    let m744 = crate::cop::CopModel {
+                    let m744 = crate::physics::cop::CopModel {
                         air_conditioner: c.clone(),
                         ..bus_ac.clone()
                     };

@@ -10,7 +10,7 @@ use chrono::{DateTime, Datelike, Utc};
 use solar_positioning::{Location, RefractionCorrection, SolarPositions};
 use thiserror::Error;
 
-use crate::config::Shell;
+use crate::physics::config::Shell;
 
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SolarError {
@@ -149,7 +149,7 @@ mod tests {
 
     #[test]
     fn gains_split_by_zeta_cab() {
-        let shell = crate::config::BusConfig::bundled().shell;
+        let shell = crate::physics::config::BusConfig::bundled().shell;
         let g = solar_gains(&shell, 600.0, 150.0, 45.0, 0.3);
         assert!((g.q_sol_cab_w - g.q_sol_si_w).abs() < 1e-9); // ζ_cab = 0.5
         let full = solar_gains(&shell, 600.0, 150.0, 45.0, 1.0);

@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 use crate::comfort::view_factor::{CeilingRect, Cuboid, cuboid_view_fraction_to_panels};
-use crate::config::{BusConfig, Cabin, RadiantHeaters};
+use crate::physics::config::{BusConfig, Cabin, RadiantHeaters};
 
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum GeometryError {

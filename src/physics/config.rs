@@ -213,7 +213,7 @@ impl BusConfig {
 
     /// The bundled default bus (`config/bus.toml`, compiled in).
     pub fn bundled() -> Self {
-        Self::from_toml_str(include_str!("../config/bus.toml"), Path::new(DEFAULT_BUS_FILE))
+        Self::from_toml_str(include_str!("../../config/bus.toml"), Path::new(DEFAULT_BUS_FILE))
             .expect("the bundled config/bus.toml is valid (checked by tests)")
     }
 
@@ -381,7 +381,7 @@ mod tests {
     use super::*;
     use crate::testing::Edit;
 
-    const BUNDLED: &str = include_str!("../config/bus.toml");
+    const BUNDLED: &str = include_str!("../../config/bus.toml");
 
     fn load(text: &str) -> Result<BusConfig, ConfigError> {
         BusConfig::from_toml_str(text, Path::new("test/bus.toml"))

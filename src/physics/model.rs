@@ -9,9 +9,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::comfort::view_factor::CeilingRect;
-use crate::config::{BusConfig, Heating};
-use crate::cop::CopModel;
-use crate::geometry::{self, GeometryError, PassengerSpot};
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::cop::CopModel;
+use crate::physics::geometry::{self, GeometryError, PassengerSpot};
 
 /// Gravitational acceleration (m/s²), eq. (6).
 pub const G_M_PER_S2: f64 = 9.81;

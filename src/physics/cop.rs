@@ -8,7 +8,7 @@
 //! sources in `config/bus.toml` (`[hvac.heat_pump]`, `[hvac.air_conditioner]`).
 //! PTC heating has COP 1 (paper Sec. 5.2).
 
-use crate::config::{AirConditionerCurve, HeatPumpCurve, Heating};
+use crate::physics::config::{AirConditionerCurve, HeatPumpCurve, Heating};
 
 /// The unit's two COP curves, ready to evaluate.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +54,7 @@ impl CopModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::BusConfig;
+    use crate::physics::config::BusConfig;
 
     fn cop() -> CopModel {
         let c = BusConfig::bundled();

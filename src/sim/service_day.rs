@@ -45,10 +45,10 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
-use super::candump::{LogFrame, Timestamp, write_record};
-use super::decode::{Decoder, MessageIndex, SignalId};
-use super::encode::EncodeError;
-use super::frame::RawFrame;
+use crate::can::candump::{LogFrame, Timestamp, write_record};
+use crate::can::decode::{Decoder, MessageIndex, SignalId};
+use crate::can::encode::EncodeError;
+use crate::can::frame::RawFrame;
 
 /// The seed of the committed log.
 pub const DEFAULT_SEED: u64 = 20_240_116;

@@ -6,8 +6,8 @@
 
 use serde::Serialize;
 
-use crate::model::{BusModel, SIGMA_W_PER_M2K4, Scenario};
-use crate::solar::{self, SolarGains};
+use crate::physics::model::{BusModel, SIGMA_W_PER_M2K4, Scenario};
+use crate::physics::solar::{self, SolarGains};
 
 /// The four reservoir temperatures (K). `t_rh_k` is ignored when the
 /// radiant heaters are off.
@@ -75,7 +75,7 @@ impl BalanceTerms {
         let a_body = c.shell.a_body_m2;
         let a_rh = if rh_on { model.a_rh_m2 } else { 0.0 };
         BalanceTerms {
-            t_inf_k: crate::model::KELVIN_OFFSET + sc.t_amb_c,
+            t_inf_k: crate::physics::model::KELVIN_OFFSET + sc.t_amb_c,
             q_pass_w: sc.passengers * c.passengers.q_met_w,
             gains: solar::solar_gains(&c.shell, sc.dni_w_m2, sc.dhi_w_m2, sc.sun_altitude_deg, sc.zeta_sh),
             door_w_per_k: model.door_coeff_w_per_k * sc.door_open_frac,
@@ -85,7 +85,7 @@ impl BalanceTerms {
             sigma_a_body: SIGMA_W_PER_M2K4 * a_body,
             a_rh_m2: a_rh,
             hrh_a: c.convection.h_rh_w_per_m2k * a_rh,
-            t_rh_k: crate::model::KELVIN_OFFSET + model.t_rh_target_c,
+            t_rh_k: crate::physics::model::KELVIN_OFFSET + model.t_rh_target_c,
         }
     }
 
