@@ -24,6 +24,45 @@ pub mod paper {
     pub const HEATING_TO_COOLING_HEAT_RATIO: f64 = 8.0;
     /// "a value below 5% can never be reached in practice" (PPD).
     pub const MIN_PPD_PCT: f64 = 5.0;
+
+    /// How `summary.md` quotes each claim, written from the numbers above
+    /// (the JSON carries the numbers), so the two never disagree.
+    pub mod quoted {
+        use super::*;
+
+        pub fn hp_vs_ptc_saving() -> String {
+            let (lo, hi) = HP_VS_PTC_SAVING_PCT;
+            format!("{lo:.0} … {hi:.0} % (\"up to {hi:.0} %\")")
+        }
+
+        pub fn rh_with_ptc_saving() -> String {
+            let (lo, hi) = RH_WITH_PTC_SAVING_PCT;
+            format!("{lo:.0} … {hi:.0} %")
+        }
+
+        /// The same ranges in running text: "50–60 %".
+        pub fn hp_vs_ptc_saving_short() -> String {
+            let (lo, hi) = HP_VS_PTC_SAVING_PCT;
+            format!("{lo:.0}–{hi:.0} %")
+        }
+
+        pub fn rh_with_ptc_saving_short() -> String {
+            let (lo, hi) = RH_WITH_PTC_SAVING_PCT;
+            format!("{lo:.0}–{hi:.0} %")
+        }
+
+        pub fn min_ppd() -> String {
+            format!("never below {MIN_PPD_PCT:.0} %")
+        }
+
+        pub fn rh_with_hp_saving() -> String {
+            format!("about {RH_WITH_HP_SAVING_PCT} %")
+        }
+
+        pub fn heating_to_cooling_heat_ratio() -> String {
+            format!("about {HEATING_TO_COOLING_HEAT_RATIO}")
+        }
+    }
 }
 
 /// A saving of one concept over another at one window.
