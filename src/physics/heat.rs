@@ -55,16 +55,18 @@ pub struct BalanceTerms {
     pub gains: SolarGains,
     /// Door coefficient times ζ_door (W/K), eq. (6).
     pub door_w_per_k: f64,
-    /// h_si·A_body, h_so·A_body, k_body·A_body (W/K).
-    pub hsi_a: f64,
-    pub hso_a: f64,
-    pub k_a: f64,
+    /// h_si·A_body, inner shell ↔ cabin air convection (W/K), eq. (3).
+    pub hsi_a_w_per_k: f64,
+    /// h_so·A_body, outer shell ↔ ambient convection (W/K), eq. (4).
+    pub hso_a_w_per_k: f64,
+    /// k_body·A_body, conduction through the shell (W/K), eq. (5).
+    pub k_a_w_per_k: f64,
     /// σ·A_body (W/K⁴).
-    pub sigma_a_body: f64,
+    pub sigma_a_body_w_per_k4: f64,
     /// A_rh when the panels are on, else 0 (m²).
     pub a_rh_m2: f64,
     /// h_rh·A_rh (W/K), 0 when off.
-    pub hrh_a: f64,
+    pub hrh_a_w_per_k: f64,
     /// T_rh (K) when on.
     pub t_rh_k: f64,
 }
@@ -79,12 +81,12 @@ impl BalanceTerms {
             q_pass_w: sc.passengers * c.passengers.q_met_w,
             gains: solar::solar_gains(&c.shell, sc.dni_w_m2, sc.dhi_w_m2, sc.sun_altitude_deg, sc.zeta_sh),
             door_w_per_k: model.door_coeff_w_per_k * sc.door_open_frac,
-            hsi_a: c.convection.h_si_w_per_m2k * a_body,
-            hso_a: c.convection.h_so_w_per_m2k * a_body,
-            k_a: c.shell.k_body_w_per_m2k * a_body,
-            sigma_a_body: SIGMA_W_PER_M2K4 * a_body,
+            hsi_a_w_per_k: c.convection.h_si_w_per_m2k * a_body,
+            hso_a_w_per_k: c.convection.h_so_w_per_m2k * a_body,
+            k_a_w_per_k: c.shell.k_body_w_per_m2k * a_body,
+            sigma_a_body_w_per_k4: SIGMA_W_PER_M2K4 * a_body,
             a_rh_m2: a_rh,
-            hrh_a: c.convection.h_rh_w_per_m2k * a_rh,
+            hrh_a_w_per_k: c.convection.h_rh_w_per_m2k * a_rh,
             t_rh_k: crate::physics::model::KELVIN_OFFSET + model.t_rh_target_c,
         }
     }
@@ -104,7 +106,7 @@ impl BalanceTerms {
 
     /// Radiation outer shell → ambient (W), eq. (13).
     pub fn q_r_so_w(&self, t_so_k: f64) -> f64 {
-        self.sigma_a_body * (t_so_k.powi(4) - self.t_inf_k.powi(4))
+        self.sigma_a_body_w_per_k4 * (t_so_k.powi(4) - self.t_inf_k.powi(4))
     }
 
     /// All flows at a state.
@@ -113,13 +115,13 @@ impl BalanceTerms {
         HeatFlows {
             q_pass_w: self.q_pass_w,
             q_h_rh_w: if rh_on {
-                self.hrh_a * (t.t_rh_k - t.t_cab_k)
+                self.hrh_a_w_per_k * (t.t_rh_k - t.t_cab_k)
             } else {
                 0.0
             },
-            q_h_si_w: self.hsi_a * (t.t_cab_k - t.t_si_k),
-            q_h_so_w: self.hso_a * (t.t_so_k - self.t_inf_k),
-            q_k_w: self.k_a * (t.t_si_k - t.t_so_k),
+            q_h_si_w: self.hsi_a_w_per_k * (t.t_cab_k - t.t_si_k),
+            q_h_so_w: self.hso_a_w_per_k * (t.t_so_k - self.t_inf_k),
+            q_k_w: self.k_a_w_per_k * (t.t_si_k - t.t_so_k),
             q_door_w: self.door_loss_w(t.t_cab_k).0,
             q_sol_so_w: self.gains.q_sol_so_w,
             q_sol_cab_w: self.gains.q_sol_cab_w,

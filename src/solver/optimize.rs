@@ -47,21 +47,21 @@ fn forward(b: &Branch, q_hvac_w: f64, start: &Vector4<f64>) -> Result<Vector4<f6
         let (_, d_door) = t.door_loss_w(x[0]);
         // ∂(rows 1–4)/∂(T_cab, T_si, T_so, P_rh).
         let j = Matrix4::new(
-            -t.hrh_a - t.hsi_a - d_door,
-            t.hsi_a,
+            -t.hrh_a_w_per_k - t.hsi_a_w_per_k - d_door,
+            t.hsi_a_w_per_k,
             0.0,
             0.0,
-            t.hrh_a,
+            t.hrh_a_w_per_k,
             4.0 * s_rh * x[1].powi(3),
             0.0,
             1.0,
-            t.hsi_a,
-            -4.0 * s_rh * x[1].powi(3) - t.hsi_a - t.k_a,
-            t.k_a,
+            t.hsi_a_w_per_k,
+            -4.0 * s_rh * x[1].powi(3) - t.hsi_a_w_per_k - t.k_a_w_per_k,
+            t.k_a_w_per_k,
             0.0,
             0.0,
-            t.k_a,
-            -t.k_a - t.hso_a - 4.0 * t.sigma_a_body * x[2].powi(3),
+            t.k_a_w_per_k,
+            -t.k_a_w_per_k - t.hso_a_w_per_k - 4.0 * t.sigma_a_body_w_per_k4 * x[2].powi(3),
             0.0,
         );
         let rv = Vector4::new(r[0], if b.rh_on { r[1] } else { 0.0 }, r[2], r[3]);

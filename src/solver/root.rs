@@ -30,13 +30,14 @@ fn shell(b: &Branch, t_cab_k: f64, t_si_guess_k: f64) -> Result<(f64, f64, u32),
     let mut t_si = t_si_guess_k;
     for it in 1..=60 {
         let t_si3 = t_si.powi(3);
-        let q_k = s_rh * (t_rh4 - t_si3 * t_si) + t.hsi_a * (t_cab_k - t_si) + t.gains.q_sol_si_w;
-        let dq_k = -4.0 * s_rh * t_si3 - t.hsi_a;
-        let t_so = t_si - q_k / t.k_a;
-        let dt_so = 1.0 - dq_k / t.k_a;
+        let q_k = s_rh * (t_rh4 - t_si3 * t_si) + t.hsi_a_w_per_k * (t_cab_k - t_si) + t.gains.q_sol_si_w;
+        let dq_k = -4.0 * s_rh * t_si3 - t.hsi_a_w_per_k;
+        let t_so = t_si - q_k / t.k_a_w_per_k;
+        let dt_so = 1.0 - dq_k / t.k_a_w_per_k;
         let t_so3 = t_so.powi(3);
-        let g = q_k - t.hso_a * (t_so - t.t_inf_k) - t.sigma_a_body * (t_so3 * t_so - t_inf4) + t.gains.q_sol_so_w;
-        let dg = dq_k - (t.hso_a + 4.0 * t.sigma_a_body * t_so3) * dt_so;
+        let g = q_k - t.hso_a_w_per_k * (t_so - t.t_inf_k) - t.sigma_a_body_w_per_k4 * (t_so3 * t_so - t_inf4)
+            + t.gains.q_sol_so_w;
+        let dg = dq_k - (t.hso_a_w_per_k + 4.0 * t.sigma_a_body_w_per_k4 * t_so3) * dt_so;
         // dg < 0 always: Newton on a strictly decreasing smooth function,
         // with the step limited to 50 K while far from the root.
         let step = (-g / dg).clamp(-50.0, 50.0);
@@ -45,8 +46,8 @@ fn shell(b: &Branch, t_cab_k: f64, t_si_guess_k: f64) -> Result<(f64, f64, u32),
             break;
         }
         if step.abs() < 1e-11 * t_si {
-            let q_k = s_rh * (t_rh4 - t_si.powi(4)) + t.hsi_a * (t_cab_k - t_si) + t.gains.q_sol_si_w;
-            return Ok((t_si, t_si - q_k / t.k_a, it));
+            let q_k = s_rh * (t_rh4 - t_si.powi(4)) + t.hsi_a_w_per_k * (t_cab_k - t_si) + t.gains.q_sol_si_w;
+            return Ok((t_si, t_si - q_k / t.k_a_w_per_k, it));
         }
     }
     Err(SolveError::NotConverged {
@@ -59,9 +60,9 @@ fn shell(b: &Branch, t_cab_k: f64, t_si_guess_k: f64) -> Result<(f64, f64, u32),
 /// linearised, panels ignored).
 fn t_si_guess(b: &Branch, t_cab_k: f64) -> f64 {
     let t = &b.terms;
-    let h_out = t.hso_a + 4.0 * t.sigma_a_body * t.t_inf_k.powi(3);
-    let r = 1.0 / t.hsi_a + 1.0 / t.k_a + 1.0 / h_out;
-    t_cab_k - (t_cab_k - t.t_inf_k) / (t.hsi_a * r)
+    let h_out = t.hso_a_w_per_k + 4.0 * t.sigma_a_body_w_per_k4 * t.t_inf_k.powi(3);
+    let r = 1.0 / t.hsi_a_w_per_k + 1.0 / t.k_a_w_per_k + 1.0 / h_out;
+    t_cab_k - (t_cab_k - t.t_inf_k) / (t.hsi_a_w_per_k * r)
 }
 
 /// Everything that follows from a cabin temperature by rows 1–4.
@@ -97,8 +98,8 @@ impl<'b, 'a> Reducer<'b, 'a> {
         let (t_si, t_so, _) = shell(b, t_cab_k, guess)?;
         self.last_t_si_k.set(t_si);
         self.evaluations.set(self.evaluations.get() + 1);
-        let q_h_rh = t.hrh_a * (t.t_rh_k - t_cab_k);
-        let q_h_si = t.hsi_a * (t_cab_k - t_si);
+        let q_h_rh = t.hrh_a_w_per_k * (t.t_rh_k - t_cab_k);
+        let q_h_si = t.hsi_a_w_per_k * (t_cab_k - t_si);
         let (q_door, _) = t.door_loss_w(t_cab_k);
         // Row 1 of eq. (16) solved for Q_hvac; row 2 for P_rh.
         let q_hvac = q_h_si + q_door - t.q_pass_w - t.gains.q_sol_cab_w - q_h_rh;
