@@ -182,6 +182,27 @@ impl Decoder {
     /// Decode one frame: `on_signal` is called once per decoded signal,
     /// in DBC order (a multiplexed message: the multiplexor and the signals
     /// of its current value). Never panics, never allocates.
+    ///
+    /// J1939 AMB (PGN 65269) with the ambient air temperature (SPN 171) at
+    /// −3 °C: raw (−3 + 273)/0.03125 = 8640 = 0x21C0 in bytes 4–5, Intel
+    /// order; the other signals all ones, "not available":
+    ///
+    /// ```
+    /// use hvac_setpoint::can::{DEFAULT_DBC, DEFAULT_DBC_PATH, DecodeOutcome, Decoder, RawFrame, SignalReading};
+    ///
+    /// let dec = Decoder::from_dbc_str(DEFAULT_DBC, DEFAULT_DBC_PATH)?;
+    /// let ambient = dec.signal("AMB", "AmbientAirTemp").unwrap();
+    /// let frame = RawFrame::new_extended(0x18FE_F517, &[0xFF, 0xFF, 0xFF, 0xC0, 0x21, 0xFF, 0xFF, 0xFF]).unwrap();
+    /// let mut got = None;
+    /// let outcome = dec.decode(&frame, |id, r| {
+    ///     if id == ambient {
+    ///         got = Some(r);
+    ///     }
+    /// });
+    /// assert!(matches!(outcome, DecodeOutcome::Decoded { .. }));
+    /// assert_eq!(got, Some(SignalReading::Value(-3.0)));
+    /// # Ok::<(), hvac_setpoint::can::DbcError>(())
+    /// ```
     pub fn decode<F>(&self, frame: &RawFrame, mut on_signal: F) -> DecodeOutcome
     where
         F: FnMut(SignalId, SignalReading),

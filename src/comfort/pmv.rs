@@ -76,6 +76,25 @@ pub fn ppd_from_pmv(pmv: f64) -> f64 {
 ///
 /// Validates its inputs (finite, non-negative where physical) and never
 /// returns NaN for inputs that pass.
+///
+/// The first row of the standard's Annex D, Table D.1 (PMV −0.75, PPD 17 %):
+///
+/// ```
+/// use hvac_setpoint::comfort::pmv::{PmvInputs, pmv_ppd};
+///
+/// let r = pmv_ppd(&PmvInputs {
+///     ta_c: 22.0,
+///     tr_c: 22.0,
+///     vel_m_s: 0.1,
+///     rh_pct: 60.0,
+///     met: 1.2,
+///     clo: 0.5,
+///     wme_met: 0.0,
+/// })?;
+/// assert_eq!(format!("{:.2}", r.pmv), "-0.75");
+/// assert_eq!(r.ppd_pct.round(), 17.0);
+/// # Ok::<(), hvac_setpoint::comfort::pmv::PmvError>(())
+/// ```
 pub fn pmv_ppd(inp: &PmvInputs) -> Result<PmvResult, PmvError> {
     for (name, value) in [
         ("ta_c", inp.ta_c),

@@ -196,6 +196,34 @@ fn cheaper(
 
 /// The minimum-power state for `sc` within `window`, both radiant branches
 /// reported.
+///
+/// A winter morning on the bundled bus: −5 °C, no sun, 40 passengers. The
+/// cabin is heated just enough to bring the passengers' mean PMV to the
+/// window's lower edge, and the two methods of Sec. 3 agree:
+///
+/// ```
+/// use hvac_setpoint::physics::model::{BusModel, Scenario};
+/// use hvac_setpoint::solver::{Method, Mode, PmvWindow, SolveOptions, solve};
+///
+/// let bus = BusModel::bundled();
+/// let winter = Scenario {
+///     t_amb_c: -5.0,
+///     dni_w_m2: 0.0,
+///     dhi_w_m2: 0.0,
+///     sun_altitude_deg: -10.0,
+///     passengers: 40.0,
+///     door_open_frac: 0.1,
+///     zeta_sh: 0.5,
+/// };
+/// let root = solve(&bus, &winter, PmvWindow::DEFAULT, SolveOptions::default())?.best;
+/// assert_eq!(root.mode, Mode::Heating);
+/// assert!((root.pmv - PmvWindow::DEFAULT.min).abs() < 1e-6);
+///
+/// let opts = SolveOptions { method: Method::Optimize, ..SolveOptions::default() };
+/// let cobyla = solve(&bus, &winter, PmvWindow::DEFAULT, opts)?.best;
+/// assert!((cobyla.p_tot_w - root.p_tot_w).abs() < 0.01 * root.p_tot_w);
+/// # Ok::<(), hvac_setpoint::solver::SolveError>(())
+/// ```
 pub fn solve(model: &BusModel, sc: &Scenario, window: PmvWindow, opts: SolveOptions) -> Result<Solution, SolveError> {
     match opts.method {
         Method::Root => ScenarioSolver::new(model, sc)?.min_power(window, opts.radiant, false),

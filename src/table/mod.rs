@@ -335,6 +335,29 @@ impl Table {
 
     /// Interpolate the setpoint for window `window` (index) at `inputs`.
     /// Allocation-free.
+    ///
+    /// The shipped table at 0 °C, no sun, 30 passengers, doors open 10 %
+    /// of the time, in the default window (EN ISO 7730 category B):
+    ///
+    /// ```
+    /// use hvac_setpoint::solver::Mode;
+    /// use hvac_setpoint::table::{Table, TableInputs};
+    ///
+    /// let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table"))?;
+    /// let inputs = TableInputs {
+    ///     t_amb_c: 0.0,
+    ///     ghi_w_m2: 0.0,
+    ///     passengers: 30.0,
+    ///     door_open_frac: 0.1,
+    ///     sun_altitude_deg: None,
+    ///     zeta_sh: None,
+    /// };
+    /// let sp = table.query(&inputs, table.default_window_index()?);
+    /// assert_eq!(sp.mode, Mode::Heating);
+    /// assert!(sp.heating_setpoint_c <= sp.cooling_setpoint_c);
+    /// assert!((15.0..30.0).contains(&sp.t_cab_c), "{}", sp.t_cab_c);
+    /// # Ok::<(), hvac_setpoint::table::TableError>(())
+    /// ```
     pub fn query(&self, inputs: &TableInputs, window: usize) -> Setpoint {
         let mut x = [0.0; MAX_AXES];
         for (d, a) in self.header.axes.iter().enumerate() {
