@@ -300,3 +300,40 @@ fn errors_name_the_problem() {
     let sc = std::fs::read_to_string(dir.join("o/scenarios.csv")).unwrap();
     assert_eq!(sc.lines().count(), 3, "{sc}");
 }
+
+/// A config file that cannot be read is named with the flag (or key) its
+/// path came from: a missing study or baselines file used to say "pass an
+/// existing file with --bus".
+#[test]
+fn a_missing_config_file_names_its_own_flag() {
+    let dir = scratch("missing");
+    for (flag, hint) in [
+        ("--study", "--study"),
+        ("--bus", "--bus"),
+        ("--baselines", "--baselines"),
+        ("--climates-file", "--climates-file"),
+    ] {
+        let missing = dir.join("no-such-file.toml");
+        let mut cmd = bin();
+        cmd.args(["study", "--quick", "--no-progress", flag]).arg(&missing);
+        if flag == "--climates-file" {
+            cmd.arg("--climates");
+        }
+        let out = cmd.arg("--out").arg(dir.join("o")).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{flag}: {err}");
+        assert!(
+            err.contains("no-such-file.toml") && err.contains(&format!("pass an existing file with {hint}")),
+            "{flag}: {err}"
+        );
+        for other in ["--study", "--bus", "--baselines", "--climates-file"]
+            .iter()
+            .filter(|o| **o != hint)
+        {
+            assert!(
+                !err.contains(&format!("with {other}")),
+                "{flag}: the message names {other}: {err}"
+            );
+        }
+    }
+}

@@ -142,7 +142,10 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
                 );
             }
             if let Some(u) = &a.unit {
-                let read = |p: &Path| crate::physics::config::read_file(p).map_err(|e| anyhow!("{e}"));
+                let read = |p: &Path| {
+                    crate::physics::config::read_file(p, "pass an existing file with --unit / --backup")
+                        .map_err(|e| anyhow!("{e}"))
+                };
                 let unit_toml = read(u)?;
                 let backup_toml = a.backup.as_deref().map(read).transpose()?;
                 opts.unit = Some(file::UnitInfo {

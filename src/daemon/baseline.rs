@@ -72,7 +72,7 @@ impl LiveBaseline {
     /// The baseline `name` of the baselines file at `file`, on the model of
     /// `table`.
     pub fn load(file: &Path, name: &str, table: &Table) -> Result<Self, BaselineError> {
-        let cfg = BaselinesConfig::load(file)?;
+        let cfg = BaselinesConfig::load_named_by(file, "fix `baseline.file` in the daemon config")?;
         let b = cfg
             .baselines
             .iter()

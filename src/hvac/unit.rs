@@ -184,7 +184,14 @@ impl HvacUnit {
     /// Read, parse, check and resolve a unit file against `bus`.
     pub fn load(path: impl AsRef<Path>, bus: &BusConfig) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::physics::config::read_file(path)?, path, bus)
+        Self::from_toml_str(
+            &crate::physics::config::read_file(
+                path,
+                "pass an existing unit file (--unit, --backup, or a unit of the climates file)",
+            )?,
+            path,
+            bus,
+        )
     }
 
     /// [`Self::load`] from text; `path` is used in messages only.

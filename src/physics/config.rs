@@ -15,8 +15,14 @@ pub const DEFAULT_BUS_FILE: &str = "config/bus.toml";
 
 #[derive(Debug, Error)]
 pub enum ConfigError {
-    #[error("cannot read {path}: {source}; pass an existing file with --bus")]
-    Read { path: PathBuf, source: std::io::Error },
+    /// `hint` says where the path came from (a flag, a key of another
+    /// file), so the message says what to change.
+    #[error("cannot read {path}: {source}; {hint}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+        hint: &'static str,
+    },
     #[error("{path}: {message}")]
     Parse { path: PathBuf, message: String },
     #[error("{path}: key `{key}` = {value}: {problem}")]
@@ -178,12 +184,14 @@ pub struct BusConfig {
     pub hvac: Hvac,
 }
 
-/// Read a config file; the error names it.
-pub fn read_file(path: &Path) -> Result<String, ConfigError> {
+/// Read a config file; the error names it and says, by `hint`, where its
+/// path came from (e.g. "pass an existing file with --study").
+pub fn read_file(path: &Path, hint: &'static str) -> Result<String, ConfigError> {
     crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "config").map_err(|source| {
         ConfigError::Read {
             path: path.to_owned(),
             source,
+            hint,
         }
     })
 }
@@ -201,7 +209,7 @@ impl BusConfig {
     /// Read, parse and validate a bus file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&read_file(path)?, path)
+        Self::from_toml_str(&read_file(path, "pass an existing file with --bus")?, path)
     }
 
     /// Parse and validate bus-file text; `path` is only used in messages.

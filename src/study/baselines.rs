@@ -150,10 +150,16 @@ pub struct BaselinesConfig {
 }
 
 impl BaselinesConfig {
-    /// Read, parse and validate a baselines file.
+    /// Read, parse and validate a baselines file given with `--baselines`.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
+        Self::load_named_by(path, "pass an existing file with --baselines, or --no-baselines")
+    }
+
+    /// [`Self::load`] for a path that came from elsewhere, which `hint`
+    /// names (e.g. a key of the daemon config).
+    pub fn load_named_by(path: impl AsRef<Path>, hint: &'static str) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
+        Self::from_toml_str(&crate::physics::config::read_file(path, hint)?, path)
     }
 
     /// Parse and validate baselines-file text; `path` is only used in

@@ -138,7 +138,10 @@ impl StudyConfig {
     /// Read, parse and validate a study file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
+        Self::from_toml_str(
+            &crate::physics::config::read_file(path, "pass an existing file with --study")?,
+            path,
+        )
     }
 
     /// Parse and validate study-file text; `path` is only used in messages.

@@ -232,10 +232,11 @@ impl GridConfig {
             })?;
         let grid = Self::from_toml_str(&grid_toml, path)?;
         let bus_path = path.parent().unwrap_or(Path::new(".")).join(&grid.bus);
-        let bus_toml = crate::physics::config::read_file(&bus_path).map_err(|source| GridError::Bus {
-            grid: path.to_owned(),
-            source,
-        })?;
+        let bus_toml = crate::physics::config::read_file(&bus_path, "fix `bus` in the grid file (relative to it)")
+            .map_err(|source| GridError::Bus {
+                grid: path.to_owned(),
+                source,
+            })?;
         let bus = BusConfig::from_toml_str(&bus_toml, &bus_path).map_err(|source| GridError::Bus {
             grid: path.to_owned(),
             source,

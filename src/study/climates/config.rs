@@ -103,7 +103,10 @@ impl ClimatesConfig {
     /// Read, parse and validate.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(&crate::physics::config::read_file(path)?, path)
+        Self::from_toml_str(
+            &crate::physics::config::read_file(path, "pass an existing file with --climates-file")?,
+            path,
+        )
     }
 
     /// Parse and validate text; `path` is used in messages.
