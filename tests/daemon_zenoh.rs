@@ -188,6 +188,44 @@ fn daemon_serves_checks_recovers_and_stops() {
         }
         assert!(t0.elapsed() < Duration::from_secs(15), "no ok setpoint\n{}", d.log());
     };
+    // Every sample is JSON with a source timestamp from the daemon's clock.
+    let s1 = sub.recv_timeout(Duration::from_secs(5)).unwrap().expect("a setpoint");
+    let s2 = sub.recv_timeout(Duration::from_secs(5)).unwrap().expect("a setpoint");
+    for x in [&s1, &s2] {
+        assert_eq!(x.encoding(), &zenoh::bytes::Encoding::APPLICATION_JSON);
+    }
+    let (t1, t2) = (s1.timestamp().expect("a source timestamp"), s2.timestamp().unwrap());
+    assert!(t2 > t1, "timestamps {t1} then {t2}");
+    let age_s = common::unix_now()
+        - t2.get_time()
+            .to_system_time()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+    assert!((0.0..2.0).contains(&age_s), "source timestamp {t2} is {age_s} s old");
+    let v2: Value = serde_json::from_slice(&s2.payload().to_bytes()).unwrap();
+    let t_msg = v2["time_unix_s"].as_f64().unwrap();
+    let t_src = t2
+        .get_time()
+        .to_system_time()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    assert!(
+        (t_src - t_msg).abs() < 0.05,
+        "source timestamp {t_src} vs time_unix_s {t_msg}"
+    );
+    let reply = s
+        .get("bus/test-bus/hvac/status")
+        .timeout(Duration::from_secs(5))
+        .wait()
+        .unwrap()
+        .recv_timeout(Duration::from_secs(5))
+        .unwrap()
+        .expect("a status reply");
+    let reply = reply.result().expect("an ok reply");
+    assert_eq!(reply.encoding(), &zenoh::bytes::Encoding::APPLICATION_JSON);
+    assert!(reply.timestamp().expect("a timestamped reply") > t2);
     let q = table_query(&["--ambient", "-5", "--ghi", "200", "--passengers", "40", "--door", "0"]);
     for k in ["heating_setpoint_c", "cooling_setpoint_c", "t_cab_c", "p_tot_w", "pmv"] {
         let (a, b) = (ok[k].as_f64().unwrap(), q[k].as_f64().unwrap());
@@ -268,8 +306,47 @@ fn daemon_serves_checks_recovers_and_stops() {
         alive.recv_timeout(Duration::from_secs(2)).unwrap().is_some(),
         "liveliness token while running"
     );
+    // The "stopped" message arrives before the token goes away: both
+    // callbacks feed one queue, in the order the session hears them.
+    let (tx, order) = std::sync::mpsc::channel::<String>();
+    let tx2 = tx.clone();
+    let _stop_sub = s
+        .declare_subscriber("bus/test-bus/hvac/setpoint")
+        .callback(move |x| {
+            let v: Value = serde_json::from_slice(&x.payload().to_bytes()).unwrap_or_default();
+            let _ = tx.send(format!("setpoint {}", v["status"].as_str().unwrap_or("?")));
+        })
+        .wait()
+        .unwrap();
+    let _alive_sub = s
+        .liveliness()
+        .declare_subscriber("bus/test-bus/hvac/alive")
+        .callback(move |x| {
+            let _ = tx2.send(format!("token {:?}", x.kind()));
+        })
+        .wait()
+        .unwrap();
+    let t_term = Instant::now();
     d.signal("TERM");
     wait_for(&sub, "status stopped", 5, |v| v["status"] == "stopped");
+    let mut heard = Vec::new();
+    while !heard.iter().any(|h: &String| h.starts_with("token")) {
+        assert!(
+            t_term.elapsed() < Duration::from_secs(10),
+            "no token withdrawal: {heard:?}"
+        );
+        if let Ok(h) = order.recv_timeout(Duration::from_millis(200)) {
+            heard.push(h);
+        }
+    }
+    let stopped_at = heard.iter().position(|h| h == "setpoint stopped");
+    let gone_at = heard.iter().position(|h| h.starts_with("token")).unwrap();
+    assert!(
+        stopped_at.is_some_and(|i| i < gone_at),
+        "the token went before the stopped message: {heard:?}"
+    );
+    assert_eq!(heard[gone_at], "token Delete");
+    println!("stop: {heard:?} within {:?} of SIGTERM", t_term.elapsed());
     let code = d.child.wait().unwrap();
     assert!(code.success(), "exit status {code:?}");
     std::thread::sleep(Duration::from_millis(300));

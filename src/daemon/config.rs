@@ -134,6 +134,14 @@ pub struct ZenohConfig {
     /// Zenoh's `transport/unicast/max_links` (per session).
     #[serde(default = "defaults::max_links")]
     pub max_links: u64,
+    /// Setpoint messages the advanced publisher keeps for subscribers that
+    /// join late or reconnect after a drop (history and recovery).
+    #[serde(default = "defaults::cache_max_samples")]
+    pub cache_max_samples: u64,
+    /// Period of the advanced publisher's heartbeat (ms): the last sequence
+    /// number, so that a subscriber notices a lost last message.
+    #[serde(default = "defaults::heartbeat_ms")]
+    pub heartbeat_ms: u64,
     #[serde(default)]
     pub guard: GuardConfig,
 }
@@ -178,6 +186,12 @@ mod defaults {
     }
     pub fn max_links() -> u64 {
         1
+    }
+    pub fn cache_max_samples() -> u64 {
+        600
+    }
+    pub fn heartbeat_ms() -> u64 {
+        1000
     }
 }
 
@@ -338,6 +352,8 @@ impl DaemonConfig {
             ("zenoh.accept_pending", z.accept_pending),
             ("zenoh.max_sessions", z.max_sessions),
             ("zenoh.max_links", z.max_links),
+            ("zenoh.cache_max_samples", z.cache_max_samples),
+            ("zenoh.heartbeat_ms", z.heartbeat_ms),
             ("zenoh.guard.hello_timeout_ms", z.guard.hello_timeout_ms),
             ("zenoh.guard.max_pending", z.guard.max_pending),
             ("zenoh.guard.max_connections", z.guard.max_connections),
@@ -456,6 +472,11 @@ impl DaemonConfig {
         check("zenoh.accept_pending".into(), za.accept_pending != zb.accept_pending);
         check("zenoh.max_sessions".into(), za.max_sessions != zb.max_sessions);
         check("zenoh.max_links".into(), za.max_links != zb.max_links);
+        check(
+            "zenoh.cache_max_samples".into(),
+            za.cache_max_samples != zb.cache_max_samples,
+        );
+        check("zenoh.heartbeat_ms".into(), za.heartbeat_ms != zb.heartbeat_ms);
         check("zenoh.guard".into(), za.guard != zb.guard);
         check("output.key".into(), a.output.key != b.output.key);
         check("output.status_key".into(), a.output.status_key != b.output.status_key);

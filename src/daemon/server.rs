@@ -21,7 +21,8 @@
 //! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
 //!   frame, and a CM1 saying "not available": the controller goes back to
 //!   its own setpoint), the tasks cancelled and joined within a deadline,
-//!   the liveliness token withdrawn.
+//!   the liveliness token withdrawn after it (never before: see
+//!   `STOP_LINGER`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -55,6 +56,11 @@ const CAN_OUT_QUEUE: usize = 16;
 const DRAIN_MAX: usize = 4096;
 /// How long the tasks get to stop after the final message.
 const STOP_DEADLINE: Duration = Duration::from_secs(1);
+/// How long after the final message the liveliness token is withdrawn
+/// (see [`Daemon::shutdown`]): far more than a hop takes to pass a message
+/// on (well under a millisecond on the host, some 150 ms on a slow
+/// cellular link), far less than a service manager's stop timeout.
+const STOP_LINGER: Duration = Duration::from_millis(500);
 
 /// The running daemon.
 pub struct Daemon {
@@ -64,7 +70,7 @@ pub struct Daemon {
     counters: Arc<Counters>,
     clock: Clock,
     session: zenoh::Session,
-    publisher: zenoh::pubsub::Publisher<'static>,
+    publisher: zenoh_ext::AdvancedPublisher<'static>,
     token: zenoh::liveliness::LivelinessToken,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
     latest: Latest,
@@ -170,10 +176,7 @@ impl Daemon {
             .await
             .map_err(zenoh_err("cannot open the Zenoh session".into()))?;
         let out_key = cfg.key(&cfg.output.key);
-        let publisher = session
-            .declare_publisher(out_key.clone())
-            // Express: no batching delay; setpoints are small and latency counts.
-            .express(true)
+        let publisher = zenoh_io::declare_setpoint_publisher(&session, &cfg.zenoh, out_key.clone())
             .await
             .map_err(zenoh_err(format!("cannot declare the publisher on {out_key}")))?;
         let token = session
@@ -449,7 +452,8 @@ impl Daemon {
             self.last_status = Some(msg.status);
         }
         *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = (Some(msg), self.pipeline.energy());
-        if let Err(e) = self.publisher.put(body).await {
+        let put = self.publisher.put(body).timestamp(self.session.new_timestamp());
+        if let Err(e) = put.await {
             Counters::inc(&self.counters.publish_errors);
             warn!(error = %e, "publish failed (publish_errors)");
         }
@@ -461,6 +465,7 @@ impl Daemon {
         self.notifier.send(Note::Stopping);
         let last = self.pipeline.stopping(self.clock.now_s(), unix_now_s());
         self.publish(last).await;
+        let final_put = tokio::time::Instant::now();
         // The controller's command ends "not available": it takes its own
         // setpoint again at once, not after its CM1 timeout.
         self.send_cm1(None);
@@ -473,6 +478,13 @@ impl Daemon {
             warn!(aborted, "tasks aborted at stop");
         }
         drop(self._subscribers);
+        // The token's withdrawal must not overtake the "stopped" message.
+        // Zenoh sends declarations (the token's undeclaration among them)
+        // at its Control priority, ahead of the Data priority the message
+        // waits in on every hop, and offers no flush; so the withdrawal
+        // leaves STOP_LINGER after the message, time for each hop to
+        // forward it first.
+        tokio::time::sleep_until(final_put + STOP_LINGER).await;
         if let Err(e) = self.token.undeclare().await {
             warn!(error = %e, "liveliness token");
         }

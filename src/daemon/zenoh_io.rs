@@ -4,16 +4,18 @@
 //! the input subscribers (the model inputs, the cabin feedback, and an
 //! automatic passenger counting system's per-door counters; they never
 //! block Zenoh's threads: a full queue drops the sample and counts it), the
-//! payload parsers, and the status queryable task.
+//! payload parsers, and the status queryable task. Every sample it sends
+//! is `application/json` with a source timestamp from the session's clock.
 
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 use tracing::{info, warn};
 
 use super::clock::Clock;
-use super::config::{DaemonConfig, Source};
+use super::config::{DaemonConfig, Source, ZenohConfig};
 use super::counters::Counters;
 use super::error::DaemonError;
 use super::event::{Event, InputId, PassengerCount, Reading};
@@ -59,6 +61,10 @@ pub fn zenoh_config(cfg: &DaemonConfig, listen: &[String]) -> Result<zenoh::Conf
         ("transport/unicast/accept_pending", z.accept_pending.to_string()),
         ("transport/unicast/max_sessions", z.max_sessions.to_string()),
         ("transport/unicast/max_links", z.max_links.to_string()),
+        // The session's hybrid logical clock: every sample the daemon
+        // publishes carries a source timestamp from it (measurement time
+        // for a stored series, not a router's arrival time).
+        ("timestamping/enabled", "true".into()),
     ] {
         c.insert_json5(key, &value).map_err(|e| DaemonError::ZenohConfig {
             key: format!("{key} = {value}"),
@@ -66,6 +72,28 @@ pub fn zenoh_config(cfg: &DaemonConfig, listen: &[String]) -> Result<zenoh::Conf
         })?;
     }
     Ok(c)
+}
+
+/// The setpoint publisher: zenoh-ext's advanced publisher on `key`, JSON,
+/// express (no batching delay: setpoints are small and latency counts),
+/// with a sequence number on every sample, a cache of the last
+/// `zenoh.cache_max_samples` for late joiners and recovery, a heartbeat
+/// every `zenoh.heartbeat_ms`, and its own liveliness token so that
+/// advanced subscribers find it and ask for its history.
+pub async fn declare_setpoint_publisher(
+    session: &zenoh::Session,
+    z: &ZenohConfig,
+    key: String,
+) -> zenoh::Result<zenoh_ext::AdvancedPublisher<'static>> {
+    use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
+    session
+        .declare_publisher(key)
+        .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+        .express(true)
+        .cache(CacheConfig::default().max_samples(usize::try_from(z.cache_max_samples).unwrap_or(usize::MAX)))
+        .sample_miss_detection(MissDetectionConfig::default().heartbeat(Duration::from_millis(z.heartbeat_ms)))
+        .publisher_detection()
+        .await
 }
 
 /// A door's in/out counts of an automatic passenger counting system:
@@ -213,7 +241,11 @@ pub async fn run_status_queryable(
             })
             .unwrap_or_default()
         };
-        if let Err(e) = query.reply(query.key_expr().clone(), body).await {
+        let reply = query
+            .reply(query.key_expr().clone(), body)
+            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+            .timestamp(session.new_timestamp());
+        if let Err(e) = reply.await {
             warn!(error = %e, "status reply failed");
         }
     }
