@@ -14,6 +14,7 @@ pub mod comfort;
 pub mod config;
 pub mod cop;
 pub mod daemon;
+pub mod fleet;
 pub mod geometry;
 pub mod ghi;
 pub mod heat;

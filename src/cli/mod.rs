@@ -10,6 +10,7 @@
 //! are 2 too).
 
 mod curve;
+mod fleet;
 mod generate;
 mod pmv;
 mod replay;
@@ -77,6 +78,10 @@ pub enum Command {
     /// take only a curve, derived from the year's hourly optimal states;
     /// as CSV and as a [fallback] table for the daemon.
     Curve(curve::CurveArgs),
+    /// The fleet behind Zenoh routers: the live view of every bus, and a
+    /// router for tests and small depots.
+    #[command(subcommand)]
+    Fleet(fleet::FleetCommand),
 }
 
 /// The command ran to its end but skipped or doubted some of its input:
@@ -136,5 +141,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(args) => study::run(args),
         Command::Curve(args) => curve::run(args),
         Command::Generate(cmd) => generate::run(cmd),
+        Command::Fleet(cmd) => fleet::run(cmd),
     }
 }

@@ -11,6 +11,7 @@
 #![allow(dead_code)] // each test crate uses a part
 
 pub mod bench;
+pub mod fleet;
 pub mod python;
 pub mod vcan;
 
