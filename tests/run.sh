@@ -4,7 +4,8 @@
 # for the CAN test VM), then runs, in order:
 #   1. cargo fmt --check and cargo clippy -D warnings (all targets);
 #   2. cargo test (release profile: the solver-agreement tests solve
-#      thousands of scenarios);
+#      thousands of scenarios), then the fleet recorder against a real
+#      InfluxDB 1.x (tests/fleet/setup.sh installs Debian's influxdb);
 #   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can,
 #      bus_interfaces, soak) and the
 #      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
@@ -29,6 +30,10 @@ cargo clippy --all-targets --features vcan-tests -- -D warnings
 
 step "unit, integration and property tests (cargo test --release)"
 cargo test --release
+
+step "fleet recorder into a real InfluxDB (tests/fleet/setup.sh, fleet_record)"
+bash tests/fleet/setup.sh
+cargo test --release --features fleet-tests --test fleet_record
 
 if [[ "${SKIP_CAN_TESTS:-0}" == 1 ]]; then
     step "SocketCAN tests skipped (SKIP_CAN_TESTS=1)"

@@ -1,5 +1,5 @@
 //! `hvac-setpoint fleet …`: the fleet commands behind a Zenoh router
-//! (`watch`, `router`); the work is in `crate::fleet`.
+//! (`watch`, `record`, `router`); the work is in `crate::fleet`.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use crate::daemon::shutdown;
-use crate::fleet::{router, watch};
+use crate::fleet::{record, router, watch};
 
 #[derive(Debug, Subcommand)]
 pub enum FleetCommand {
@@ -18,6 +18,11 @@ pub enum FleetCommand {
     /// is marked GONE. Redrawn in place on a terminal; one JSON line per
     /// update otherwise or with --json.
     Watch(WatchArgs),
+    /// Store every bus's setpoints in InfluxDB 1.x (measurement `setpoint`,
+    /// tag `vehicle`, the sample's source timestamp as the point's time),
+    /// each message once, none lost to an InfluxDB outage while the buffer
+    /// holds; prints what happened as one JSON line at stop.
+    Record(RecordArgs),
     /// A Zenoh router (for tests and small depots; production runs zenohd
     /// with the same configuration file). Loopback only by default.
     Router(RouterArgs),
@@ -35,6 +40,28 @@ pub struct WatchArgs {
     /// One JSON line per update, also on a terminal.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// InfluxDB 1.x base URL, plain HTTP (e.g. http://127.0.0.1:8086).
+    #[arg(long)]
+    pub influx: String,
+    /// Database (created if missing).
+    #[arg(long, default_value = "hvac")]
+    pub db: String,
+    /// Router endpoint to connect to (repeat for more).
+    #[arg(long, default_value = router::DEFAULT_LISTEN)]
+    pub connect: Vec<String>,
+    /// Zenoh client configuration (JSON5: credentials, TLS), e.g.
+    /// config/fleet/backend-client.json5; --connect applies on top.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Points held while InfluxDB cannot take them (then new ones are
+    /// dropped and counted): 100,000 is some 14 h of one bus at 2 Hz, or
+    /// 8 min of 100 buses, in about 40 MB.
+    #[arg(long, default_value_t = 100_000)]
+    pub buffer_points: usize,
 }
 
 #[derive(Debug, Args)]
@@ -69,6 +96,16 @@ pub fn run(cmd: FleetCommand) -> anyhow::Result<()> {
                     json,
                 };
                 watch::run(opts, std::io::stdout().lock(), stop).await?;
+            }
+            FleetCommand::Record(a) => {
+                let opts = record::RecordOptions {
+                    connect: a.connect,
+                    config_file: a.config,
+                    influx_url: a.influx,
+                    db: a.db,
+                    buffer_points: a.buffer_points,
+                };
+                record::run(opts, std::io::stdout().lock(), stop).await?;
             }
             FleetCommand::Router(a) => router::run(a.listen, a.config, stop).await?,
         }

@@ -13,6 +13,8 @@ pub enum FleetError {
     ConfigKey { key: String, message: String },
     #[error("{what}: {message}")]
     Zenoh { what: String, message: String },
+    #[error("{0}")]
+    Influx(String),
     #[error("writing the output: {0}")]
     Output(#[from] std::io::Error),
 }

@@ -7,13 +7,20 @@
 //! - `row`: one row per bus from the messages and liveliness tokens heard
 //!   (pure);
 //! - `watch`: `fleet watch`, the live view in a terminal or as JSON lines;
+//! - `record`: `fleet record`, the setpoints into InfluxDB 1.x, each
+//!   message once (`seen`), as line protocol (`line_protocol`) over HTTP
+//!   (`influx`);
 //! - `router`: `fleet router`, a Zenoh router for tests and small depots
 //!   (production runs `zenohd`);
 //! - `error`: why a fleet command cannot run.
 
 pub mod error;
+pub mod influx;
+pub mod line_protocol;
+pub mod record;
 pub mod router;
 pub mod row;
+pub mod seen;
 pub mod session;
 pub mod watch;
 

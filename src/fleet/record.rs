@@ -1,0 +1,283 @@
+//! `hvac-setpoint fleet record`: the setpoints behind a router into
+//! InfluxDB 1.x. An advanced subscriber on `bus/*/hvac/setpoint` (history
+//! of the publishers it finds, recovery of missed messages, a listener for
+//! the ones it cannot get) feeds a bounded buffer of line-protocol points
+//! ([`super::line_protocol`]), each message once ([`super::seen`]), with the
+//! sample's source timestamp as the point's time. Batches go out while the
+//! samples keep coming; a failed batch stays in the buffer and is sent
+//! again after a backoff (100 ms doubling to 5 s), so that nothing received
+//! is lost to an InfluxDB or network outage. Only a full buffer drops
+//! (counted), and a batch InfluxDB refuses for good (4xx, counted). At
+//! stop the buffer is flushed within a deadline and the tally printed as
+//! one JSON line.
+
+use std::collections::VecDeque;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use serde::Serialize;
+use tokio::sync::mpsc;
+use tracing::{info, warn};
+use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
+
+use super::influx::{Influx, WriteError};
+use super::line_protocol::{StoredSetpoint, point};
+use super::row::{SCHEMA_MAJOR, SCHEMA_PREFIX, vehicle_of};
+use super::seen::Seen;
+use super::watch::SETPOINTS;
+use super::{FleetError, session};
+
+/// Samples queued from Zenoh's threads at most (more are dropped, counted).
+const QUEUE: usize = 4096;
+/// Points per write at most.
+const BATCH_POINTS: usize = 1000;
+/// A batch goes out this long after its first point at the latest.
+const BATCH_DELAY: Duration = Duration::from_millis(200);
+const BACKOFF_MIN: Duration = Duration::from_millis(100);
+const BACKOFF_MAX: Duration = Duration::from_secs(5);
+/// What is still buffered at stop gets this long to reach InfluxDB.
+const FLUSH_DEADLINE: Duration = Duration::from_secs(10);
+
+/// What `fleet record` was asked for.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    pub connect: Vec<String>,
+    pub config_file: Option<PathBuf>,
+    pub influx_url: String,
+    pub db: String,
+    /// Points buffered at most (received, not yet written).
+    pub buffer_points: usize,
+}
+
+/// What happened to the samples, printed at stop.
+#[derive(Debug, Default, Clone, Serialize)]
+pub struct Tally {
+    /// Setpoint samples heard (live, history, recovered).
+    pub received: u64,
+    /// Of those, already stored once.
+    pub duplicates: u64,
+    /// Not a setpoint message of a schema this build reads.
+    pub bad: u64,
+    pub written: u64,
+    /// Refused by InfluxDB for good (4xx).
+    pub rejected: u64,
+    /// Dropped: the queue or the buffer was full.
+    pub dropped: u64,
+    /// Writes that failed and were tried again.
+    pub retries: u64,
+    /// Messages the subscriber knows it missed and could not recover.
+    pub missed: u64,
+    /// Still buffered when the flush deadline ran out.
+    pub unflushed: u64,
+}
+
+#[derive(Debug)]
+enum Heard {
+    Sample {
+        key: String,
+        payload: Vec<u8>,
+        time_ns: Option<u64>,
+        source: Option<zenoh::session::EntityGlobalId>,
+    },
+    Missed(u64),
+}
+
+/// The point of a sample, or None when it is no setpoint message this
+/// build reads.
+fn to_point(key: &str, payload: &[u8], time_ns: Option<u64>) -> Option<(String, u64, String)> {
+    let vehicle = vehicle_of(key).ok()?;
+    let m: StoredSetpoint = serde_json::from_slice(payload).ok()?;
+    let major = m.schema.strip_prefix(SCHEMA_PREFIX)?.parse::<u32>().ok()?;
+    if major != SCHEMA_MAJOR || m.vehicle != vehicle {
+        return None;
+    }
+    let t = time_ns.unwrap_or((m.time_unix_s * 1e9) as u64);
+    Some((vehicle.to_owned(), m.seq, point(vehicle, &m, t)))
+}
+
+/// Record until `shutdown` resolves; the tally goes to `out` as one JSON
+/// line at the end.
+pub async fn run(
+    opts: RecordOptions,
+    mut out: impl Write,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Tally, FleetError> {
+    if !opts.influx_url.starts_with("http://") {
+        return Err(FleetError::Influx(format!(
+            "--influx {}: give an http:// URL (this build speaks plain HTTP to InfluxDB)",
+            opts.influx_url
+        )));
+    }
+    let influx = Influx::new(&opts.influx_url, &opts.db);
+    let c = session::config("client", opts.config_file.as_deref(), &opts.connect)?;
+    let s = zenoh::open(c)
+        .await
+        .map_err(FleetError::zenoh(format!("cannot connect to {:?}", opts.connect)))?;
+    let (tx, mut rx) = mpsc::channel::<Heard>(QUEUE);
+    let queue_full = Arc::new(AtomicU64::new(0));
+    let send = {
+        let (tx, full) = (tx.clone(), queue_full.clone());
+        move |h: Heard| {
+            if tx.try_send(h).is_err() {
+                full.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    };
+    drop(tx);
+    let on_sample = send.clone();
+    let sub = s
+        .declare_subscriber(SETPOINTS)
+        .history(HistoryConfig::default().detect_late_publishers())
+        .recovery(RecoveryConfig::default().heartbeat())
+        .callback(move |sample| {
+            on_sample(Heard::Sample {
+                key: sample.key_expr().as_str().to_owned(),
+                payload: sample.payload().to_bytes().into_owned(),
+                time_ns: sample.timestamp().map(|t| t.get_time().as_nanos()),
+                source: sample.source_info().map(|i| *i.source_id()),
+            })
+        })
+        .await
+        .map_err(FleetError::zenoh(format!("cannot subscribe to {SETPOINTS}")))?;
+    let _misses = sub
+        .sample_miss_listener()
+        .callback(move |m| send(Heard::Missed(u64::from(m.nb()))))
+        .await
+        .map_err(FleetError::zenoh("cannot listen for missed samples"))?;
+    info!(influx = %opts.influx_url, db = %opts.db, "recording");
+
+    let mut tally = Tally::default();
+    let mut seen = Seen::default();
+    let mut buffer: VecDeque<String> = VecDeque::new();
+    let mut backoff = BACKOFF_MIN;
+    let mut next_try = tokio::time::Instant::now();
+    let mut oldest: Option<tokio::time::Instant> = None;
+    let mut db_ready = false;
+    let mut in_flight: Option<(usize, tokio::task::JoinHandle<Result<(), WriteError>>)> = None;
+    tokio::pin!(shutdown);
+    let mut stopping: Option<tokio::time::Instant> = None;
+    loop {
+        let now = tokio::time::Instant::now();
+        if let Some(deadline) = stopping
+            && (now >= deadline || (buffer.is_empty() && in_flight.is_none()))
+        {
+            break;
+        }
+        let due = if !db_ready || buffer.len() >= BATCH_POINTS || stopping.is_some() {
+            next_try
+        } else {
+            oldest.map_or(now, |t| t + BATCH_DELAY).max(next_try)
+        };
+        let want_write = in_flight.is_none() && (!db_ready || !buffer.is_empty());
+        tokio::select! {
+            _ = tokio::time::sleep_until(stopping.unwrap_or(now)), if stopping.is_some() => {}
+            _ = &mut shutdown, if stopping.is_none() => {
+                stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE);
+            }
+            done = async { (&mut in_flight.as_mut().expect("guarded").1).await }, if in_flight.is_some() => {
+                let (n, _) = in_flight.take().expect("in flight");
+                let result = done.unwrap_or_else(|e| Err(WriteError::Unavailable { url: opts.influx_url.clone(), message: e.to_string() }));
+                match result {
+                    Ok(()) => {
+                        if !db_ready {
+                            db_ready = true;
+                        } else {
+                            buffer.drain(..n);
+                            tally.written += n as u64;
+                        }
+                        backoff = BACKOFF_MIN;
+                        next_try = tokio::time::Instant::now();
+                    }
+                    Err(e) if e.retry() => {
+                        tally.retries += 1;
+                        warn!(error = %e, retry_in = ?backoff, buffered = buffer.len(), "write failed; kept, trying again");
+                        next_try = tokio::time::Instant::now() + backoff;
+                        backoff = (backoff * 2).min(BACKOFF_MAX);
+                    }
+                    Err(e) => {
+                        warn!(error = %e, points = n, "write refused; those points are dropped (rejected)");
+                        if db_ready {
+                            buffer.drain(..n);
+                            tally.rejected += n as u64;
+                        } else {
+                            return Err(FleetError::Influx(format!("cannot create database {}: {e}", opts.db)));
+                        }
+                    }
+                }
+                oldest = (!buffer.is_empty()).then(tokio::time::Instant::now);
+            }
+            _ = tokio::time::sleep_until(due), if want_write => {
+                let influx = influx.clone();
+                if !db_ready {
+                    in_flight = Some((0, tokio::task::spawn_blocking(move || influx.create_database())));
+                } else {
+                    let n = buffer.len().min(BATCH_POINTS);
+                    let body: String = buffer.iter().take(n).map(String::as_str).collect();
+                    in_flight = Some((n, tokio::task::spawn_blocking(move || influx.write(&body))));
+                }
+            }
+            heard = rx.recv(), if stopping.is_none() => {
+                match heard {
+                    None => stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE),
+                    Some(Heard::Missed(n)) => tally.missed += n,
+                    Some(Heard::Sample { key, payload, time_ns, source }) => {
+                        tally.received += 1;
+                        match to_point(&key, &payload, time_ns) {
+                            None => tally.bad += 1,
+                            Some((vehicle, seq, line)) => {
+                                if !seen.first_time((vehicle, source), seq) {
+                                    tally.duplicates += 1;
+                                } else if buffer.len() >= opts.buffer_points {
+                                    tally.dropped += 1;
+                                } else {
+                                    buffer.push_back(line);
+                                    oldest.get_or_insert_with(tokio::time::Instant::now);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if let Some((_, h)) = in_flight.take() {
+        h.abort();
+    }
+    tally.dropped += queue_full.load(Ordering::Relaxed);
+    tally.unflushed = buffer.len() as u64;
+    drop(sub);
+    let _ = s.close().await;
+    writeln!(out, "{}", serde_json::to_string(&tally).unwrap_or_default())?;
+    out.flush()?;
+    info!(tally = ?tally, "record stopped");
+    Ok(tally)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_setpoint_messages_of_this_schema_and_their_own_bus_become_points() {
+        let m = r#"{"schema":"hvac-setpoint/setpoint/1","vehicle":"b1","seq":4,"time_unix_s":2.5,"status":"ok",
+            "heating_setpoint_c":20.0,"cooling_setpoint_c":26.0,"t_cab_target_c":20.0,"t_cab_c":21.0,"mode":"heating",
+            "t_cab_measured_c":null,"rh_measured_pct":null,"p_tot_w":3000.0,"p_baseline_w":4000.0,"pmv":0.0}"#;
+        let (v, seq, line) = to_point("bus/b1/hvac/setpoint", m.as_bytes(), Some(7)).unwrap();
+        assert_eq!((v.as_str(), seq), ("b1", 4));
+        assert!(line.ends_with(" 7\n"), "{line}");
+        let (_, _, line) = to_point("bus/b1/hvac/setpoint", m.as_bytes(), None).unwrap();
+        assert!(
+            line.ends_with(" 2500000000\n"),
+            "the message's time without a sample timestamp: {line}"
+        );
+        assert!(
+            to_point("bus/b2/hvac/setpoint", m.as_bytes(), None).is_none(),
+            "another bus's key"
+        );
+        assert!(to_point("bus/b1/hvac/setpoint", &m.replace("/1\"", "/2\"").into_bytes(), None).is_none());
+        assert!(to_point("bus/b1/hvac/setpoint", b"{", None).is_none());
+    }
+}
