@@ -5,7 +5,8 @@
 #   1. cargo fmt --check and cargo clippy -D warnings (all targets);
 #   2. cargo test (release profile: the solver-agreement tests solve
 #      thousands of scenarios), then the fleet recorder against a real
-#      InfluxDB 1.x (tests/fleet/setup.sh installs Debian's influxdb);
+#      InfluxDB 1.x and the depot page in a headless chromium
+#      (tests/fleet/setup.sh installs influxdb, chromium, playwright-core);
 #   3. the SocketCAN tests on a real vcan0 (can_rig, daemon_can,
 #      bus_interfaces, soak) and the
 #      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
@@ -31,9 +32,9 @@ cargo clippy --all-targets --features vcan-tests -- -D warnings
 step "unit, integration and property tests (cargo test --release)"
 cargo test --release
 
-step "fleet recorder into a real InfluxDB (tests/fleet/setup.sh, fleet_record)"
+step "fleet recorder into a real InfluxDB, the depot page in chromium (tests/fleet/setup.sh, fleet_record, fleet_serve)"
 bash tests/fleet/setup.sh
-cargo test --release --features fleet-tests --test fleet_record
+cargo test --release --features fleet-tests --test fleet_record --test fleet_serve
 
 if [[ "${SKIP_CAN_TESTS:-0}" == 1 ]]; then
     step "SocketCAN tests skipped (SKIP_CAN_TESTS=1)"

@@ -1,5 +1,5 @@
 //! `hvac-setpoint fleet …`: the fleet commands behind a Zenoh router
-//! (`watch`, `record`, `router`); the work is in `crate::fleet`.
+//! (`watch`, `serve`, `record`, `router`); the work is in `crate::fleet`.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use crate::daemon::shutdown;
-use crate::fleet::{record, router, watch};
+use crate::fleet::{record, router, serve, watch};
 
 #[derive(Debug, Subcommand)]
 pub enum FleetCommand {
@@ -23,6 +23,10 @@ pub enum FleetCommand {
     /// each message once, none lost to an InfluxDB outage while the buffer
     /// holds; prints what happened as one JSON line at stop.
     Record(RecordArgs),
+    /// The same live view as one web page for a depot's screen: a row per
+    /// bus by server-sent events and the last hour of setpoints, cabin
+    /// temperature and power per bus as small plots. Loopback by default.
+    Serve(ServeArgs),
     /// A Zenoh router (for tests and small depots; production runs zenohd
     /// with the same configuration file). Loopback only by default.
     Router(RouterArgs),
@@ -62,6 +66,21 @@ pub struct RecordArgs {
     /// 8 min of 100 buses, in about 40 MB.
     #[arg(long, default_value_t = 100_000)]
     pub buffer_points: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// Address of the page (loopback by default; 0.0.0.0:PORT opens it to
+    /// the depot's network).
+    #[arg(long, default_value = serve::DEFAULT_HTTP)]
+    pub http: std::net::SocketAddr,
+    /// Router endpoint to connect to (repeat for more).
+    #[arg(long, default_value = router::DEFAULT_LISTEN)]
+    pub connect: Vec<String>,
+    /// Zenoh client configuration (JSON5: credentials, TLS), e.g.
+    /// config/fleet/backend-client.json5; --connect applies on top.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -106,6 +125,14 @@ pub fn run(cmd: FleetCommand) -> anyhow::Result<()> {
                     buffer_points: a.buffer_points,
                 };
                 record::run(opts, std::io::stdout().lock(), stop).await?;
+            }
+            FleetCommand::Serve(a) => {
+                let opts = serve::ServeOptions {
+                    http: a.http,
+                    connect: a.connect,
+                    config_file: a.config,
+                };
+                serve::run(opts, stop).await?;
             }
             FleetCommand::Router(a) => router::run(a.listen, a.config, stop).await?,
         }

@@ -78,8 +78,9 @@ pub enum Command {
     /// take only a curve, derived from the year's hourly optimal states;
     /// as CSV and as a [fallback] table for the daemon.
     Curve(curve::CurveArgs),
-    /// The fleet behind Zenoh routers: the live view of every bus, and a
-    /// router for tests and small depots.
+    /// The fleet behind Zenoh routers: the live view of every bus (a
+    /// terminal or a web page), its setpoints into InfluxDB, and a router
+    /// for tests and small depots.
     #[command(subcommand)]
     Fleet(fleet::FleetCommand),
 }

@@ -15,6 +15,8 @@ pub enum FleetError {
     Zenoh { what: String, message: String },
     #[error("{0}")]
     Influx(String),
+    #[error("--http {addr}: cannot listen there: {message}; give a free address (the default is loopback)")]
+    Http { addr: String, message: String },
     #[error("writing the output: {0}")]
     Output(#[from] std::io::Error),
 }

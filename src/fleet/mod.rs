@@ -10,6 +10,8 @@
 //! - `record`: `fleet record`, the setpoints into InfluxDB 1.x, each
 //!   message once (`seen`), as line protocol (`line_protocol`) over HTTP
 //!   (`influx`);
+//! - `serve`: `fleet serve`, the same view as a web page (live rows by
+//!   server-sent events, the last hour per bus, `series`, as plots);
 //! - `router`: `fleet router`, a Zenoh router for tests and small depots
 //!   (production runs `zenohd`);
 //! - `error`: why a fleet command cannot run.
@@ -21,6 +23,8 @@ pub mod record;
 pub mod router;
 pub mod row;
 pub mod seen;
+pub mod series;
+pub mod serve;
 pub mod session;
 pub mod watch;
 

@@ -22,7 +22,7 @@ use tokio::sync::mpsc;
 use tracing::warn;
 use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
 
-use super::row::{Change, Fleet, json_line};
+use super::row::{Change, Fleet, Row, json_line};
 use super::{FleetError, session};
 
 /// The key expressions watched.
@@ -46,7 +46,7 @@ pub struct WatchOptions {
 
 /// What Zenoh's callbacks hand the view.
 #[derive(Debug)]
-enum Heard {
+pub enum Heard {
     Setpoint {
         key: String,
         payload: Vec<u8>,
@@ -78,20 +78,22 @@ pub fn timestamp_unix_s(ts: &zenoh::time::Timestamp) -> f64 {
         .map_or(0.0, |d| d.as_secs_f64())
 }
 
-/// Watch until `shutdown` resolves, writing to `out`.
-pub async fn run(
-    opts: WatchOptions,
-    mut out: impl Write,
-    shutdown: impl Future<Output = ()>,
-) -> Result<(), FleetError> {
-    let c = session::config("client", opts.config_file.as_deref(), &opts.connect)?;
-    let s = zenoh::open(c)
-        .await
-        .map_err(FleetError::zenoh(format!("cannot connect to {:?}", opts.connect)))?;
-    let (tx, mut rx) = mpsc::channel::<Heard>(QUEUE);
+/// The subscriptions of a fleet view, alive while this is.
+pub struct Listening {
+    _sub: zenoh_ext::AdvancedSubscriber<()>,
+    _misses: zenoh_ext::SampleMissListener<()>,
+    _alive: zenoh::pubsub::Subscriber<()>,
+    /// Updates dropped because the view fell behind.
+    pub dropped: Arc<AtomicU64>,
+}
+
+/// Subscribe on `s` to the setpoints (advanced), their misses and the
+/// tokens; what is heard arrives on the returned queue.
+pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Heard>), FleetError> {
+    let (tx, rx) = mpsc::channel::<Heard>(QUEUE);
     let dropped = Arc::new(AtomicU64::new(0));
     let send = {
-        let (tx, dropped) = (tx.clone(), dropped.clone());
+        let dropped = dropped.clone();
         move |h: Heard| {
             if tx.try_send(h).is_err() {
                 dropped.fetch_add(1, Ordering::Relaxed);
@@ -114,7 +116,7 @@ pub async fn run(
         .await
         .map_err(FleetError::zenoh(format!("cannot subscribe to {SETPOINTS}")))?;
     let on_miss = send.clone();
-    let _misses = sub
+    let misses = sub
         .sample_miss_listener()
         .callback(move |m| {
             on_miss(Heard::Missed {
@@ -125,7 +127,7 @@ pub async fn run(
         .await
         .map_err(FleetError::zenoh("cannot listen for missed samples"))?;
     let on_alive = send;
-    let _alive = s
+    let alive = s
         .liveliness()
         .declare_subscriber(ALIVE)
         .history(true)
@@ -137,10 +139,83 @@ pub async fn run(
         })
         .await
         .map_err(FleetError::zenoh(format!("cannot subscribe to the tokens {ALIVE}")))?;
-    drop(tx);
+    Ok((
+        Listening {
+            _sub: sub,
+            _misses: misses,
+            _alive: alive,
+            dropped,
+        },
+        rx,
+    ))
+}
 
-    let mut fleet = Fleet::default();
-    let mut vehicles: HashMap<zenoh::session::EntityGlobalId, String> = HashMap::new();
+/// The rows, and which publisher is which bus (for the misses).
+#[derive(Debug, Default)]
+pub struct View {
+    pub fleet: Fleet,
+    vehicles: HashMap<zenoh::session::EntityGlobalId, String>,
+}
+
+impl View {
+    /// Apply what was heard: the change and the row after it, or None
+    /// (logged) when it shows nothing.
+    pub fn apply(&mut self, heard: Heard) -> Option<(Change, &Row)> {
+        match heard {
+            Heard::Setpoint {
+                key,
+                payload,
+                source_unix_s,
+                source,
+            } => match self.fleet.on_setpoint(&key, &payload, source_unix_s) {
+                Ok(row) => {
+                    if let Some(id) = source {
+                        self.vehicles.insert(id, row.vehicle.clone());
+                    }
+                    Some((Change::Setpoint, row))
+                }
+                Err(e) => {
+                    warn!(error = %e, "message not shown");
+                    None
+                }
+            },
+            Heard::Alive { key, present } => match self.fleet.on_alive(&key, present) {
+                Ok(x) => Some(x),
+                Err(e) => {
+                    warn!(error = %e, "token not shown");
+                    None
+                }
+            },
+            Heard::Missed { source, n } => {
+                let vehicle = self
+                    .vehicles
+                    .get(&source)
+                    .cloned()
+                    .unwrap_or_else(|| format!("?{}", source.zid()));
+                Some((Change::Missed, self.fleet.on_missed(&vehicle, n)))
+            }
+        }
+    }
+}
+
+/// Open a client session for `connect` / `config_file`.
+pub async fn open(connect: &[String], config_file: Option<&std::path::Path>) -> Result<zenoh::Session, FleetError> {
+    let c = session::config("client", config_file, connect)?;
+    zenoh::open(c)
+        .await
+        .map_err(FleetError::zenoh(format!("cannot connect to {connect:?}")))
+}
+
+/// Watch until `shutdown` resolves, writing to `out`.
+pub async fn run(
+    opts: WatchOptions,
+    mut out: impl Write,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), FleetError> {
+    let s = open(&opts.connect, opts.config_file.as_deref()).await?;
+    let (listening, mut rx) = listen(&s).await?;
+    let dropped = listening.dropped.clone();
+    let mut view = View::default();
     let mut redraw = tokio::time::interval(REDRAW);
     redraw.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let (mut dirty, mut last_draw) = (true, tokio::time::Instant::now());
@@ -150,7 +225,7 @@ pub async fn run(
             _ = &mut shutdown => break,
             _ = redraw.tick(), if !opts.json => {
                 if dirty || last_draw.elapsed() >= Duration::from_secs(1) {
-                    let table = fleet.render(unix_now_s());
+                    let table = view.fleet.render(unix_now_s());
                     let lost = dropped.load(Ordering::Relaxed);
                     write!(out, "\x1b[H\x1b[2J{table}")?;
                     if lost > 0 {
@@ -163,33 +238,7 @@ pub async fn run(
             heard = rx.recv() => {
                 let Some(heard) = heard else { break };
                 let now = unix_now_s();
-                let line = match heard {
-                    Heard::Setpoint { key, payload, source_unix_s, source } => {
-                        match fleet.on_setpoint(&key, &payload, source_unix_s) {
-                            Ok(row) => {
-                                if let Some(id) = source {
-                                    vehicles.insert(id, row.vehicle.clone());
-                                }
-                                Some(json_line(Change::Setpoint, row, now))
-                            }
-                            Err(e) => {
-                                warn!(error = %e, "message not shown");
-                                None
-                            }
-                        }
-                    }
-                    Heard::Alive { key, present } => match fleet.on_alive(&key, present) {
-                        Ok((change, row)) => Some(json_line(change, row, now)),
-                        Err(e) => {
-                            warn!(error = %e, "token not shown");
-                            None
-                        }
-                    },
-                    Heard::Missed { source, n } => {
-                        let vehicle = vehicles.get(&source).cloned().unwrap_or_else(|| format!("?{}", source.zid()));
-                        Some(json_line(Change::Missed, fleet.on_missed(&vehicle, n), now))
-                    }
-                };
+                let line = view.apply(heard).map(|(change, row)| json_line(change, row, now));
                 if let Some(line) = line {
                     dirty = true;
                     if opts.json {
@@ -200,7 +249,7 @@ pub async fn run(
             }
         }
     }
-    drop(sub);
+    drop(listening);
     s.close().await.map_err(FleetError::zenoh("closing the session"))?;
     Ok(())
 }

@@ -1,0 +1,120 @@
+//! `fleet serve` end to end in a real browser: two bus daemons behind
+//! `fleet router`, `fleet serve --http 127.0.0.1:PORT`, and Debian's
+//! chromium (headless, driven by playwright-core: tests/fleet/page_check.cjs)
+//! on the page. Both buses get a row with their values and plots of their
+//! last messages; a daemon stopped is shown GONE. The routes answer what
+//! they should, and a request that is no HTTP is refused.
+//! Needs `--features fleet-tests` (chromium and playwright-core:
+//! `tests/fleet/setup.sh`).
+
+mod common;
+
+use std::io::{Read, Write};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::fleet::{Router, bus_daemon};
+use common::{ROOT, SLOW, TempDir, bin, free_port};
+use serde_json::Value;
+
+const A: &str = "bus-4201";
+const B: &str = "bus-4202";
+
+fn page(url: &str, want: &str, shot: Option<&str>) -> Value {
+    let mut cmd = Command::new("node");
+    cmd.arg(format!("{ROOT}/tests/fleet/page_check.cjs"))
+        .args([url, want, A, B]);
+    if let Some(s) = shot {
+        cmd.arg(s);
+    }
+    let out = cmd
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("node (tests/fleet/setup.sh)");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "the page never showed {want}: {text}");
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"))
+}
+
+fn raw(addr: &str, request: &[u8]) -> String {
+    let mut c = std::net::TcpStream::connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    c.write_all(request).unwrap();
+    let mut text = String::new();
+    let _ = c.read_to_string(&mut text);
+    text
+}
+
+#[test]
+fn the_depot_page_shows_every_bus_live_in_a_browser() {
+    let router = Router::start(&[]);
+    let mut a = bus_daemon(A, &router.endpoint, &[]);
+    let mut b = bus_daemon(B, &router.endpoint, &[]);
+    let addr = format!("127.0.0.1:{}", free_port());
+    let dir = TempDir::new("serve");
+    let log = dir.0.join("serve.log");
+    let mut serve = Command::new(bin())
+        .args(["fleet", "serve", "--http", &addr, "--connect", &router.endpoint])
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(&log)
+        .unwrap_or_default()
+        .contains("serving the fleet page")
+    {
+        assert!(t0.elapsed() < SLOW, "fleet serve did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The routes, by hand.
+    assert!(raw(&addr, b"GET / HTTP/1.1\r\nHost: x\r\n\r\n").contains("<title>hvac-setpoint fleet</title>"));
+    assert!(raw(&addr, b"GET /nope HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 404"));
+    assert!(raw(&addr, b"POST / HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 405"));
+    assert!(raw(&addr, b"hello\r\n\r\n").starts_with("HTTP/1.1 400"));
+
+    // The page: both buses with values and plots (3 messages at least:
+    // one a second).
+    let url = format!("http://{addr}/");
+    let shot = dir.0.join("page.png");
+    let t_page = Instant::now();
+    let seen = page(&url, "rows", Some(shot.to_str().unwrap()));
+    println!("page after {:?}: {seen}", t_page.elapsed());
+    assert_eq!(seen["state"], "live");
+    for v in [A, B] {
+        let r = &seen["buses"][v];
+        assert!(matches!(r["status"].as_str(), Some("ok" | "degraded")), "{r}");
+        assert!(
+            matches!(r["mode"].as_str(), Some("heating" | "cooling" | "passive")),
+            "{r}"
+        );
+        let f = |k: &str| {
+            r[k].as_str()
+                .unwrap()
+                .parse::<f64>()
+                .unwrap_or_else(|_| panic!("{k}: {r}"))
+        };
+        assert!(f("heat") <= f("cool") && (15.0..=30.0).contains(&f("heat")), "{r}");
+        assert_eq!(f("cab"), 21.0, "the frames' cabin temperature: {r}");
+        assert!(f("power") > 0.0 && f("baseline") > 0.0, "{r}");
+        assert_eq!(r["link"], "alive");
+        assert!(r["cab_points"].as_u64().unwrap() >= 3, "{r}");
+    }
+    if let Ok(keep) = std::env::var("HVAC_SCREENSHOT") {
+        std::fs::copy(&shot, keep).unwrap();
+    }
+    // The history route has what the plots were drawn from.
+    let h = raw(&addr, b"GET /history.json HTTP/1.1\r\n\r\n");
+    let body: Value = serde_json::from_str(h.split_once("\r\n\r\n").unwrap().1).unwrap();
+    assert!(body[A].as_array().unwrap().len() >= 3, "{body}");
+
+    // B stops: a page opened now shows it GONE, A alive.
+    b.terminate();
+    let seen = page(&url, &format!("gone={B}"), None);
+    println!("after {B} stopped: {seen}");
+    assert_eq!(seen["buses"][B]["status"], "stopped");
+    assert_eq!(seen["buses"][A]["link"], "alive");
+    a.terminate();
+    let _ = serve.kill();
+    let _ = serve.wait();
+}
