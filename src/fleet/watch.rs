@@ -1,0 +1,255 @@
+//! `hvac-setpoint fleet watch`: the fleet's live view. An advanced
+//! subscriber on `bus/*/hvac/setpoint` (the publishers' cached history
+//! when they are found, recovery of missed messages by their sequence
+//! numbers and heartbeats, and a listener for the ones it cannot get back)
+//! and a liveliness subscriber on `bus/*/hvac/alive` (with the tokens
+//! already there) feed one row per bus ([`super::row`]). On a terminal the
+//! table is redrawn in place; otherwise (or with `--json`) every update is
+//! one JSON line.
+//!
+//! The redraw is two plain ANSI sequences (cursor home, clear screen): the
+//! view reads no keys and needs no raw mode, which is what a terminal
+//! crate (crossterm) would bring.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, UNIX_EPOCH};
+
+use tokio::sync::mpsc;
+use tracing::warn;
+use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
+
+use super::row::{Change, Fleet, Row, json_line};
+use super::{FleetError, session};
+
+/// The key expressions watched.
+pub const SETPOINTS: &str = "bus/*/hvac/setpoint";
+pub const ALIVE: &str = "bus/*/hvac/alive";
+/// Updates queued from Zenoh's threads at most (more are dropped and
+/// counted: the view never blocks Zenoh).
+const QUEUE: usize = 4096;
+/// The terminal is redrawn at most this often, and at least every second
+/// (the ages move).
+const REDRAW: Duration = Duration::from_millis(250);
+
+/// What `fleet watch` was asked for.
+#[derive(Debug, Clone)]
+pub struct WatchOptions {
+    pub connect: Vec<String>,
+    pub config_file: Option<PathBuf>,
+    /// JSON lines (else a table redrawn in place).
+    pub json: bool,
+}
+
+/// What Zenoh's callbacks hand the view.
+#[derive(Debug)]
+pub enum Heard {
+    Setpoint {
+        key: String,
+        payload: Vec<u8>,
+        source_unix_s: Option<f64>,
+        source: Option<zenoh::session::EntityGlobalId>,
+    },
+    Alive {
+        key: String,
+        present: bool,
+    },
+    Missed {
+        source: zenoh::session::EntityGlobalId,
+        n: u64,
+    },
+}
+
+/// Unix seconds now.
+pub fn unix_now_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// A sample's source timestamp in Unix seconds.
+pub fn timestamp_unix_s(ts: &zenoh::time::Timestamp) -> f64 {
+    ts.get_time()
+        .to_system_time()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// The subscriptions of a fleet view, alive while this is.
+pub struct Listening {
+    _sub: zenoh_ext::AdvancedSubscriber<()>,
+    _misses: zenoh_ext::SampleMissListener<()>,
+    _alive: zenoh::pubsub::Subscriber<()>,
+    /// Updates dropped because the view fell behind.
+    pub dropped: Arc<AtomicU64>,
+}
+
+/// Subscribe on `s` to the setpoints (advanced), their misses and the
+/// tokens; what is heard arrives on the returned queue.
+pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Heard>), FleetError> {
+    let (tx, rx) = mpsc::channel::<Heard>(QUEUE);
+    let dropped = Arc::new(AtomicU64::new(0));
+    let send = {
+        let dropped = dropped.clone();
+        move |h: Heard| {
+            if tx.try_send(h).is_err() {
+                dropped.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    };
+    let on_sample = send.clone();
+    let sub = s
+        .declare_subscriber(SETPOINTS)
+        .history(HistoryConfig::default().detect_late_publishers())
+        .recovery(RecoveryConfig::default().heartbeat())
+        .callback(move |sample| {
+            on_sample(Heard::Setpoint {
+                key: sample.key_expr().as_str().to_owned(),
+                payload: sample.payload().to_bytes().into_owned(),
+                source_unix_s: sample.timestamp().map(timestamp_unix_s),
+                source: sample.source_info().map(|i| *i.source_id()),
+            })
+        })
+        .await
+        .map_err(FleetError::zenoh(format!("cannot subscribe to {SETPOINTS}")))?;
+    let on_miss = send.clone();
+    let misses = sub
+        .sample_miss_listener()
+        .callback(move |m| {
+            on_miss(Heard::Missed {
+                source: m.source(),
+                n: u64::from(m.nb()),
+            })
+        })
+        .await
+        .map_err(FleetError::zenoh("cannot listen for missed samples"))?;
+    let on_alive = send;
+    let alive = s
+        .liveliness()
+        .declare_subscriber(ALIVE)
+        .history(true)
+        .callback(move |sample| {
+            on_alive(Heard::Alive {
+                key: sample.key_expr().as_str().to_owned(),
+                present: sample.kind() == zenoh::sample::SampleKind::Put,
+            })
+        })
+        .await
+        .map_err(FleetError::zenoh(format!("cannot subscribe to the tokens {ALIVE}")))?;
+    Ok((
+        Listening {
+            _sub: sub,
+            _misses: misses,
+            _alive: alive,
+            dropped,
+        },
+        rx,
+    ))
+}
+
+/// The rows, and which publisher is which bus (for the misses).
+#[derive(Debug, Default)]
+pub struct View {
+    pub fleet: Fleet,
+    vehicles: HashMap<zenoh::session::EntityGlobalId, String>,
+}
+
+impl View {
+    /// Apply what was heard: the change and the row after it, or None
+    /// (logged) when it shows nothing.
+    pub fn apply(&mut self, heard: Heard) -> Option<(Change, &Row)> {
+        match heard {
+            Heard::Setpoint {
+                key,
+                payload,
+                source_unix_s,
+                source,
+            } => match self.fleet.on_setpoint(&key, &payload, source_unix_s) {
+                Ok(row) => {
+                    if let Some(id) = source {
+                        self.vehicles.insert(id, row.vehicle.clone());
+                    }
+                    Some((Change::Setpoint, row))
+                }
+                Err(e) => {
+                    warn!(error = %e, "message not shown");
+                    None
+                }
+            },
+            Heard::Alive { key, present } => match self.fleet.on_alive(&key, present) {
+                Ok(x) => Some(x),
+                Err(e) => {
+                    warn!(error = %e, "token not shown");
+                    None
+                }
+            },
+            Heard::Missed { source, n } => {
+                let vehicle = self
+                    .vehicles
+                    .get(&source)
+                    .cloned()
+                    .unwrap_or_else(|| format!("?{}", source.zid()));
+                Some((Change::Missed, self.fleet.on_missed(&vehicle, n)))
+            }
+        }
+    }
+}
+
+/// Open a client session for `connect` / `config_file`.
+pub async fn open(connect: &[String], config_file: Option<&std::path::Path>) -> Result<zenoh::Session, FleetError> {
+    let c = session::config("client", config_file, connect)?;
+    zenoh::open(c)
+        .await
+        .map_err(FleetError::zenoh(format!("cannot connect to {connect:?}")))
+}
+
+/// Watch until `shutdown` resolves, writing to `out`.
+pub async fn run(
+    opts: WatchOptions,
+    mut out: impl Write,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), FleetError> {
+    let s = open(&opts.connect, opts.config_file.as_deref()).await?;
+    let (listening, mut rx) = listen(&s).await?;
+    let dropped = listening.dropped.clone();
+    let mut view = View::default();
+    let mut redraw = tokio::time::interval(REDRAW);
+    redraw.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let (mut dirty, mut last_draw) = (true, tokio::time::Instant::now());
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            _ = redraw.tick(), if !opts.json => {
+                if dirty || last_draw.elapsed() >= Duration::from_secs(1) {
+                    let table = view.fleet.render(unix_now_s());
+                    let lost = dropped.load(Ordering::Relaxed);
+                    write!(out, "\x1b[H\x1b[2J{table}")?;
+                    if lost > 0 {
+                        writeln!(out, "({lost} updates dropped: the view fell behind)")?;
+                    }
+                    out.flush()?;
+                    (dirty, last_draw) = (false, tokio::time::Instant::now());
+                }
+            }
+            heard = rx.recv() => {
+                let Some(heard) = heard else { break };
+                let now = unix_now_s();
+                let line = view.apply(heard).map(|(change, row)| json_line(change, row, now));
+                if let Some(line) = line {
+                    dirty = true;
+                    if opts.json {
+                        writeln!(out, "{line}")?;
+                        out.flush()?;
+                    }
+                }
+            }
+        }
+    }
+    drop(listening);
+    s.close().await.map_err(FleetError::zenoh("closing the session"))?;
+    Ok(())
+}
