@@ -21,13 +21,11 @@ use std::time::Duration;
 use serde::Serialize;
 use tokio::sync::mpsc;
 use tracing::{info, warn};
-use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
 
 use super::influx::{Influx, WriteError};
 use super::line_protocol::{StoredSetpoint, point};
 use super::row::{SCHEMA_MAJOR, SCHEMA_PREFIX, vehicle_of};
 use super::seen::Seen;
-use super::watch::SETPOINTS;
 use super::{FleetError, session};
 
 /// Samples queued from Zenoh's threads at most (more are dropped, counted).
@@ -128,20 +126,15 @@ pub async fn run(
     };
     drop(tx);
     let on_sample = send.clone();
-    let sub = s
-        .declare_subscriber(SETPOINTS)
-        .history(HistoryConfig::default().detect_late_publishers())
-        .recovery(RecoveryConfig::default().heartbeat())
-        .callback(move |sample| {
-            on_sample(Heard::Sample {
-                key: sample.key_expr().as_str().to_owned(),
-                payload: sample.payload().to_bytes().into_owned(),
-                time_ns: sample.timestamp().map(|t| t.get_time().as_nanos()),
-                source: sample.source_info().map(|i| *i.source_id()),
-            })
+    let sub = session::subscribe_setpoints(&s, move |sample| {
+        on_sample(Heard::Sample {
+            key: sample.key_expr().as_str().to_owned(),
+            payload: sample.payload().to_bytes().into_owned(),
+            time_ns: sample.timestamp().map(|t| t.get_time().as_nanos()),
+            source: sample.source_info().map(|i| *i.source_id()),
         })
-        .await
-        .map_err(FleetError::zenoh(format!("cannot subscribe to {SETPOINTS}")))?;
+    })
+    .await?;
     let _misses = sub
         .sample_miss_listener()
         .callback(move |m| send(Heard::Missed(u64::from(m.nb()))))

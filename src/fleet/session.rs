@@ -45,6 +45,24 @@ pub fn config(mode: &str, file: Option<&Path>, endpoints: &[String]) -> Result<z
     Ok(c)
 }
 
+/// Subscribe on `s` to every bus's setpoints through zenoh-ext's advanced
+/// subscriber: the publishers' caches for late joiners
+/// (`detect_late_publishers`) and recovery of missed samples by heartbeat.
+/// `on_sample` gets each sample, recovered ones included.
+pub async fn subscribe_setpoints(
+    s: &zenoh::Session,
+    on_sample: impl Fn(zenoh::sample::Sample) + Send + Sync + 'static,
+) -> Result<zenoh_ext::AdvancedSubscriber<()>, FleetError> {
+    use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
+    let key = super::watch::SETPOINTS;
+    s.declare_subscriber(key)
+        .history(HistoryConfig::default().detect_late_publishers())
+        .recovery(RecoveryConfig::default().heartbeat())
+        .callback(on_sample)
+        .await
+        .map_err(FleetError::zenoh(format!("cannot subscribe to {key}")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

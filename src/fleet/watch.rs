@@ -20,7 +20,6 @@ use std::time::{Duration, UNIX_EPOCH};
 
 use tokio::sync::mpsc;
 use tracing::warn;
-use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
 
 use super::row::{Change, Fleet, Row, json_line};
 use super::{FleetError, session};
@@ -101,20 +100,15 @@ pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Hea
         }
     };
     let on_sample = send.clone();
-    let sub = s
-        .declare_subscriber(SETPOINTS)
-        .history(HistoryConfig::default().detect_late_publishers())
-        .recovery(RecoveryConfig::default().heartbeat())
-        .callback(move |sample| {
-            on_sample(Heard::Setpoint {
-                key: sample.key_expr().as_str().to_owned(),
-                payload: sample.payload().to_bytes().into_owned(),
-                source_unix_s: sample.timestamp().map(timestamp_unix_s),
-                source: sample.source_info().map(|i| *i.source_id()),
-            })
+    let sub = session::subscribe_setpoints(s, move |sample| {
+        on_sample(Heard::Setpoint {
+            key: sample.key_expr().as_str().to_owned(),
+            payload: sample.payload().to_bytes().into_owned(),
+            source_unix_s: sample.timestamp().map(timestamp_unix_s),
+            source: sample.source_info().map(|i| *i.source_id()),
         })
-        .await
-        .map_err(FleetError::zenoh(format!("cannot subscribe to {SETPOINTS}")))?;
+    })
+    .await?;
     let on_miss = send.clone();
     let misses = sub
         .sample_miss_listener()
