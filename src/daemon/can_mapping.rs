@@ -300,7 +300,9 @@ impl CanMapping {
                 emit(input, reading(r));
             }
         });
-        if let Some(r) = count {
+        if let Some(r) = count
+            && n < MAX_READINGS_PER_FRAME
+        {
             match count_type.and_then(SignalReading::value).and_then(count_kind) {
                 Some(kind) => emit(InputId::Passengers(kind), reading(r)),
                 None => Counters::inc(&counters.passenger_counts_unknown_type),
@@ -352,19 +354,17 @@ pub async fn forward(
     tx: &mpsc::Sender<Event>,
     counters: &Counters,
 ) -> bool {
-    let m = current(mapping);
-    let mut events = [None; MAX_READINGS_PER_FRAME];
-    let mut n = 0;
-    m.on_frame(raw, counters, |input, reading| {
-        events[n] = Some(Event { t_s, input, reading });
-        n += 1;
+    let ev = arrival(raw, t_s, &current(mapping), counters);
+    ev.is_empty() || tx.send(ev).await.is_ok()
+}
+
+/// A frame's readings as one arrival (decoded and counted).
+pub fn arrival(raw: &RawFrame, t_s: f64, mapping: &CanMapping, counters: &Counters) -> Event {
+    let mut ev = Event::at(t_s);
+    mapping.on_frame(raw, counters, |input, reading| {
+        ev.push(input, reading);
     });
-    for ev in events.into_iter().flatten() {
-        if tx.send(ev).await.is_err() {
-            return false;
-        }
-    }
-    true
+    ev
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use super::*;
 use crate::daemon::pipeline::Pipeline;
 use crate::table::Table;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, RwLock};
 
 #[test]
 fn setpoint_frame_round_trips_through_the_dbc() {
@@ -145,4 +145,44 @@ fn a_passenger_count_is_read_by_its_type() {
         got,
         [(InputId::Passengers(PassengerCount::OnBoard), Reading::Value(3.0))]
     );
+}
+
+/// One frame is one arrival on the pipeline's queue: the main loop applies
+/// all of an AMB frame's readings (the cabin temperature first, then the
+/// ambient) before it judges a message due. Two events per frame let it
+/// publish between them, the ambient not yet seen: a fallback message
+/// with a measured cabin (seen in CI, `tests/fleet_watch.rs`).
+#[tokio::test]
+async fn one_frame_is_one_arrival_on_the_queue() {
+    let (_, m) = shipped_mapping(&[]);
+    let shared: SharedMapping = Arc::new(RwLock::new(Arc::new(m)));
+    let counters = Counters::default();
+    let (tx, mut rx) = mpsc::channel(8);
+    let ff = 0xFF;
+    let amb = RawFrame::new_extended(0x18FE_F517, &[ff, 0x40, 0x25, 0xC0, 0x22, ff, ff, ff]).unwrap();
+    assert!(forward(&amb, 1.5, &shared, &tx, &counters).await);
+    let mut queued = Vec::new();
+    while let Ok(ev) = rx.try_recv() {
+        queued.push(ev);
+    }
+    assert_eq!(queued.len(), 1, "the AMB frame as one arrival: {queued:?}");
+    assert_eq!(queued[0].t_s, 1.5);
+    assert_eq!(
+        queued[0].readings(),
+        [
+            (InputId::CabTemperature, Reading::Value(0x2540 as f64 * 0.03125 - 273.0)),
+            (InputId::Ambient, Reading::Value(5.0)),
+        ]
+    );
+}
+
+#[test]
+fn an_arrival_holds_at_most_its_capacity() {
+    let mut ev = Event::at(0.0);
+    for i in 0..MAX_READINGS_PER_FRAME {
+        assert!(ev.push(InputId::Ambient, Reading::Value(i as f64)));
+    }
+    assert!(!ev.push(InputId::Doors, Reading::Value(1.0)), "full");
+    assert_eq!(ev.readings().len(), MAX_READINGS_PER_FRAME);
+    assert!(ev.readings().iter().all(|(i, _)| *i == InputId::Ambient));
 }

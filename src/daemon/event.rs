@@ -106,16 +106,61 @@ pub enum Reading {
     Missing,
 }
 
-/// One reading, stamped with the time it arrived (seconds on the
-/// daemon's monotonic clock, or on a log's own clock in replay).
+/// The most readings one arrival carries for the pipeline (a CAN AMB
+/// frame: the ambient and the cabin temperature; AMB2: the intensity and
+/// maximum; a Zenoh door-count sample: in and out; and headroom).
+pub const MAX_READINGS_PER_FRAME: usize = 4;
+
+/// One arrival (a CAN frame, a Zenoh sample): its readings, stamped with
+/// the time it arrived (seconds on the daemon's monotonic clock, or on a
+/// log's own clock in replay). The pipeline applies all of them before it
+/// decides whether a message is due, so a frame is never seen half
+/// applied (its cabin temperature without its ambient), live as in replay.
+///
+/// A fixed array, not a `Vec`: one arrival per frame at 8,000 frames/s
+/// goes through a bounded channel, and a heap allocation per frame is
+/// work the hot path does not need (a crate such as `arrayvec` for eight
+/// lines was not worth a dependency).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
     pub t_s: f64,
-    pub input: InputId,
-    pub reading: Reading,
+    readings: [(InputId, Reading); MAX_READINGS_PER_FRAME],
+    len: u8,
 }
 
-/// The most readings one CAN frame carries for the pipeline (AMB: the
-/// ambient and the cabin temperature; AMB2: the intensity and maximum;
-/// and headroom).
-pub const MAX_READINGS_PER_FRAME: usize = 4;
+impl Event {
+    /// An arrival at `t_s` with no readings yet.
+    pub fn at(t_s: f64) -> Event {
+        Event {
+            t_s,
+            readings: [(InputId::Ambient, Reading::Missing); MAX_READINGS_PER_FRAME],
+            len: 0,
+        }
+    }
+
+    /// An arrival of one reading.
+    pub fn one(t_s: f64, input: InputId, reading: Reading) -> Event {
+        let mut ev = Event::at(t_s);
+        ev.push(input, reading);
+        ev
+    }
+
+    /// Add a reading; false (and nothing added) when it is full.
+    pub fn push(&mut self, input: InputId, reading: Reading) -> bool {
+        let Some(slot) = self.readings.get_mut(usize::from(self.len)) else {
+            return false;
+        };
+        *slot = (input, reading);
+        self.len += 1;
+        true
+    }
+
+    /// Its readings, in the order they were decoded.
+    pub fn readings(&self) -> &[(InputId, Reading)] {
+        &self.readings[..usize::from(self.len)]
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}

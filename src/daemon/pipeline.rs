@@ -16,7 +16,7 @@ use super::cab_feedback::{CabFeedback, table_rh_pct};
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
 use super::config::{DaemonConfig, InputSpec, Source};
 use super::counters::Counters;
-pub use super::event::{InputId, InputName, PassengerCount, Reading};
+pub use super::event::{Event, InputId, InputName, PassengerCount, Reading};
 use super::message::{EnergyTally, InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
 use super::passenger_count::{self, PassengerCounter, count_spec};
 use crate::table::grid::AxisName;
@@ -163,6 +163,13 @@ impl Pipeline {
             SampleOutcome::Clamped => &c.samples_clamped,
             SampleOutcome::Rejected => &c.samples_rejected,
         });
+    }
+
+    /// Feed all readings of one arrival (a frame, a sample).
+    pub fn on_arrival(&mut self, ev: &Event) {
+        for &(input, reading) in ev.readings() {
+            self.on_reading(ev.t_s, input, reading);
+        }
     }
 
     /// Feed one reading taken at `t_s`.

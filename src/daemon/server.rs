@@ -323,13 +323,13 @@ impl Daemon {
         }
     }
 
-    /// One input event, with whatever else is queued, then a message if
-    /// one is due.
+    /// One arrival (all its readings), with whatever else is queued, then
+    /// a message if one is due.
     pub async fn on_input(&mut self, ev: Event) {
-        self.pipeline.on_reading(ev.t_s, ev.input, ev.reading);
+        self.pipeline.on_arrival(&ev);
         for _ in 0..DRAIN_MAX {
             match self.events_rx.try_recv() {
-                Ok(ev) => self.pipeline.on_reading(ev.t_s, ev.input, ev.reading),
+                Ok(ev) => self.pipeline.on_arrival(&ev),
                 Err(_) => break,
             }
         }

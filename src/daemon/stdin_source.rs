@@ -17,7 +17,7 @@ use std::sync::Arc;
 use tokio::sync::{mpsc, oneshot};
 use tracing::{info, warn};
 
-use super::can_mapping::{CanMapping, SharedMapping, current};
+use super::can_mapping::{CanMapping, SharedMapping, arrival, current};
 use super::clock::Clock;
 use super::counters::Counters;
 use super::event::Event;
@@ -70,13 +70,8 @@ pub fn read_all(
         match rec {
             Ok(rec) => match rec.frame {
                 LogFrame::Can(raw) => {
-                    let m = current(mapping);
-                    let t_s = clock.now_s();
-                    let mut gone = false;
-                    m.on_frame(&raw, counters, |input, reading| {
-                        gone |= tx.blocking_send(Event { t_s, input, reading }).is_err();
-                    });
-                    if gone {
+                    let ev = arrival(&raw, clock.now_s(), &current(mapping), counters);
+                    if !ev.is_empty() && tx.blocking_send(ev).is_err() {
                         return StdinEnd::PipelineGone;
                     }
                 }

@@ -163,33 +163,31 @@ pub async fn subscribe_inputs(
             .callback(move |sample| {
                 Counters::inc(&c.zenoh_samples);
                 let bytes = sample.payload().to_bytes();
-                let mut events = [None, None];
-                let t_s = clock.now_s();
-                let ev = |input, v| {
-                    Some(Event {
-                        t_s,
-                        input,
-                        reading: Reading::Value(v),
-                    })
-                };
+                let mut ev = Event::at(clock.now_s());
                 match payload {
-                    Payload::Number(input) => events[0] = parse_payload(&bytes).and_then(|v| ev(input, v)),
+                    Payload::Number(input) => {
+                        if let Some(v) = parse_payload(&bytes) {
+                            ev.push(input, Reading::Value(v));
+                        }
+                    }
                     Payload::DoorCounts => {
                         if let Some((door, i, o)) = parse_door_counts(sample.key_expr().as_str(), &bytes) {
-                            events[0] = i.and_then(|v| ev(InputId::Passengers(PassengerCount::DoorIn(door)), v));
-                            events[1] = o.and_then(|v| ev(InputId::Passengers(PassengerCount::DoorOut(door)), v));
+                            if let Some(v) = i {
+                                ev.push(InputId::Passengers(PassengerCount::DoorIn(door)), Reading::Value(v));
+                            }
+                            if let Some(v) = o {
+                                ev.push(InputId::Passengers(PassengerCount::DoorOut(door)), Reading::Value(v));
+                            }
                         }
                     }
                 }
-                if events.iter().all(Option::is_none) {
+                if ev.is_empty() {
                     Counters::inc(&c.zenoh_bad_payload);
                     return;
                 }
                 // Never block Zenoh's thread: a full queue drops and counts.
-                for ev in events.into_iter().flatten() {
-                    if tx.try_send(ev).is_err() {
-                        Counters::inc(&c.zenoh_queue_full);
-                    }
+                if tx.try_send(ev).is_err() {
+                    Counters::inc(&c.zenoh_queue_full);
                 }
             })
             .await
