@@ -48,8 +48,8 @@ else
     # Then the daemon's vcan bench (benches/daemon_vcan.rs): latency, and
     # 8,000 frames/s for 60 s with no delivered frame lost (it fails if one is).
     step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
-    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can bus_interfaces soak" CAN_BENCH_TARGETS=daemon_vcan \
-        VM_TIMEOUT_S="${VM_TIMEOUT_S:-900}" bash tests/vm/can-tests.sh
+    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can bus_interfaces soak fleet_link" CAN_BENCH_TARGETS=daemon_vcan \
+        VM_TIMEOUT_S="${VM_TIMEOUT_S:-1200}" bash tests/vm/can-tests.sh
 
     step "the systemd unit under systemd in the test VM (tests/vm/systemd-tests.sh)"
     VM_TIMEOUT_S="${VM_SYSTEMD_TIMEOUT_S:-900}" bash tests/vm/systemd-tests.sh

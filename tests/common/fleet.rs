@@ -5,13 +5,13 @@
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, ChildStdin, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-use super::{Daemon, ROOT, SLOW, TempDir, bin, edit, free_port, shipped_config};
+use super::{Daemon, ROOT, SLOW, TempDir, bin_command, edit, free_port, shipped_config};
 
 /// An AMB frame as a candump line: cab interior 21.0 °C (SPN 170, bytes
 /// 2–3: 0x24C0 × 0.03125 − 273), ambient 5.5 °C (SPN 171, bytes 4–5:
@@ -30,10 +30,16 @@ impl Router {
     /// A router with `args` (e.g. `--config FILE`), run from the repository
     /// folder (the shipped config's relative paths), on `port`.
     pub fn start_on(port: u16, args: &[&str]) -> Router {
+        Router::start_in(None, &format!("tcp/127.0.0.1:{port}"), args)
+    }
+
+    /// A router listening on `endpoint`, in the network namespace `netns`
+    /// when given.
+    pub fn start_in(netns: Option<&str>, endpoint: &str, args: &[&str]) -> Router {
         let dir = TempDir::new("router");
-        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let endpoint = endpoint.to_owned();
         let log = dir.0.join("router.log");
-        let child = Command::new(bin())
+        let child = bin_command(netns)
             .current_dir(ROOT)
             .args(["fleet", "router", "--listen", &endpoint])
             .args(args)
@@ -87,6 +93,11 @@ impl Drop for Router {
 /// behind `router`, with `more` edits; its stdin is fed AMB frames every
 /// 500 ms by a thread until the daemon goes.
 pub fn bus_daemon(vehicle: &str, router: &str, more: &[super::Edit]) -> Daemon {
+    bus_daemon_in(None, vehicle, router, more)
+}
+
+/// [`bus_daemon`] in the network namespace `netns` (when given).
+pub fn bus_daemon_in(netns: Option<&str>, vehicle: &str, router: &str, more: &[super::Edit]) -> Daemon {
     let mut edits = vec![
         edit("can.interface", "-"),
         edit("zenoh.mode", "client"),
@@ -94,7 +105,8 @@ pub fn bus_daemon(vehicle: &str, router: &str, more: &[super::Edit]) -> Daemon {
         edit("zenoh.connect", vec![router.to_owned()]),
     ];
     edits.extend_from_slice(more);
-    let mut d = Daemon::spawn(
+    let mut d = Daemon::spawn_in(
+        netns,
         &format!("fleet-{vehicle}"),
         vehicle,
         |_, port| shipped_config(vehicle, port, &edits),
@@ -124,7 +136,12 @@ pub struct Watch {
 
 impl Watch {
     pub fn start(args: &[&str]) -> Watch {
-        let mut child = Command::new(bin())
+        Watch::start_in(None, args)
+    }
+
+    /// [`Watch::start`] in the network namespace `netns` (when given).
+    pub fn start_in(netns: Option<&str>, args: &[&str]) -> Watch {
+        let mut child = bin_command(netns)
             .current_dir(ROOT)
             .args(["fleet", "watch", "--json"])
             .args(args)

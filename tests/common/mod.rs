@@ -32,6 +32,20 @@ pub fn bin() -> PathBuf {
     std::env::var_os("HVAC_SETPOINT_BIN").map_or_else(|| PathBuf::from(BIN), PathBuf::from)
 }
 
+/// The binary under test as a command; in the network namespace `netns`
+/// (through `ip netns exec`, which execs it: the child is the binary
+/// itself) when one is given.
+pub fn bin_command(netns: Option<&str>) -> Command {
+    match netns {
+        None => Command::new(bin()),
+        Some(ns) => {
+            let mut c = Command::new("ip");
+            c.args(["netns", "exec", ns]).arg(bin());
+            c
+        }
+    }
+}
+
 /// Edits of the shipped config that move every input to Zenoh, on
 /// `bus/{vehicle}/in/{ambient,ghi,passengers,doors}`, with CAN off.
 pub fn zenoh_inputs() -> Vec<Edit> {
@@ -181,12 +195,23 @@ impl Daemon {
         config: impl FnOnce(&Path, u16) -> String,
         prepare: impl FnOnce(&Path, &mut Command),
     ) -> Daemon {
+        Daemon::spawn_in(None, tag, vehicle, config, prepare)
+    }
+
+    /// [`Daemon::spawn`] in the network namespace `netns` (when given).
+    pub fn spawn_in(
+        netns: Option<&str>,
+        tag: &str,
+        vehicle: &str,
+        config: impl FnOnce(&Path, u16) -> String,
+        prepare: impl FnOnce(&Path, &mut Command),
+    ) -> Daemon {
         let dir = TempDir::new(tag);
         let port = free_port();
         let path = dir.0.join("daemon.toml");
         std::fs::write(&path, config(&dir.0, port)).unwrap();
         let log = dir.0.join("daemon.log");
-        let mut cmd = Command::new(bin());
+        let mut cmd = bin_command(netns);
         cmd.args(["serve", "--config"])
             .arg(&path)
             .stdout(Stdio::null())

@@ -16,7 +16,7 @@ set -euo pipefail
 # Their dependencies (virtio_ring, virtio, virtio_pci_{modern,legacy}_dev,
 # 9pnet, netfs, fscache, can, can-dev) are added from depends=.
 REQUIRED_MODULES=(virtio_pci virtio_console 9pnet_virtio 9p can-raw vcan ${VM_MODULES_EXTRA:-})
-OPTIONAL_MODULES=(can-bcm can-gw can-isotp can-j1939 vxcan)
+OPTIONAL_MODULES=(can-bcm can-gw can-isotp can-j1939 vxcan veth sch_netem)
 
 [ -s "$VM_KERNEL_ID" ] && [ -d "$VM_KERNEL_ROOT/lib/modules" ] ||
     vm_die "$EX_MISSING" "no kernel in $VM_CACHE_DIR: run tests/vm/fetch.sh first"
