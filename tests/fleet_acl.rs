@@ -7,7 +7,8 @@
 //! bus/bus-4201/** and its puts on bus/bus-4202/** never reach a
 //! subscriber; the back end hears everything and publishes nothing; a real
 //! daemon on the shipped bus config works through it all (setpoints, its
-//! token, the status queryable, the history of its advanced publisher).
+//! token, the status queryable, the history of its advanced publisher),
+//! and its cellular egress carries 2 setpoints a second.
 
 mod common;
 
@@ -15,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use common::fleet::{Router, Watch, bus_daemon, client};
 use common::{ROOT, SLOW, edit};
+use hvac_setpoint::testing::Edit;
 use zenoh::Wait;
 
 const ROUTER: &str = "config/fleet/router.json5";
@@ -143,4 +145,83 @@ fn a_bus_publishes_its_own_keys_only() {
         "the error names the endpoint"
     );
     d.terminate();
+}
+
+/// Setpoints at the back end over `for_`: a plain subscriber's count and
+/// the distinct sequence numbers `fleet watch` (an advanced subscriber,
+/// with recovery) heard, with its `missed`.
+fn heard_at_back_end(ep: &str, vehicle: &str, for_: Duration) -> (usize, usize, u64) {
+    let backend = client(ep, Some(BACKEND)).expect("the back end's credentials");
+    let plain = backend
+        .declare_subscriber(format!("bus/{vehicle}/hvac/setpoint"))
+        .wait()
+        .unwrap();
+    let mut w = Watch::start(&["--connect", ep, "--config", BACKEND]);
+    w.wait_for("a first setpoint", SLOW, |x| x["event"] == "setpoint");
+    drain(&plain, Duration::from_secs(1));
+    let from = w.seen.len();
+    let plain_n = drain(&plain, for_).len();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(2) {
+        if let Ok(v) = w.lines.recv_timeout(Duration::from_millis(100)) {
+            w.seen.push(v);
+        }
+    }
+    let seqs: std::collections::BTreeSet<u64> = w.seen[from..]
+        .iter()
+        .filter(|x| x["event"] == "setpoint")
+        .filter_map(|x| x["seq"].as_u64())
+        .collect();
+    let missed = w.seen.iter().filter_map(|x| x["missed"].as_u64()).max().unwrap_or(0);
+    (plain_n, seqs.len(), missed)
+}
+
+/// The shipped bus config thins the setpoints on the cellular link to 2
+/// a second: a daemon publishing 10 a second reaches a plain subscriber
+/// behind the router about twice a second; the same daemon on that file
+/// with the rule at 1,000 a second reaches it 10 times a second.
+#[test]
+fn the_cellular_egress_carries_two_setpoints_a_second() {
+    let router = Router::start(&["--config", ROUTER]);
+    let ep = router.endpoint.clone();
+    let dir = common::TempDir::new("downsampling");
+    let shipped = std::fs::read_to_string(format!("{ROOT}/{BUS}")).unwrap();
+    let unthinned = dir.0.join("bus-client-1000-per-s.json5");
+    std::fs::write(&unthinned, shipped.edit("freq: 2.0", "freq: 1000.0")).unwrap();
+    let for_ = Duration::from_secs(5);
+    let mut got = Vec::new();
+    for (what, file) in [
+        ("shipped", format!("{ROOT}/{BUS}")),
+        ("rule at 1000/s", unthinned.display().to_string()),
+    ] {
+        let mut d = bus_daemon(
+            "bus-4201",
+            &ep,
+            &[edit("+zenoh.config_file", file), edit("output.period_ms", 100)],
+        );
+        let (plain, advanced, missed) = heard_at_back_end(&ep, "bus-4201", for_);
+        println!(
+            "{what}: 10 messages/s published; in {for_:?} a plain subscriber heard {plain}, fleet watch \
+             {advanced} distinct seqs (missed {missed})"
+        );
+        got.push((plain, advanced));
+        d.terminate();
+    }
+    let secs = for_.as_secs_f64();
+    let (thinned, recovered) = got[0];
+    assert!(
+        (thinned as f64) <= 2.0 * secs + 2.0 && thinned >= 2,
+        "shipped config: {thinned} messages in {secs} s at the back end, the link carries 2 a second"
+    );
+    assert!(
+        (got[1].0 as f64) >= 8.0 * secs,
+        "rule at 1000/s: {} messages in {secs} s, 10 a second published",
+        got[1].0
+    );
+    // What the rule thins out, an advanced subscriber asks for and gets
+    // (recovery replies are not puts): `fleet watch` hears every message.
+    assert!(
+        (recovered as f64) >= 8.0 * secs,
+        "fleet watch behind the thinned link: {recovered} distinct messages"
+    );
 }
