@@ -26,6 +26,10 @@
 //! messages (more than 8 bytes, e.g. J1939 transport-protocol PGs),
 //! extended multiplexing, `VAL_` for an unknown signal. The pseudo message
 //! `VECTOR__INDEPENDENT_SIG_MSG` is ignored.
+//!
+//! Size (about 530 lines): most of it is the compiler's checks, one per
+//! refusal listed above; they read as one list, so they stay in one file
+//! (the per-frame decoding is `decode.rs`).
 
 use std::path::Path;
 

@@ -7,6 +7,9 @@
 //! after the previous one (the caller asks [`Pipeline::next_due_s`] when
 //! to poll next), and at once when a setpoint moves by more than
 //! `output.on_change_k` or the mode or status changes.
+//!
+//! What the inputs are worth at an evaluation (fresh, stale, defaulted,
+//! rejected, and the reasons they give) is `pipeline_inputs.rs`.
 
 use std::sync::Arc;
 
@@ -14,7 +17,7 @@ use super::baseline::LiveBaseline;
 use super::cab_command;
 use super::cab_feedback::{CabFeedback, table_rh_pct};
 use super::condition::{DoorInput, SampleOutcome, ScalarInput};
-use super::config::{DaemonConfig, InputSpec, Source};
+use super::config::{DaemonConfig, Source};
 use super::counters::Counters;
 pub use super::event::{Event, InputId, InputName, PassengerCount, Reading};
 use super::message::{EnergyTally, InputUsed, InputsUsed, SCHEMA, SetpointMessage, Status, TableId};
@@ -28,15 +31,6 @@ struct Published {
     t_s: f64,
     heating_setpoint_c: f64,
     cooling_setpoint_c: f64,
-}
-
-/// One input's state at an evaluation.
-#[derive(Debug, Clone, Copy)]
-struct InputState {
-    used: InputUsed,
-    /// The value given to the table (conditioned, or the default).
-    value: Option<f64>,
-    age_s: f64,
 }
 
 /// The pipeline state.
@@ -298,99 +292,14 @@ impl Pipeline {
         msg
     }
 
-    /// The state of one input at `now_s`.
-    fn input_state(&self, name: InputName, now_s: f64) -> InputState {
-        let spec: &InputSpec = self.cfg.inputs.get(name);
-        let (value, age_s, stale, clamped, rejected) = match name {
-            InputName::Doors => (
-                self.doors.open_fraction(now_s),
-                self.doors.age_s(now_s),
-                self.doors.is_stale(now_s),
-                false,
-                false,
-            ),
-            _ => {
-                let s = match name {
-                    InputName::Ambient => &self.ambient,
-                    InputName::Irradiance => &self.irradiance,
-                    _ => &self.passengers,
-                };
-                (
-                    s.value(),
-                    s.age_s(now_s),
-                    s.is_stale(now_s),
-                    s.clamped,
-                    s.rejected_within(now_s, spec.stale_after_s),
-                )
-            }
-        };
-        let defaulted = stale && spec.default.is_some();
-        let value = if stale { spec.default } else { value };
-        InputState {
-            used: InputUsed {
-                value,
-                age_s: age_s.is_finite().then_some(age_s),
-                stale,
-                clamped,
-                defaulted,
-                outside_grid: false,
-                rejected_recently: rejected,
-            },
-            value,
-            age_s,
-        }
-    }
-
     /// The setpoint the inputs call for now, before publishing decisions.
     fn evaluate(&mut self, now_s: f64, unix_s: f64) -> SetpointMessage {
-        let states = InputName::ALL.map(|n| self.input_state(n, now_s));
-        for (was, st) in self.stale_before.iter_mut().zip(&states) {
-            if st.used.stale && !*was {
-                Counters::inc(&self.counters.stale_events);
-            }
-            *was = st.used.stale;
-        }
-        let mut reasons = Vec::new();
-        let mut required_stale_since: Option<f64> = None;
-        let mut suspect = false;
-        for (name, st) in InputName::ALL.into_iter().zip(&states) {
-            let spec = self.cfg.inputs.get(name);
-            // A required input's rejected sample makes its value suspect
-            // for its stale_after_s (an optional one's only shows in its
-            // `rejected_recently` flag).
-            if st.used.rejected_recently && spec.required {
-                reasons.push(format!(
-                    "{name}: implausible sample rejected (the last plausible value is used)"
-                ));
-                suspect = true;
-            }
-            if name == InputName::Passengers && !st.used.stale && self.counter.drift_exceeded() {
-                reasons.push(format!(
-                    "passengers: the count integrated since the last absolute count may have drifted by up to {:.1} \
-                     (passenger_count.max_drift {})",
-                    self.counter.drift_bound(),
-                    self.cfg.passenger_count.max_drift
-                ));
-            }
-            if !st.used.stale {
-                continue;
-            }
-            if spec.required {
-                // Stale since its last sample aged out, or since start.
-                let since = if st.age_s.is_finite() {
-                    now_s - st.age_s + spec.stale_after_s
-                } else {
-                    self.started_s
-                };
-                required_stale_since = Some(required_stale_since.map_or(since, |s| s.min(since)));
-                reasons.push(format!("{name} stale (required)"));
-            } else {
-                reasons.push(format!(
-                    "{name} stale: default {} used",
-                    spec.default.unwrap_or(f64::NAN)
-                ));
-            }
-        }
+        let Assessed {
+            states,
+            mut reasons,
+            required_stale_since,
+            suspect,
+        } = self.assess_inputs(now_s);
         let mut msg = self.blank_message(unix_s, states.map(|s| s.used));
         let (target_heat, target_cool) = match required_stale_since {
             None => {
@@ -560,6 +469,10 @@ impl Pipeline {
         }
     }
 }
+
+#[path = "pipeline_inputs.rs"]
+mod inputs;
+use inputs::{Assessed, InputState};
 
 #[cfg(test)]
 #[path = "pipeline_tests.rs"]

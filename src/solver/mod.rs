@@ -13,6 +13,11 @@
 //! Both run with the radiant heaters on (T_rh = T_rh,tgt, eq. 23) and off,
 //! and keep the cheaper (Sec. 3.1). Both report the whole state, built by
 //! the same [`finish_state`] from the same heat-flow functions.
+//!
+//! Size (about 540 lines): the solver's public vocabulary (window, mode,
+//! state, errors, options) and the one [`ScenarioSolver`] both methods
+//! share, with the argument for its pruning beside the code it licenses;
+//! the methods themselves are `root.rs` and `optimize.rs`.
 
 pub mod numeric;
 mod optimize;
