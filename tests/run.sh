@@ -39,7 +39,7 @@ cargo test --release --features fleet-tests --test fleet_record --test fleet_ser
 if [[ "${SKIP_CAN_TESTS:-0}" == 1 ]]; then
     step "SocketCAN tests skipped (SKIP_CAN_TESTS=1)"
 else
-    # The Python eclipse-zenoh subscriber of tests/daemon_can.rs: a venv in
+    # The Python eclipse-zenoh subscriber of tests/daemon_can/: a venv in
     # .cache/venv, made here on the host (the VM has no network) if missing,
     # passed into the VM by name (VM_ENV).
     step "Python venv for the end-to-end test (tests/python/venv.sh)"

@@ -1,5 +1,5 @@
 //! Scaffolding shared by the tests and benches that start the real daemon
-//! binary (`tests/daemon_zenoh.rs`, `tests/daemon_can.rs`,
+//! binary (`tests/daemon_zenoh.rs`, `tests/daemon_can/`,
 //! `benches/daemon_*.rs`): temp folders, a free loopback port, the shipped
 //! `config/daemon.toml` edited for a test, the daemon process with its log,
 //! a Zenoh client session to it, and its status queryable. Benches include

@@ -1,5 +1,5 @@
 //! The CAN side of the daemon tests that run on a real SocketCAN interface
-//! (`tests/daemon_can.rs`, `benches/daemon_vcan.rs`; in the test VM of
+//! (`tests/daemon_can/`, `benches/daemon_vcan.rs`; in the test VM of
 //! `tests/vm/` or on a host with vcan0): the interface's name, a counting
 //! frame writer, and frames encoded through `config/bus.dbc`.
 

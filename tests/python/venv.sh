@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The Python venv of the CAN end-to-end tests (tests/daemon_can.rs,
+# The Python venv of the CAN end-to-end tests (tests/daemon_can/,
 # tests/bus_interfaces.rs): the `eclipse-zenoh` package, an independent Zenoh
 # client (its 1.10 wheels talk to the daemon's Rust zenoh 1.10), and
 # `cantools`, an independent DBC decoder for the frames the daemon writes, in
