@@ -30,12 +30,12 @@ mod common;
 use std::io::Write;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard, mpsc};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use common::python::python;
-use common::vcan::{Bus, Dbc, iface, open_can};
-use common::{Daemon, Edit, ROOT, SLOW, counter, edit, f, shipped_config, unix_now};
+use common::vcan::{Bus, Dbc, daemon_on_iface, iface, open_can, serial};
+use common::{Daemon, Edit, ROOT, SLOW, counter, edit, f, unix_now};
 use hvac_setpoint::can::RawFrame;
 use serde_json::Value;
 use socketcan::Socket;
@@ -44,27 +44,14 @@ use zenoh::Wait;
 const VEHICLE: &str = "bus-if-test";
 const STALE_S: f64 = 2.0;
 
-fn serial() -> MutexGuard<'static, ()> {
-    static SERIAL: Mutex<()> = Mutex::new(());
-    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
-}
-
 fn report(line: &str) {
     let _ = writeln!(std::io::stderr(), "bus_interfaces: {line}");
 }
 
-/// The shipped config on the test interface, τ = 0, no effective rate
-/// limit, short stale times, and `more`.
+/// The daemon on the test config (`common::vcan::daemon_on_iface`) and
+/// `more` edits.
 fn start_with(tag: &str, more: &[Edit]) -> Daemon {
-    let mut edits = vec![edit("can.interface", iface()), edit("output.rate_limit_k_per_min", 1e6)];
-    for input in ["ambient", "irradiance"] {
-        edits.push(edit(format!("inputs.{input}.tau_s"), 0.0));
-    }
-    for input in ["ambient", "irradiance", "doors"] {
-        edits.push(edit(format!("inputs.{input}.stale_after_s"), STALE_S));
-    }
-    edits.extend(more.iter().cloned());
-    Daemon::spawn(tag, VEHICLE, |_, port| shipped_config(VEHICLE, port, &edits), |_, _| {})
+    daemon_on_iface(tag, VEHICLE, STALE_S, more)
 }
 
 /// Every setpoint, with the unix time it arrived.

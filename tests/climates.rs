@@ -6,6 +6,8 @@
 //! R134a says in the coldest and the warmest climate; the `--climates`
 //! outputs; and a setpoint table built for a climate and a unit.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -29,15 +31,28 @@ fn root() -> &'static Path {
 }
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"));
-    c.current_dir(root());
-    c
+    common::bin_at_root()
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hvac-climates-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::scratch("climates", name)
+}
+
+/// `study --quick --climates --no-baselines` into `out`; it must succeed.
+fn quick_climates_study(out: &Path) {
+    let o = bin()
+        .args([
+            "study",
+            "--quick",
+            "--climates",
+            "--no-baselines",
+            "--no-progress",
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn strip(mut v: Value) -> Value {
@@ -281,19 +296,7 @@ fn quick_climates() -> &'static (ClimateStudy, PathBuf) {
     RUN.get_or_init(|| {
         std::env::set_current_dir(root()).unwrap();
         let out = scratch("quick-climates");
-        let o = bin()
-            .args([
-                "study",
-                "--quick",
-                "--climates",
-                "--no-baselines",
-                "--no-progress",
-                "--out",
-            ])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        quick_climates_study(&out);
         let c = climates::run(
             &ClimateOptions {
                 climates_file: root().join("config/climates.toml"),
@@ -429,19 +432,7 @@ fn climate_outputs_are_complete_and_reproducible() {
     assert_eq!(json["climates"]["climates"].as_array().unwrap().len(), s.climates.len());
     // A second run: the same tables.
     let again = scratch("quick-climates-2");
-    let o = bin()
-        .args([
-            "study",
-            "--quick",
-            "--climates",
-            "--no-baselines",
-            "--no-progress",
-            "--out",
-        ])
-        .arg(&again)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    quick_climates_study(&again);
     for f in [
         "climates.csv",
         "tipping_points.csv",

@@ -359,16 +359,22 @@ fn warnings_are_rate_limited_and_logs_plain() {
     d.terminate();
 }
 
-/// Run the binary with a deadline; kill it if it runs over. Returns exit
-/// code, stdout length, stderr, peak RSS (kB) and whether it ran over.
-fn run_bounded(args: &[&str], limit: Duration) -> (Option<i32>, usize, String, u64, bool) {
-    let mut child = Command::new(bin())
+/// The binary with `args` from the repository folder, stdout and stderr
+/// piped.
+fn spawn_piped(args: &[&str]) -> std::process::Child {
+    Command::new(bin())
         .current_dir(ROOT)
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// Run the binary with a deadline; kill it if it runs over. Returns exit
+/// code, stdout length, stderr, peak RSS (kB) and whether it ran over.
+fn run_bounded(args: &[&str], limit: Duration) -> (Option<i32>, usize, String, u64, bool) {
+    let mut child = spawn_piped(args);
     let mut stdout = child.stdout.take().unwrap();
     let reader = std::thread::spawn(move || {
         let mut n = 0;
@@ -479,13 +485,7 @@ fn a_closed_output_pipe_is_no_crash() {
         &["table", "query", "--ambient", "20", "--ghi", "500", "--json"],
         &["table", "inspect"],
     ] {
-        let mut child = Command::new(bin())
-            .current_dir(ROOT)
-            .args(args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let mut child = spawn_piped(args);
         drop(child.stdout.take()); // `| true`
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

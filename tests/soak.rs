@@ -22,7 +22,7 @@ use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use common::vcan::{Dbc, backlog_drops, iface, open_can};
+use common::vcan::{BUCKETS, Dbc, backlog_drops, iface, open_can};
 use common::{Daemon, ROOT, counter, edit, shipped_config};
 use hvac_setpoint::can::RawFrame;
 use hvac_setpoint::table::file;
@@ -34,14 +34,6 @@ use zenoh::Wait;
 
 const VEHICLE: &str = "soak-bus";
 const PERIOD_S: f64 = 1.0;
-const BUCKETS: [&str; 6] = [
-    "frames_decoded",
-    "frames_unknown_id",
-    "frames_bad_dlc",
-    "frames_error",
-    "frames_remote",
-    "frames_unsupported",
-];
 
 fn report(line: &str) {
     use std::io::Write;

@@ -32,6 +32,23 @@ pub fn bin() -> PathBuf {
     std::env::var_os("HVAC_SETPOINT_BIN").map_or_else(|| PathBuf::from(BIN), PathBuf::from)
 }
 
+/// The binary under test as a command run from the repository folder
+/// (where the bundled files' relative paths start).
+pub fn bin_at_root() -> Command {
+    let mut c = Command::new(bin());
+    c.current_dir(ROOT);
+    c
+}
+
+/// A scratch folder path `hvac-{tag}-test-{pid}-{name}` under the temp
+/// dir, removed if it was there (not created; kept after the test, for a
+/// look at what it wrote).
+pub fn scratch(tag: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hvac-{tag}-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
 /// The binary under test as a command; in the network namespace `netns`
 /// (through `ip netns exec`, which execs it: the child is the binary
 /// itself) when one is given.

@@ -1,14 +1,51 @@
 //! The CAN side of the daemon tests that run on a real SocketCAN interface
 //! (`tests/daemon_can/`, `benches/daemon_vcan.rs`; in the test VM of
-//! `tests/vm/` or on a host with vcan0): the interface's name, a counting
-//! frame writer, and frames encoded through `config/bus.dbc`.
+//! `tests/vm/` or on a host with vcan0): the interface's name, one test at
+//! a time on it, the daemon on it with the tests' edits, the counters'
+//! frame buckets, a counting frame writer, and frames encoded through
+//! `config/bus.dbc`.
 
+use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
 use hvac_setpoint::can::{Decoder, RawFrame};
 use socketcan::{CanFrame, CanSocket, Socket};
 
-use super::ROOT;
+use super::{Daemon, Edit, ROOT, edit, shipped_config};
+
+/// The six frame buckets of the counters; every frame lands in one.
+pub const BUCKETS: [&str; 6] = [
+    "frames_decoded",
+    "frames_unknown_id",
+    "frames_bad_dlc",
+    "frames_error",
+    "frames_remote",
+    "frames_unsupported",
+];
+
+/// One test at a time on the shared interface (a failed test must not
+/// block the others: a poisoned lock is taken anyway).
+pub fn serial() -> MutexGuard<'static, ()> {
+    static SERIAL: Mutex<()> = Mutex::new(());
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The daemon of `vehicle` on the test config: `config/daemon.toml` as
+/// shipped (CAN inputs, DBC signals, clamping, plausibility, fallback) on
+/// the test interface, τ = 0 for ambient and irradiance (conditioned =
+/// decoded), no effective rate limit, ambient, irradiance and doors stale
+/// after `stale_s`; and `more` edits.
+pub fn daemon_on_iface(tag: &str, vehicle: &str, stale_s: f64, more: &[Edit]) -> Daemon {
+    let mut edits = vec![edit("can.interface", iface()), edit("output.rate_limit_k_per_min", 1e6)];
+    for input in ["ambient", "irradiance"] {
+        edits.push(edit(format!("inputs.{input}.tau_s"), 0.0));
+    }
+    for input in ["ambient", "irradiance", "doors"] {
+        edits.push(edit(format!("inputs.{input}.stale_after_s"), stale_s));
+    }
+    edits.extend(more.iter().cloned());
+    Daemon::spawn(tag, vehicle, |_, port| shipped_config(vehicle, port, &edits), |_, _| {})
+}
 
 /// The test interface: `CAN_RIG_IFACE`, else vcan0.
 pub fn iface() -> String {

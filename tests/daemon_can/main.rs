@@ -44,12 +44,12 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::{Arc, Mutex, MutexGuard, mpsc};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 use common::python::{Collected, python};
-use common::vcan::{Bus, Dbc, backlog_drops, iface, open_can};
-use common::{BIN, Daemon, Edit, ROOT, SLOW, TempDir, counter, edit, f, shipped_config, unix_now};
+use common::vcan::{BUCKETS, Bus, Dbc, backlog_drops, daemon_on_iface, iface, open_can, serial};
+use common::{BIN, Daemon, Edit, ROOT, SLOW, TempDir, counter, edit, f, unix_now};
 use hvac_setpoint::can::{DecodeOutcome, RawFrame};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,45 +60,18 @@ use zenoh::Wait;
 const VEHICLE: &str = "can-test-bus";
 /// Stale time of ambient, irradiance and doors in the test config (s).
 const STALE_S: f64 = 2.0;
-/// The six frame buckets of the counters; every frame lands in one.
-const BUCKETS: [&str; 6] = [
-    "frames_decoded",
-    "frames_unknown_id",
-    "frames_bad_dlc",
-    "frames_error",
-    "frames_remote",
-    "frames_unsupported",
-];
-
 // ---------------------------------------------------------------------------
 // Helpers
-
-/// One test at a time on the shared interface (a failed test must not
-/// block the others: a poisoned lock is taken anyway).
-fn serial() -> MutexGuard<'static, ()> {
-    static SERIAL: Mutex<()> = Mutex::new(());
-    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
-}
 
 /// A measured figure, written past the harness's output capture.
 fn report(line: &str) {
     let _ = writeln!(std::io::stderr(), "daemon_can: {line}");
 }
 
-/// The daemon on the test config: `config/daemon.toml` as shipped (CAN
-/// inputs, DBC signals, clamping, plausibility, fallback) on the test
-/// interface, τ = 0 for ambient and irradiance (conditioned = decoded), no
-/// effective rate limit, short stale times; and `more` edits.
+/// The daemon on the test config (`common::vcan::daemon_on_iface`) and
+/// `more` edits.
 fn start_with(tag: &str, more: &[Edit]) -> Daemon {
-    let mut edits = vec![edit("can.interface", iface()), edit("output.rate_limit_k_per_min", 1e6)];
-    for input in ["ambient", "irradiance"] {
-        edits.push(edit(format!("inputs.{input}.tau_s"), 0.0));
-    }
-    for input in ["ambient", "irradiance", "doors"] {
-        edits.push(edit(format!("inputs.{input}.stale_after_s"), STALE_S));
-    }
-    edits.extend(more.iter().cloned());
-    Daemon::spawn(tag, VEHICLE, |_, port| shipped_config(VEHICLE, port, &edits), |_, _| {})
+    daemon_on_iface(tag, VEHICLE, STALE_S, more)
 }
 
 fn start(tag: &str) -> Daemon {

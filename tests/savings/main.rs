@@ -5,6 +5,9 @@
 //! the worst baseline, the curve's averaged comfort, and `curve` output
 //! read back with the daemon's own `[fallback]` type.
 
+#[path = "../common/mod.rs"]
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -23,14 +26,11 @@ fn root() -> &'static Path {
 }
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"));
-    c.current_dir(root());
-    c
+    common::bin_at_root()
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hvac-savings-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = common::scratch("savings", name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }

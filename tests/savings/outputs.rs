@@ -73,29 +73,18 @@ fn a_bad_baselines_file_is_named() {
         text.replacen("curve = [[0.0, 22.0, 22.0]]", "curve = [[0.0, 23.0, 22.0]]", 1),
     )
     .unwrap();
-    let out = bin()
-        .args(["study", "--quick", "--no-progress", "--baselines"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(d.join("o"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("mine.toml") && err.contains("baseline[1].curve[1]"),
-        "{err}"
-    );
+    let refused = |bad: &std::path::Path, says: &[&str]| {
+        let out = bin()
+            .args(["study", "--quick", "--no-progress", "--baselines"])
+            .arg(bad)
+            .arg("--out")
+            .arg(d.join("o"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && says.iter().all(|w| err.contains(w)), "{err}");
+    };
+    refused(&bad, &["mine.toml", "baseline[1].curve[1]"]);
     std::fs::write(&bad, text.edit("window = \"B\"", "window = \"nope\"")).unwrap();
-    let out = bin()
-        .args(["study", "--quick", "--no-progress", "--baselines"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(d.join("o"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("nope") && err.contains("mine.toml"),
-        "{err}"
-    );
+    refused(&bad, &["nope", "mine.toml"]);
 }
