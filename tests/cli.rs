@@ -122,6 +122,30 @@ fn bad_inputs_name_what_is_wrong() {
     assert!(!out.status.success() && err.contains("--sun-altitude"), "{err}");
 }
 
+/// `curve` and `study` share their place flags and refuse the same
+/// impossible places, naming the flag, before reading a file (`curve`
+/// used to refuse --lat 200 only at the first weather row, as "weather row
+/// …: latitude 200° is outside −90…90°").
+#[test]
+fn an_impossible_place_is_refused_by_curve_and_study() {
+    let dir = std::env::temp_dir().join(format!("hvac-cli-place-{}", std::process::id()));
+    for (flag, value) in [("--lat", "200"), ("--lon", "-181"), ("--utc-offset", "15")] {
+        for cmd in [
+            &["curve", "--window", "B", "--out"][..],
+            &["study", "--no-progress", "--out"][..],
+        ] {
+            let out = bin().args(cmd).arg(&dir).args([flag, value]).output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(
+                out.status.code() == Some(2) && err.contains(&format!("{flag} {value}")),
+                "{} {flag} {value}: {err}",
+                cmd[0]
+            );
+        }
+    }
+    assert!(!dir.exists(), "nothing written");
+}
+
 #[test]
 fn pmv_batch_round_trip_and_line_numbers() {
     let (ok, out, _) = run_with_stdin(

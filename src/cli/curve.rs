@@ -13,10 +13,10 @@ use crate::daemon::config::FallbackConfig;
 use crate::physics::config::{BusConfig, Heating};
 use crate::physics::model::BusModel;
 use crate::solver::PmvWindow;
-use crate::study::config::{DstRule, StudyConfig};
+use crate::study::config::StudyConfig;
 use crate::study::curve;
 use crate::study::policies::{FamilyRef, PolicyStats, price};
-use crate::study::{self, StudyOptions, concepts::Family};
+use crate::study::{self, concepts::Family};
 use crate::table::Table;
 use crate::table::grid::AxisName;
 
@@ -79,28 +79,12 @@ pub struct CurveArgs {
     /// keeps.
     #[arg(long, default_value = "config/daemon.toml")]
     pub daemon_config: PathBuf,
-    /// Weather file (PVGIS hourly CSV); default: the study file's.
+    /// Weather file: PVGIS CSV, NREL TMY3 CSV, TMY2 or EnergyPlus EPW (the
+    /// format is recognised from the content); default: the study file's.
     #[arg(long)]
     pub weather: Option<PathBuf>,
-    /// Latitude (degrees north); default: the weather file's header, or the
-    /// study file's location.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lat: Option<f64>,
-    /// Longitude (degrees east); default as for --lat.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lon: Option<f64>,
-    /// Standard-time UTC offset of the local civil time (hours).
-    #[arg(long, allow_hyphen_values = true)]
-    pub utc_offset: Option<f64>,
-    /// Summer-time rule of the local civil time.
-    #[arg(long, value_enum)]
-    pub dst: Option<DstRule>,
-    /// Study configuration file (service hours, passengers, doors).
-    #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
-    pub study: PathBuf,
-    /// Bus parameter file.
-    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
-    pub bus: PathBuf,
+    #[command(flatten)]
+    pub year: super::year::YearArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -125,6 +109,7 @@ fn daemon_fallback(path: &Path) -> anyhow::Result<FallbackConfig> {
 }
 
 pub fn run(a: CurveArgs) -> anyhow::Result<()> {
+    a.year.check()?;
     let mut out = super::stdout();
     let (heating, family) = match a.concept {
         ConceptArg::Hp => (Heating::Hp, Family::HpAc),
@@ -144,22 +129,13 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
         .map(|x| x.breakpoints.clone())
         .ok_or_else(|| anyhow::anyhow!("{}: the table has no t_amb_c axis", a.table.display()))?;
     let fallback = daemon_fallback(&a.daemon_config)?;
-    let study_cfg = StudyConfig::load(&a.study)?;
-    let bus = BusConfig::load(&a.bus)?;
+    let study_cfg = StudyConfig::load(&a.year.study)?;
+    let bus = BusConfig::load(&a.year.bus)?;
     let model = BusModel::new(bus)
         .and_then(|m| m.with_radiant_heaters(0.0, m.t_rh_target_c))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", a.bus.display()))?
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.year.bus.display()))?
         .with_heating(heating);
-    let opts = StudyOptions {
-        study_file: a.study.clone(),
-        bus_file: a.bus.clone(),
-        weather_file: a.weather.clone(),
-        lat_deg: a.lat,
-        lon_deg: a.lon,
-        utc_offset_h: a.utc_offset,
-        dst: a.dst,
-        ..StudyOptions::default()
-    };
+    let opts = a.year.options(a.weather.clone());
     let (set, _, hours_by_month) = study::scenarios(&opts, &study_cfg, &model)?;
     let scenarios = &set.scenarios;
     let hours = curve::window_hours(&model, scenarios, window);
@@ -220,8 +196,8 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
             "weather {}, {} service hours ({}), bus {}, window {} (PMV {} … {}) of {}.",
             set.place.weather_file.display(),
             service_hours,
-            a.study.display(),
-            a.bus.display(),
+            a.year.study.display(),
+            a.year.bus.display(),
             spec.name,
             spec.pmv_min,
             spec.pmv_max,

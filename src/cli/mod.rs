@@ -18,6 +18,7 @@ mod serve;
 mod solve;
 mod study;
 mod table;
+mod year;
 
 use clap::{Parser, Subcommand};
 

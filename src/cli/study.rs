@@ -7,7 +7,6 @@ use std::io::Write;
 
 use clap::Args;
 
-use crate::study::config::DstRule;
 use crate::study::report::files;
 use crate::study::{self, StudyOptions};
 
@@ -110,28 +109,8 @@ pub struct StudyArgs {
     /// files of config/hvac/), variants, windows, sizing sweep.
     #[arg(long, default_value = crate::study::climates::config::DEFAULT_CLIMATES_FILE)]
     pub climates_file: PathBuf,
-    /// Latitude (degrees north); default: the weather file's header, or the
-    /// study file's location.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lat: Option<f64>,
-    /// Longitude (degrees east); default as for --lat.
-    #[arg(long, allow_hyphen_values = true)]
-    pub lon: Option<f64>,
-    /// Standard-time UTC offset of the local civil time (hours), for the
-    /// service hours and day types; default: the weather file's own time
-    /// zone (TMY2, TMY3, EPW), else the study file's.
-    #[arg(long, allow_hyphen_values = true)]
-    pub utc_offset: Option<f64>,
-    /// Summer-time rule of the local civil time; default: none for a
-    /// weather file with its own time zone, else the study file's.
-    #[arg(long, value_enum)]
-    pub dst: Option<DstRule>,
-    /// Study configuration file.
-    #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
-    pub study: PathBuf,
-    /// Bus parameter file.
-    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
-    pub bus: PathBuf,
+    #[command(flatten)]
+    pub year: super::year::YearArgs,
     /// Baseline setpoint curves to measure the savings against (format:
     /// config/baselines.toml).
     #[arg(long, default_value = crate::study::baselines::DEFAULT_BASELINES_FILE)]
@@ -149,41 +128,20 @@ pub struct StudyArgs {
 
 pub fn run(a: StudyArgs) -> anyhow::Result<()> {
     let mut w = super::stdout();
-    if let Some(lat) = a.lat
-        && !(-90.0..=90.0).contains(&lat)
-    {
-        anyhow::bail!("--lat {lat} is outside −90…90°");
-    }
-    if let Some(lon) = a.lon
-        && !(-180.0..=180.0).contains(&lon)
-    {
-        anyhow::bail!("--lon {lon} is outside −180…180° (east positive)");
-    }
-    if let Some(h) = a.utc_offset
-        && !(-12.0..=14.0).contains(&h)
-    {
-        anyhow::bail!("--utc-offset {h} is not a UTC offset in hours (−12…14)");
-    }
+    a.year.check()?;
     let climate_study = a.climates || a.weather.len() > 1;
     let (main_weather, climate_weather) = if climate_study {
         (None, a.weather.clone())
     } else {
         (a.weather.first().cloned(), Vec::new())
     };
-    if climate_study && (a.lat.is_some() || a.lon.is_some() || a.utc_offset.is_some() || a.dst.is_some()) {
+    if climate_study && a.year.sets_the_place() {
         anyhow::bail!(
             "--lat, --lon, --utc-offset and --dst apply to one --weather file; the climate study takes each \
              climate's place and clock from its file and config/climates.toml"
         );
     }
     let opts = StudyOptions {
-        study_file: a.study,
-        bus_file: a.bus,
-        weather_file: main_weather,
-        lat_deg: a.lat,
-        lon_deg: a.lon,
-        utc_offset_h: a.utc_offset,
-        dst: a.dst,
         quick: a.quick,
         scenarios_only: a.scenarios_only,
         baselines_file: (!a.no_baselines).then_some(a.baselines),
@@ -193,6 +151,7 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
             quick: a.quick,
         }),
         progress: !a.no_progress,
+        ..a.year.options(main_weather)
     };
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
