@@ -126,6 +126,26 @@ pub struct WeatherHour {
     pub ghi_w_m2: Option<f64>,
 }
 
+impl WeatherHour {
+    /// An hour-ending row of a typical-year file: its (start, sun) times
+    /// ([`hour_ending_to_utc`]), its values as [`checked_values`] passed
+    /// them (T∞, I_dni, I_dhi), and its GHI clipped at 0 (a −0 as +0).
+    pub(crate) fn of_row(
+        (time_utc, sun_time_utc): (DateTime<Utc>, DateTime<Utc>),
+        (t_amb_c, dni_w_m2, dhi_w_m2): (f64, f64, f64),
+        ghi_w_m2: f64,
+    ) -> WeatherHour {
+        WeatherHour {
+            time_utc,
+            sun_time_utc,
+            t_amb_c,
+            dni_w_m2,
+            dhi_w_m2,
+            ghi_w_m2: Some(ghi_w_m2.max(0.0) + 0.0),
+        }
+    }
+}
+
 /// A weather file's rows and the place its header names, if any.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Weather {
@@ -147,6 +167,26 @@ pub struct Weather {
 }
 
 impl Weather {
+    /// [`Weather::parsed`] for a typical-year file (TMY2, TMY3, EPW), whose
+    /// header gives its place and time zone: `(lat_deg, lon_deg,
+    /// utc_offset_h)`.
+    pub(crate) fn parsed_typical(
+        format: Format,
+        hours: Vec<WeatherHour>,
+        site: Option<String>,
+        (lat_deg, lon_deg, utc_offset_h): (f64, f64, f64),
+        path: &Path,
+    ) -> Result<Weather, WeatherError> {
+        Weather::parsed(
+            format,
+            hours,
+            site,
+            (Some(lat_deg), Some(lon_deg)),
+            Some(utc_offset_h),
+            path,
+        )
+    }
+
     /// A year as a reader parsed it (the sun not yet aligned: shift 0, no
     /// closure), or `Empty` naming `path` when it has no hour. The one
     /// place the four readers finish.
@@ -366,6 +406,24 @@ pub(crate) fn checked_place(path: &Path, line: usize, lat: f64, lon: f64) -> Res
         ));
     }
     Ok((lat, lon))
+}
+
+/// For the readers' tests: each `(from, to, says)` edit of `sample` is
+/// refused by `parse`, with an error that says every one of `says`.
+#[cfg(test)]
+pub(crate) fn assert_refusals(
+    parse: fn(&str, &Path) -> Result<Weather, WeatherError>,
+    sample: &str,
+    path: &str,
+    cases: &[(&str, &str, &[&str])],
+) {
+    use crate::testing::Edit;
+    for (from, to, says) in cases {
+        let e = parse(&sample.edit(from, to), Path::new(path))
+            .expect_err(&format!("{from:?} → {to:?} refused"))
+            .to_string();
+        assert!(says.iter().all(|w| e.contains(w)), "{from:?} → {to:?}: {e}");
+    }
 }
 
 #[cfg(test)]

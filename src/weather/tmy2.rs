@@ -117,23 +117,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             field(line, DNI, n, "direct normal radiation")? as f64,
             field(line, DHI, n, "diffuse horizontal radiation")? as f64,
         )?;
-        hours.push(WeatherHour {
-            time_utc,
-            sun_time_utc,
-            t_amb_c,
-            dni_w_m2,
-            dhi_w_m2,
-            ghi_w_m2: Some(ghi.max(0.0)),
-        });
+        hours.push(WeatherHour::of_row(
+            (time_utc, sun_time_utc),
+            (t_amb_c, dni_w_m2, dhi_w_m2),
+            ghi,
+        ));
     }
-    Weather::parsed(
-        Format::Tmy2,
-        hours,
-        name,
-        (Some(lat), Some(lon)),
-        Some(utc_offset_h),
-        path,
-    )
+    Weather::parsed_typical(Format::Tmy2, hours, name, (lat, lon, utc_offset_h), path)
 }
 
 #[cfg(test)]

@@ -120,29 +120,18 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             hour_ending_to_utc(date, hour, utc_offset_h).ok_or_else(|| row_error(path, n, "time out of range"))?;
         let (t_amb_c, dni_w_m2, dhi_w_m2) = checked_values(path, n, number(i_t)?, number(i_dni)?, number(i_dhi)?)?;
         let ghi = number(i_ghi)?;
-        hours.push(WeatherHour {
-            time_utc,
-            sun_time_utc,
-            t_amb_c,
-            dni_w_m2,
-            dhi_w_m2,
-            ghi_w_m2: Some(ghi.max(0.0) + 0.0),
-        });
+        hours.push(WeatherHour::of_row(
+            (time_utc, sun_time_utc),
+            (t_amb_c, dni_w_m2, dhi_w_m2),
+            ghi,
+        ));
     }
-    Weather::parsed(
-        Format::Tmy3,
-        hours,
-        name,
-        (Some(lat), Some(lon)),
-        Some(utc_offset_h),
-        path,
-    )
+    Weather::parsed_typical(Format::Tmy3, hours, name, (lat, lon, utc_offset_h), path)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::Edit;
 
     /// The first lines of pvlib's 723170TYA.CSV (Greensboro, NC), cut to
     /// the columns up to dry bulb.
@@ -176,26 +165,20 @@ mod tests {
 
     #[test]
     fn malformed_lines_are_named_by_number() {
-        let p = Path::new("g.csv");
-        let e = parse(&SAMPLE.edit(",469,", ",x,"), p).unwrap_err().to_string();
-        assert!(e.contains("g.csv, line 4") && e.contains("DNI (W/m^2)"), "{e}");
-        let e = parse(&SAMPLE.edit("01/01/1976,24:00", "01/01/1976,24:30"), p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("line 5") && e.contains("24:30"), "{e}");
-        let e = parse(&SAMPLE.edit("01/01/1976,10:00", "13/01/1976,10:00"), p)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("line 4") && e.contains("MM/DD/YYYY"), "{e}");
-        let e = parse(&SAMPLE.edit(",12.8\n", "\n"), p).unwrap_err().to_string();
-        assert!(e.contains("line 4") && e.contains("13 fields"), "{e}");
-        let e = parse(&SAMPLE.edit(",12.8\n", ",-9900\n"), p).unwrap_err().to_string();
-        assert!(e.contains("line 4") && e.contains("missing-value"), "{e}");
-        let e = parse(&SAMPLE.edit("Dry-bulb (C)", "Temp"), p).unwrap_err().to_string();
-        assert!(e.contains("line 2") && e.contains("Dry-bulb (C)"), "{e}");
-        let e = parse(&SAMPLE.edit(",-5.0,", ",EST,"), p).unwrap_err().to_string();
-        assert!(e.contains("line 1") && e.contains("time zone"), "{e}");
-        let e = parse(&SAMPLE.edit("36.100", "136.1"), p).unwrap_err().to_string();
-        assert!(e.contains("line 1") && e.contains("latitude"), "{e}");
+        crate::weather::assert_refusals(
+            parse,
+            SAMPLE,
+            "g.csv",
+            &[
+                (",469,", ",x,", &["g.csv, line 4", "DNI (W/m^2)"]),
+                ("01/01/1976,24:00", "01/01/1976,24:30", &["line 5", "24:30"]),
+                ("01/01/1976,10:00", "13/01/1976,10:00", &["line 4", "MM/DD/YYYY"]),
+                (",12.8\n", "\n", &["line 4", "13 fields"]),
+                (",12.8\n", ",-9900\n", &["line 4", "missing-value"]),
+                ("Dry-bulb (C)", "Temp", &["line 2", "Dry-bulb (C)"]),
+                (",-5.0,", ",EST,", &["line 1", "time zone"]),
+                ("36.100", "136.1", &["line 1", "latitude"]),
+            ],
+        );
     }
 }
