@@ -116,19 +116,33 @@ impl<'a> Solvers<'a> {
     }
 }
 
-/// Evaluate one scenario. `bare` is the index of a concept without panels
-/// (its states serve every family whose panels are off).
-#[allow(clippy::too_many_arguments)]
-pub fn scenario_hours(
-    concepts: &[Concept],
-    bare: usize,
-    families: &[FamilyRef],
-    baselines: &[Baseline],
-    window: PmvWindow,
-    levels: &[f64],
-    table: Option<&TableUse>,
-    s: &StudyScenario,
-) -> ScenarioHours {
+/// What every scenario of one hourly evaluation is priced with: the
+/// concepts (`bare` is the index of one without panels, whose states serve
+/// every family whose panels are off), the families to price, the
+/// baselines, the comfort window and the PMV half-widths of the Pareto
+/// levels, and the setpoint table where it is used.
+#[derive(Clone, Copy)]
+pub struct HourlyPlan<'a> {
+    pub concepts: &'a [Concept],
+    pub bare: usize,
+    pub families: &'a [FamilyRef],
+    pub baselines: &'a [Baseline],
+    pub window: PmvWindow,
+    pub levels: &'a [f64],
+    pub table: Option<&'a TableUse<'a>>,
+}
+
+/// Evaluate one scenario.
+pub fn scenario_hours(plan: HourlyPlan<'_>, s: &StudyScenario) -> ScenarioHours {
+    let HourlyPlan {
+        concepts,
+        bare,
+        families,
+        baselines,
+        window,
+        levels,
+        table,
+    } = plan;
     let nf = families.len();
     let mut out = ScenarioHours {
         window: None,
@@ -210,24 +224,14 @@ const BATCH: usize = 256;
 
 /// [`scenario_hours`] for every scenario, in order, on all cores;
 /// `progress` is called with the number of scenarios done in each batch.
-#[allow(clippy::too_many_arguments)]
 pub fn all_hours(
-    concepts: &[Concept],
-    bare: usize,
-    families: &[FamilyRef],
-    baselines: &[Baseline],
-    window: PmvWindow,
-    levels: &[f64],
-    table: Option<&TableUse>,
+    plan: HourlyPlan<'_>,
     scenarios: &[StudyScenario],
     progress: impl Fn(u64) + Sync,
 ) -> Vec<ScenarioHours> {
     let mut out = Vec::with_capacity(scenarios.len());
     for batch in scenarios.chunks(BATCH) {
-        let rows: Vec<ScenarioHours> = batch
-            .par_iter()
-            .map(|s| scenario_hours(concepts, bare, families, baselines, window, levels, table, s))
-            .collect();
+        let rows: Vec<ScenarioHours> = batch.par_iter().map(|s| scenario_hours(plan, s)).collect();
         progress(batch.len() as u64);
         out.extend(rows);
     }

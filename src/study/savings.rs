@@ -261,17 +261,16 @@ pub fn run(
         window: window_index,
     });
     let levels = r.half_widths.clone();
-    let hours = hourly::all_hours(
-        &r.concepts,
+    let plan = hourly::HourlyPlan {
+        concepts: &r.concepts,
         bare,
-        &fams,
-        &cfg.baselines,
+        families: &fams,
+        baselines: &cfg.baselines,
         window,
-        &levels,
-        use_table.as_ref(),
-        scenarios,
-        |n| pb.inc(n),
-    );
+        levels: &levels,
+        table: use_table.as_ref(),
+    };
+    let hours = hourly::all_hours(plan, scenarios, |n| pb.inc(n));
     let window_hours: Vec<Option<WindowHour>> = hours.iter().map(|h| h.window.clone()).collect();
     let mut failures: Vec<(usize, String, String)> = Vec::new();
     for (s, h) in scenarios.iter().zip(&hours) {
