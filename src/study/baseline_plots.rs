@@ -10,41 +10,28 @@ use plotters::prelude::*;
 
 use super::StudyResults;
 use super::concepts::Family;
+use super::plot_style::{
+    Frame, chart, cycled, draw_axes, draw_labelled_line, draw_legend, err, line_key, padded_range, svg_figure,
+};
 use super::savings::BaselineStudy;
 use crate::solver::Mode;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
-}
-
-/// Colours of the baselines, in file order (repeated beyond eight).
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(200, 30, 30),
-    RGBColor(20, 80, 200),
-    RGBColor(0, 150, 60),
-    RGBColor(230, 130, 0),
-    RGBColor(140, 40, 170),
-    RGBColor(0, 160, 170),
-    RGBColor(120, 90, 40),
-    RGBColor(220, 60, 150),
+/// Colours of the baselines (0xRRGGBB), in file order (repeated beyond eight).
+const PALETTE_RGB: [u32; 8] = [
+    0xc81e1e, 0x1450c8, 0x00963c, 0xe68200, 0x8c28aa, 0x00a0aa, 0x785a28, 0xdc3c96,
 ];
+
+/// The frame of the setpoint chart (top).
+const CURVES: Frame = Frame::new(17, 12, 36, 56);
+
+/// The frame of the fronts' chart (bottom).
+const FRONTS: Frame = Frame::new(17, 12, 40, 60);
 
 /// Passengers → colour, light blue (empty) to dark red (the fullest hour).
 fn passenger_color(n: f64, max: f64) -> RGBColor {
     let x = (n / max.max(1.0)).clamp(0.0, 1.0);
     let lerp = |a: f64, b: f64| (a + (b - a) * x).round() as u8;
     RGBColor(lerp(110.0, 170.0), lerp(170.0, 20.0), lerp(230.0, 30.0))
-}
-
-fn range(v: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
-    let (lo, hi) = v
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let span = (hi - lo).max(1e-9);
-    (lo - pad * span, hi + pad * span)
 }
 
 pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, String> {
@@ -73,7 +60,7 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
     let mut pass: Vec<f64> = sc.iter().map(|s| s.scenario.passengers).collect();
     pass.sort_by(f64::total_cmp);
     let max_pass = super::aggregate::percentile_sorted(&pass, 95.0).max(1.0);
-    let (xlo, xhi) = range(sc.iter().map(|s| s.scenario.t_amb_c), 0.03);
+    let (xlo, xhi) = padded_range(sc.iter().map(|s| s.scenario.t_amb_c), 0.03);
     let curve_at = |rows: &[[f64; 3]], t: f64| super::baselines::SetpointCurve { rows: rows.to_vec() }.setpoints_c(t);
     let xs: Vec<f64> = (0..=200).map(|i| xlo + (xhi - xlo) * i as f64 / 200.0).collect();
     let mut all_y: Vec<f64> = active.iter().map(|p| p.1).collect();
@@ -83,32 +70,17 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
             all_y.extend([h, c]);
         }
     }
-    let (ylo, yhi) = range(all_y.into_iter(), 0.04);
+    let (ylo, yhi) = padded_range(all_y.into_iter(), 0.04);
     // Room below the data for the legend.
     let ylo = ylo - 0.3 * (yhi - ylo);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (960, 1080)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
+    svg_figure((960, 1080), |root| {
         let (top, bottom) = root.split_vertically(560);
-        let mut c = ChartBuilder::on(&top)
-            .caption(
-                format!(
-                    "Setpoint curves of today (lines) over the optimal hourly setpoints, window {} (PMV {} … {})",
-                    b.window_name, b.window.min, b.window.max
-                ),
-                ("sans-serif", 17),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(xlo..xhi, ylo..yhi)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("ambient temperature T_inf (°C)")
-            .y_desc("cabin setpoint T_set (°C)")
-            .draw()
-            .map_err(err)?;
+        let caption = format!(
+            "Setpoint curves of today (lines) over the optimal hourly setpoints, window {} (PMV {} … {})",
+            b.window_name, b.window.min, b.window.max
+        );
+        let mut c = chart(&top, caption, CURVES, xlo..xhi, ylo..yhi)?;
+        draw_axes(&mut c, "ambient temperature T_inf (°C)", "cabin setpoint T_set (°C)")?;
         c.draw_series(
             dots.iter()
                 .map(|&(x, y, n)| Circle::new((x, y), 1, passenger_color(n, max_pass).mix(0.7).filled())),
@@ -122,33 +94,30 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
         // in winter) stay visible as a border.
         let nb = b.baselines.len() as u32;
         for (i, base) in b.baselines.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
+            let color = cycled(&PALETTE_RGB, i);
             let width = 2 + 2 * (nb - 1 - i as u32).min(4);
             let heat: Vec<(f64, f64)> = xs.iter().map(|&x| (x, curve_at(&base.curve, x).0)).collect();
             let cool: Vec<(f64, f64)> = xs.iter().map(|&x| (x, curve_at(&base.curve, x).1)).collect();
             c.draw_series(LineSeries::new(heat, color.stroke_width(width)))
                 .map_err(err)?
                 .label(format!("{} (heating thick, cooling thin)", base.name))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3)));
+                .legend(line_key(color, 18, 3));
             c.draw_series(LineSeries::new(cool, color.stroke_width(1)))
                 .map_err(err)?;
         }
         let rows = b.curve.curve().rows;
         let heat: Vec<(f64, f64)> = xs.iter().map(|&x| (x, curve_at(&rows, x).0)).collect();
         let cool: Vec<(f64, f64)> = xs.iter().map(|&x| (x, curve_at(&rows, x).1)).collect();
-        c.draw_series(LineSeries::new(heat, BLACK.stroke_width(4)))
-            .map_err(err)?
-            .label(format!("derived curve, window {}", b.window_name))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(4)));
+        draw_labelled_line(
+            &mut c,
+            heat,
+            BLACK,
+            4,
+            format!("derived curve, window {}", b.window_name),
+        )?;
         c.draw_series(LineSeries::new(cool, BLACK.stroke_width(2)))
             .map_err(err)?;
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(err)?;
+        draw_legend(&mut c, SeriesLabelPosition::LowerRight)?;
 
         // The fronts (Fig. 8's, and over every window) and the policies as
         // points.
@@ -171,23 +140,11 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
                 py.push(f.baseline.mean_power_w / 1000.0);
             }
         }
-        let (pxlo, pxhi) = range(px.into_iter(), 0.04);
-        let (_, pyhi) = range(py.into_iter().chain([0.0]), 0.05);
-        let mut c = ChartBuilder::on(&bottom)
-            .caption(
-                "Pareto fronts (lines) and today's curves, the table and the derived curve (points)",
-                ("sans-serif", 17),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(pxlo.max(0.0)..pxhi, 0.0..pyhi)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("annual mean PPD (%)")
-            .y_desc("annual mean power P_tot (kW)")
-            .draw()
-            .map_err(err)?;
+        let (pxlo, pxhi) = padded_range(px.into_iter(), 0.04);
+        let (_, pyhi) = padded_range(py.into_iter().chain([0.0]), 0.05);
+        let caption = "Pareto fronts (lines) and today's curves, the table and the derived curve (points)";
+        let mut c = chart(&bottom, caption, FRONTS, pxlo.max(0.0)..pxhi, 0.0..pyhi)?;
+        draw_axes(&mut c, "annual mean PPD (%)", "annual mean power P_tot (kW)")?;
         for (f, front) in &fronts {
             let (color, width) = match f {
                 Family::PtcAc => (RGBColor(120, 120, 120), 2),
@@ -196,24 +153,19 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
                 Family::HpAcRh => (RGBColor(150, 150, 150), 1),
             };
             let pts: Vec<(f64, f64)> = front.iter().map(|&(x, y)| (x, y / 1000.0)).collect();
-            c.draw_series(LineSeries::new(pts, color.stroke_width(width)))
-                .map_err(err)?
-                .label(format!("{} front", f.label()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width)));
+            draw_labelled_line(&mut c, pts, color, width, format!("{} front", f.label()))?;
         }
         for (f, front) in &all_fronts {
             let color = RGBColor(40, 160, 40);
             let pts: Vec<(f64, f64)> = front.iter().map(|&(x, y)| (x, y / 1000.0)).collect();
-            c.draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                .map_err(err)?
-                .label(format!(
-                    "{} front over every window [Ψmin, Ψmax], convex hull (the savings' front)",
-                    f.label()
-                ))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            let label = format!(
+                "{} front over every window [Ψmin, Ψmax], convex hull (the savings' front)",
+                f.label()
+            );
+            draw_labelled_line(&mut c, pts, color, 2, label)?;
         }
         for (i, base) in b.baselines.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
+            let color = cycled(&PALETTE_RGB, i);
             let pts: Vec<(f64, f64)> = base
                 .families
                 .iter()
@@ -256,14 +208,6 @@ pub fn baselines_svg(r: &StudyResults, b: &BaselineStudy) -> Result<String, Stri
                 }
             }
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        draw_legend(&mut c, SeriesLabelPosition::UpperRight)
+    })
 }

@@ -12,7 +12,8 @@
 //! - [`pareto`]: power against PPD, fronts, savings at equal comfort.
 //! - [`sensitivity`]: one-at-a-time ±1 % of every bus parameter.
 //! - [`headline`]: the headline numbers and the paper's claims.
-//! - [`plots`], [`report`]: SVG figures, CSV files, summary.md/json.
+//! - [`plots`], [`report`]: SVG figures, CSV files, summary.md/json;
+//!   [`plot_style`]: the presentation all the study's figures share.
 //! - What the optimal setpoints save against today's setpoint curves
 //!   (issue 11): [`baselines`] (the curves of `config/baselines.toml` and
 //!   the controller that follows them), [`policies`] (a policy's hours
@@ -40,6 +41,7 @@ pub mod headline;
 pub mod hourly;
 pub mod pareto;
 pub mod passengers;
+pub mod plot_style;
 pub mod plots;
 pub mod policies;
 pub mod report;

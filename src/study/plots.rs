@@ -9,12 +9,17 @@ use plotters::prelude::*;
 use super::StudyResults;
 use super::clock::DayType;
 use super::concepts::Family;
+use super::plot_style::{
+    Frame, chart, draw_axes, draw_dots, draw_labelled_line, draw_legend, err, padded_range, svg_figure,
+};
 
 type PlotResult<T> = Result<T, String>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
-}
+/// The frame of a figure's half (Figs. 3 and 7).
+const HALF: Frame = Frame::new(18, 12, 36, 56);
+
+/// The frame of a whole figure (Figs. 8 and 9; Fig. 9 widens the label area).
+const WHOLE: Frame = Frame::new(18, 14, 40, 60);
 
 const MONTHS: [&str; 12] = [
     "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
@@ -29,24 +34,10 @@ fn family_color(f: Family) -> RGBColor {
     }
 }
 
-fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let span = (hi - lo).max(1e-9);
-    (lo - pad * span, hi + pad * span)
-}
-
 /// Fig. 3: ambient temperature over the year and the mean passengers by
 /// hour of day and day type.
 pub fn scenarios_svg(r: &StudyResults) -> PlotResult<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
+    svg_figure((900, 720), |root| {
         let (top, bottom) = root.split_vertically(360);
         let pts: Vec<(f64, f64)> = r
             .set
@@ -58,29 +49,13 @@ pub fn scenarios_svg(r: &StudyResults) -> PlotResult<String> {
             })
             .collect();
         let (ylo, yhi) = padded_range(pts.iter().map(|p| p.1), 0.05);
-        let mut c = ChartBuilder::on(&top)
-            .caption(
-                format!(
-                    "Scenarios: {} operating hours, ambient temperature",
-                    r.set.scenarios.len()
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..367.0, ylo..yhi)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("day of the year (local time)")
-            .y_desc("T_inf (°C)")
-            .draw()
-            .map_err(err)?;
-        c.draw_series(
-            pts.iter()
-                .map(|&p| Circle::new(p, 1, RGBColor(60, 60, 160).mix(0.35).filled())),
-        )
-        .map_err(err)?;
+        let caption = format!(
+            "Scenarios: {} operating hours, ambient temperature",
+            r.set.scenarios.len()
+        );
+        let mut c = chart(&top, caption, HALF, 0.0..367.0, ylo..yhi)?;
+        draw_axes(&mut c, "day of the year (local time)", "T_inf (°C)")?;
+        draw_dots(&mut c, &pts, 1, RGBColor(60, 60, 160).mix(0.35).filled())?;
 
         let (first, end) = (r.study.operation.first_hour_local, r.study.operation.end_hour_local);
         let mut lines = Vec::new();
@@ -105,32 +80,14 @@ pub fn scenarios_svg(r: &StudyResults) -> PlotResult<String> {
             lines.push((dt, color, v));
         }
         let ymax = lines.iter().flat_map(|l| l.2.iter().map(|p| p.1)).fold(1.0, f64::max) * 1.15;
-        let mut c = ChartBuilder::on(&bottom)
-            .caption("Mean passengers on board by local hour", ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(first as f64..end as f64, 0.0..ymax)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("local hour")
-            .y_desc("passengers")
-            .draw()
-            .map_err(err)?;
+        let caption = "Mean passengers on board by local hour";
+        let mut c = chart(&bottom, caption, HALF, first as f64..end as f64, 0.0..ymax)?;
+        draw_axes(&mut c, "local hour", "passengers")?;
         for (dt, color, v) in lines {
-            c.draw_series(LineSeries::new(v, color.stroke_width(2)))
-                .map_err(err)?
-                .label(dt.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            draw_labelled_line(&mut c, v, color, 2, dt.as_str())?;
         }
-        c.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        draw_legend(&mut c, SeriesLabelPosition::MiddleRight)
+    })
 }
 
 /// Fig. 7: monthly mean Q_hvac and P_hvac (HP-AC and PTC-AC, no panels) at
@@ -161,63 +118,25 @@ pub fn monthly_svg(r: &StudyResults) -> PlotResult<String> {
         ("P_hvac PTC-AC", RGBColor(240, 140, 0), kw(ptc.p_hvac_w.monthly())),
     ];
     let (ylo, yhi) = padded_range(series.iter().flat_map(|s| s.2.iter().map(|p| p.1)).chain([0.0]), 0.08);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
+    svg_figure((900, 720), |root| {
         let (top, bottom) = root.split_vertically(400);
-        let mut c = ChartBuilder::on(&top)
-            .caption(
-                format!(
-                    "Monthly means, PMV in [-{w}, {w}], no radiant heaters",
-                    w = r.study.comfort.headline_half_width
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.5..12.5, ylo..yhi)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_labels(12)
-            .x_label_formatter(&|x: &f64| MONTHS[((x.round() as usize).clamp(1, 12)) - 1].to_string())
-            .y_desc("kW")
-            .draw()
-            .map_err(err)?;
+        let caption = format!(
+            "Monthly means, PMV in [-{w}, {w}], no radiant heaters",
+            w = r.study.comfort.headline_half_width
+        );
+        let mut c = chart(&top, caption, HALF, 0.5..12.5, ylo..yhi)?;
+        draw_month_axes(&mut c, "kW")?;
         c.draw_series(LineSeries::new([(0.5, 0.0), (12.5, 0.0)], BLACK.mix(0.4)))
             .map_err(err)?;
         for (name, color, v) in series {
-            c.draw_series(LineSeries::new(v.clone(), color.stroke_width(2)))
-                .map_err(err)?
-                .label(name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
-            c.draw_series(v.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                .map_err(err)?;
+            draw_labelled_line(&mut c, v.clone(), color, 2, name)?;
+            draw_dots(&mut c, &v, 3, color.filled())?;
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperMiddle)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        draw_legend(&mut c, SeriesLabelPosition::UpperMiddle)?;
 
-        let mut c = ChartBuilder::on(&bottom)
-            .caption(
-                "Share of scenarios (HP-AC): heating (red), cooling (blue), passive (grey)",
-                ("sans-serif", 18),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.5..12.5, 0.0..100.0)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_labels(12)
-            .x_label_formatter(&|x: &f64| MONTHS[((x.round() as usize).clamp(1, 12)) - 1].to_string())
-            .y_desc("%")
-            .draw()
-            .map_err(err)?;
+        let caption = "Share of scenarios (HP-AC): heating (red), cooling (blue), passive (grey)";
+        let mut c = chart(&bottom, caption, HALF, 0.5..12.5, 0.0..100.0)?;
+        draw_month_axes(&mut c, "%")?;
         let (h, co, pa) = (hp.heating.monthly(), hp.cooling.monthly(), hp.passive.monthly());
         let parts = [
             ("heating", RGBColor(200, 30, 30), h),
@@ -239,9 +158,21 @@ pub fn monthly_svg(r: &StudyResults) -> PlotResult<String> {
                 .collect();
             c.draw_series(bars).map_err(err)?;
         }
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        Ok(())
+    })
+}
+
+/// Fig. 7's mesh: the months on x, `y_desc` on y.
+fn draw_month_axes<'a, DB: DrawingBackend + 'a>(
+    c: &mut super::plot_style::Chart<'a, DB>,
+    y_desc: &str,
+) -> PlotResult<()> {
+    c.configure_mesh()
+        .x_labels(12)
+        .x_label_formatter(&|x: &f64| MONTHS[((x.round() as usize).clamp(1, 12)) - 1].to_string())
+        .y_desc(y_desc)
+        .draw()
+        .map_err(err)
 }
 
 /// Fig. 8: annual mean power against annual mean PPD, every configuration
@@ -249,29 +180,14 @@ pub fn monthly_svg(r: &StudyResults) -> PlotResult<String> {
 pub fn pareto_svg(r: &StudyResults) -> PlotResult<String> {
     let (xlo, xhi) = padded_range(r.points.iter().map(|p| p.mean_ppd_pct), 0.04);
     let (_, yhi) = padded_range(r.points.iter().map(|p| p.mean_power_w / 1000.0).chain([0.0]), 0.05);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let mut c = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Pareto front, {} scenarios, PMV windows 0 … ±{}",
-                    r.set.scenarios.len(),
-                    r.half_widths.iter().cloned().fold(0.0, f64::max)
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(xlo.max(0.0)..xhi, 0.0..yhi)
-            .map_err(err)?;
-        c.configure_mesh()
-            .x_desc("annual mean PPD (%)")
-            .y_desc("annual mean power P_tot (kW)")
-            .draw()
-            .map_err(err)?;
+    svg_figure((900, 640), |root| {
+        let caption = format!(
+            "Pareto front, {} scenarios, PMV windows 0 … ±{}",
+            r.set.scenarios.len(),
+            r.half_widths.iter().cloned().fold(0.0, f64::max)
+        );
+        let mut c = chart(root, caption, WHOLE, xlo.max(0.0)..xhi, 0.0..yhi)?;
+        draw_axes(&mut c, "annual mean PPD (%)", "annual mean power P_tot (kW)")?;
         // The radiant families first, so that a base family whose front
         // coincides with its radiant family's (HP-AC) stays visible on top.
         for fam in [Family::PtcAcRh, Family::HpAcRh, Family::PtcAc, Family::HpAc] {
@@ -290,8 +206,7 @@ pub fn pareto_svg(r: &StudyResults) -> PlotResult<String> {
             if pts.is_empty() {
                 continue;
             }
-            c.draw_series(pts.iter().map(|&p| Circle::new(p, 2, color.mix(0.35).filled())))
-                .map_err(err)?;
+            draw_dots(&mut c, &pts, 2, color.mix(0.35).filled())?;
             let front: Vec<(f64, f64)> = super::pareto::family_front(&r.points, fam)
                 .into_iter()
                 .map(|(x, y)| (x, y / 1000.0))
@@ -313,22 +228,11 @@ pub fn pareto_svg(r: &StudyResults) -> PlotResult<String> {
                 (true, Some(b)) => format!("{} (same as {})", fam.label(), b.label()),
                 _ => fam.label().to_string(),
             };
-            c.draw_series(LineSeries::new(front.clone(), color.stroke_width(width)))
-                .map_err(err)?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width)));
-            c.draw_series(front.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                .map_err(err)?;
+            draw_labelled_line(&mut c, front.clone(), color, width, label)?;
+            draw_dots(&mut c, &front, 3, color.filled())?;
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        draw_legend(&mut c, SeriesLabelPosition::UpperRight)
+    })
 }
 
 /// Fig. 9: relative change of the annual mean power for +step (↑) and
@@ -363,23 +267,16 @@ pub fn sensitivity_svg(r: &StudyResults) -> PlotResult<String> {
         * 1.05;
     let height = 120 + 16 * n as u32;
     let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1000, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let mut c = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Sensitivity of the annual mean power to ±{} % (HP-AC, PMV ±{})",
-                    sens.step_pct, sens.half_width
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(250)
-            .build_cartesian_2d(-xmax..xmax, 0.0..n as f64)
-            .map_err(err)?;
+    svg_figure((1000, height), |root| {
+        let caption = format!(
+            "Sensitivity of the annual mean power to ±{} % (HP-AC, PMV ±{})",
+            sens.step_pct, sens.half_width
+        );
+        let frame = Frame {
+            y_label_area_px: 250,
+            ..WHOLE
+        };
+        let mut c = chart(root, caption, frame, -xmax..xmax, 0.0..n as f64)?;
         c.configure_mesh()
             .disable_y_mesh()
             .y_labels(0)
@@ -438,7 +335,6 @@ pub fn sensitivity_svg(r: &StudyResults) -> PlotResult<String> {
         c.draw_series(notes).map_err(err)?;
         c.draw_series(LineSeries::new([(0.0, 0.0), (0.0, n as f64)], BLACK))
             .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }

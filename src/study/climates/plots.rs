@@ -7,23 +7,14 @@ use plotters::prelude::*;
 
 use super::ClimateStudy;
 use super::report::{figures, find};
+use crate::study::plot_style::{Frame, chart, cycled, draw_axes, draw_dots, draw_legend, err, line_key, svg_figure};
 
 /// (climate index, unit index, points) of one line.
 type Lines = Vec<(usize, usize, Vec<(f64, f64)>)>;
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
-}
-
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(200, 30, 30),
-    RGBColor(120, 120, 120),
-    RGBColor(20, 80, 200),
-    RGBColor(0, 150, 140),
-    RGBColor(240, 140, 0),
-    RGBColor(130, 60, 170),
-    RGBColor(90, 160, 40),
-    RGBColor(30, 30, 30),
+/// Colours of the concepts (Fig. 11) and climates (Fig. 12), 0xRRGGBB.
+const PALETTE_RGB: [u32; 8] = [
+    0xc81e1e, 0x787878, 0x1450c8, 0x00968c, 0xf08c00, 0x823caa, 0x5aa028, 0x1e1e1e,
 ];
 
 /// Fig. 11: grouped bars, one group per climate, one bar per concept
@@ -52,25 +43,15 @@ pub fn climates_svg(s: &ClimateStudy) -> Result<String, String> {
         .collect();
     let n_bars = bars.first().map_or(0, Vec::len).max(1);
     let y_max = bars.iter().flatten().map(|b| b.1).fold(0.0f64, f64::max).max(1.0) * 1.1;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1000, 620)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
+    svg_figure((1000, 620), |root| {
         let n = s.climates.len() as f64;
         let names: Vec<String> = s.climates.iter().map(|c| c.spec.name.clone()).collect();
-        let mut c = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Annual HVAC energy per climate and concept, PMV ±{} (hollow: hours unmet)",
-                    s.half_widths[0]
-                ),
-                ("sans-serif", 18),
-            )
-            .margin(14)
-            .x_label_area_size(50)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..n, 0.0..y_max)
-            .map_err(err)?;
+        let caption = format!(
+            "Annual HVAC energy per climate and concept, PMV ±{} (hollow: hours unmet)",
+            s.half_widths[0]
+        );
+        let frame = Frame::new(18, 14, 50, 60);
+        let mut c = chart(root, caption, frame, 0.0..n, 0.0..y_max)?;
         c.configure_mesh()
             .disable_x_mesh()
             .x_labels(s.climates.len() * 2 + 1)
@@ -87,7 +68,7 @@ pub fn climates_svg(s: &ClimateStudy) -> Result<String, String> {
             .map_err(err)?;
         let width = 0.8 / n_bars as f64;
         for b in 0..n_bars {
-            let color = PALETTE[b % PALETTE.len()];
+            let color = cycled(&PALETTE_RGB, b);
             let label = bars
                 .iter()
                 .find_map(|g| g.get(b).map(|x| x.0.clone()))
@@ -111,15 +92,8 @@ pub fn climates_svg(s: &ClimateStudy) -> Result<String, String> {
                 .label(label)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        draw_legend(&mut c, SeriesLabelPosition::UpperRight)
+    })
 }
 
 /// Fig. 12: per climate, the annual energy with the backup (top) and the
@@ -171,10 +145,8 @@ pub fn sizing_svg(s: &ClimateStudy) -> Result<String, String> {
             .max(1.0)
             * 1.08
     };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1000, 820)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
+    let frame = Frame::new(16, 12, 38, 64);
+    svg_figure((1000, 820), |root| {
         let (upper, lower) = root.split_vertically(410);
         for (area, data, y_desc, caption) in [
             (
@@ -194,20 +166,10 @@ pub fn sizing_svg(s: &ClimateStudy) -> Result<String, String> {
                 "Hours the heat pump alone cannot hold the window (no backup)".to_string(),
             ),
         ] {
-            let mut c = ChartBuilder::on(area)
-                .caption(caption, ("sans-serif", 16))
-                .margin(12)
-                .x_label_area_size(38)
-                .y_label_area_size(64)
-                .build_cartesian_2d(x_range.0..x_range.1, 0.0..top(data))
-                .map_err(err)?;
-            c.configure_mesh()
-                .x_desc("rated heating capacity of the heat pump (kW)")
-                .y_desc(y_desc)
-                .draw()
-                .map_err(err)?;
+            let mut c = chart(area, caption, frame, x_range.0..x_range.1, 0.0..top(data))?;
+            draw_axes(&mut c, "rated heating capacity of the heat pump (kW)", y_desc)?;
             for (ci, ui, pts) in data.iter() {
-                let color = PALETTE[*ci % PALETTE.len()];
+                let color = cycled(&PALETTE_RGB, *ci);
                 let line = c
                     .draw_series(LineSeries::new(
                         pts.clone(),
@@ -216,25 +178,17 @@ pub fn sizing_svg(s: &ClimateStudy) -> Result<String, String> {
                     .map_err(err)?;
                 if *ui == 0 {
                     let name = s.climates[*ci].spec.name.clone();
-                    line.label(name)
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+                    line.label(name).legend(line_key(color, 16, 2));
                 }
                 if *ui == 0 {
-                    c.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                        .map_err(err)?;
+                    draw_dots(&mut c, pts, 3, color.filled())?;
                 } else {
                     c.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 4, color.filled())))
                         .map_err(err)?;
                 }
             }
-            c.configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            draw_legend(&mut c, SeriesLabelPosition::UpperRight)?;
         }
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        Ok(())
+    })
 }
