@@ -81,6 +81,11 @@ impl Default for PassengerCountConfig {
 
 /// One cabin feedback signal (`[feedback.*]`): measured, conditioned like
 /// an input, reported; never given to the table.
+///
+/// The keys it shares with [`super::config::InputSpec`] are written out
+/// again, not `#[serde(flatten)]`ed from a common struct: serde's
+/// `flatten` does not work with `deny_unknown_fields`, and a misspelt key
+/// must stay an error naming it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeedbackSpec {
