@@ -123,9 +123,10 @@ fn bad_inputs_name_what_is_wrong() {
 }
 
 /// `curve` and `study` share their place flags and refuse the same
-/// impossible places, naming the flag, before reading a file (`curve`
-/// used to refuse --lat 200 only at the first weather row, as "weather row
-/// …: latitude 200° is outside −90…90°").
+/// impossible places, naming the flag, before reading a file. `curve`
+/// used to refuse --lat 200 only at the first weather row ("weather row
+/// …: latitude 200° is outside −90…90°"), and took --utc-offset 15
+/// without a word: it wrote a curve for it and exited 0.
 #[test]
 fn an_impossible_place_is_refused_by_curve_and_study() {
     let dir = std::env::temp_dir().join(format!("hvac-cli-place-{}", std::process::id()));
