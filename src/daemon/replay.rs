@@ -16,7 +16,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::can_mapping::CanMapping;
+use super::can_mapping::{CanMapping, arrival};
 use super::counters::{CounterSnapshot, Counters};
 use super::error::DaemonError;
 use super::load::load_all;
@@ -199,9 +199,7 @@ pub fn replay<R: BufRead>(
         }
         match rec.frame {
             LogFrame::Can(frame) => {
-                loaded
-                    .mapping
-                    .on_frame(&frame, &counters, |input, reading| p.on_reading(t, input, reading));
+                p.on_arrival(&arrival(&frame, t, &loaded.mapping, &counters));
             }
             LogFrame::Fd(_) => CanMapping::on_unsupported_frame(&counters),
         }
