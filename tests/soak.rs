@@ -254,17 +254,26 @@ fn the_daemon_survives_a_fault_soak() {
     std::thread::sleep(Duration::from_secs(2));
     d.assert_running();
     let rss_end = rss_kb(d.child.id());
+    // Two snapshots: the daemon's own setpoint frame (1 a second) is
+    // counted in `can_out_frames` by its writer when the write returns and
+    // in `frames` by its reader when the loopback copy comes in, two tasks
+    // apart, in either order. A snapshot taken in between is one frame off
+    // (CI saw 13,153 of 13,154 once). A frame written before the first
+    // snapshot is in both counters of the second, 300 ms later; so the
+    // bounds compare across the two.
+    let first = d.status(&s);
+    let (own_before, frames_before) = (counter(&first, "can_out_frames"), counter(&first, "frames"));
+    std::thread::sleep(Duration::from_millis(300));
     let st = d.status(&s);
     let c = &st["counters"];
     let gaps: Vec<f64> = arrivals.lock().unwrap().windows(2).map(|w| w[1] - w[0]).collect();
     let max_gap = gaps.iter().copied().fold(0.0, f64::max);
     let own = counter(&st, "can_out_frames");
-    let expected = written + own;
     let frames = counter(&st, "frames");
     let kernel = counter(&st, "can_kernel_drops") + (backlog_drops() - backlog0);
     report(&format!(
         "{soak_s} s: {} setpoints, largest gap {max_gap:.3} s; RSS {rss_warm} kB after warm-up → {rss_end} kB; \
-         frames {frames} of {written} written + {own} own (kernel/backlog drops {kernel}); reloads ok {} failed {} \
+         frames {frames} of {written} written + {own_before} … {own} own (kernel/backlog drops {kernel}); reloads ok {} failed {} \
          (sent {reloads_good} good, {reloads_bad} bad); zenoh samples {} (bad {}), can_reconnects {}",
         gaps.len() + 1,
         c["reloads_ok"],
@@ -281,8 +290,8 @@ fn the_daemon_survives_a_fault_soak() {
     let sum: u64 = BUCKETS.iter().map(|b| counter(&st, b)).sum();
     assert_eq!(sum, frames, "the buckets sum to frames: {c}");
     assert!(
-        frames <= expected && frames + kernel >= expected,
-        "frames {frames}, written {written} + own {own}, kernel drops {kernel}: {c}"
+        frames_before <= written + own && frames + kernel >= written + own_before,
+        "frames {frames_before} … {frames}, written {written} + own {own_before} … {own}, kernel drops {kernel}: {c}"
     );
     assert!(counter(&st, "frames_unknown_id") > 0 && counter(&st, "frames_remote") > 0);
     assert_eq!(counter(&st, "reloads_ok"), reloads_good, "{c}");
