@@ -9,77 +9,34 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{BIN, Daemon, ROOT};
+use common::{BIN, Daemon, ROOT, edit, shipped_config, zenoh_inputs};
 use serde_json::Value;
 use zenoh::Wait;
 
+/// The shipped `config/daemon.toml` with every input on Zenoh, the daemon's
+/// own copy of the table, and what makes the test fast: a setpoint every
+/// 200 ms, no smoothing or rate limit, inputs stale after 1 s and the
+/// fallback 2 s after that.
 fn config(dir: &Path, port: u16) -> String {
-    format!(
-        r#"
-vehicle = "test-bus"
-table = "{dir}/default.table"
-window = "B"
-dbc = "{root}/config/bus.dbc"
-[can]
-enabled = false
-interface = "vcan0"
-reconnect_interval_ms = 500
-[zenoh]
-mode = "peer"
-listen = ["tcp/127.0.0.1:{port}"]
-connect = []
-multicast_scouting = false
-[output]
-key = "bus/{{vehicle}}/hvac/setpoint"
-status_key = "bus/{{vehicle}}/hvac/status"
-liveliness_key = "bus/{{vehicle}}/hvac/alive"
-period_ms = 200
-on_change_k = 0.01
-rate_limit_k_per_min = 1000000.0
-can_message = ""
-[fallback]
-grace_s = 2.0
-curve = [[-20.0, 18.0, 26.0], [0.0, 19.0, 26.0], [35.0, 22.0, 28.0]]
-unknown_ambient = [19.0, 26.0]
-[inputs.ambient]
-source = "zenoh"
-key = "bus/{{vehicle}}/in/ambient"
-required = true
-stale_after_s = 1.0
-min = -40.0
-max = 60.0
-max_step_per_s = 5.0
-tau_s = 0.0
-[inputs.irradiance]
-source = "zenoh"
-key = "bus/{{vehicle}}/in/ghi"
-required = false
-default = 0.0
-stale_after_s = 1.0
-min = 0.0
-max = 1300.0
-tau_s = 0.0
-[inputs.passengers]
-source = "zenoh"
-key = "bus/{{vehicle}}/in/passengers"
-required = false
-default = 30.0
-stale_after_s = 1.0
-min = 0.0
-max = 160.0
-tau_s = 0.0
-[inputs.doors]
-source = "zenoh"
-key = "bus/{{vehicle}}/in/doors"
-open_values = [0.0]
-window_s = 600.0
-required = false
-default = 0.1
-stale_after_s = 1.0
-"#,
-        dir = dir.display(),
-        root = ROOT
-    )
+    let mut e = zenoh_inputs();
+    e.extend([
+        edit("table", dir.join("default.table").display().to_string()),
+        edit("output.period_ms", 200),
+        edit("output.on_change_k", 0.01),
+        edit("output.rate_limit_k_per_min", 1_000_000.0),
+        edit("fallback.grace_s", 2.0),
+        edit(
+            "fallback.curve",
+            vec![vec![-20.0, 18.0, 26.0], vec![0.0, 19.0, 26.0], vec![35.0, 22.0, 28.0]],
+        ),
+    ]);
+    for input in ["ambient", "irradiance", "passengers", "doors"] {
+        e.push(edit(format!("inputs.{input}.stale_after_s"), 1.0));
+        if input != "doors" {
+            e.push(edit(format!("inputs.{input}.tau_s"), 0.0));
+        }
+    }
+    shipped_config("test-bus", port, &e)
 }
 
 /// The daemon on its own copy of the table (the first test corrupts it),
