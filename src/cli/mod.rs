@@ -9,6 +9,7 @@
 //! not do its work (bad arguments, files or configs; clap's usage errors
 //! are 2 too).
 
+mod bench;
 mod curve;
 mod fleet;
 mod generate;
@@ -84,6 +85,10 @@ pub enum Command {
     /// for tests and small depots.
     #[command(subcommand)]
     Fleet(fleet::FleetCommand),
+    /// The hot kernels (a scenario solve with the radiant heaters off or
+    /// on, a table query, a PMV) run N times and timed: what this machine
+    /// does, and under callgrind the instructions per call.
+    Bench(bench::BenchArgs),
 }
 
 /// The command ran to its end but skipped or doubted some of its input:
@@ -144,5 +149,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Curve(args) => curve::run(args),
         Command::Generate(cmd) => generate::run(cmd),
         Command::Fleet(cmd) => fleet::run(cmd),
+        Command::Bench(args) => bench::run(args),
     }
 }
