@@ -7,7 +7,8 @@
 //!
 //! Pure parts (no I/O, tested on injected clocks):
 //! - `config`: `config/daemon.toml`, and which keys a reload can apply;
-//!   `interface_config`: its sections for the bus's standard interfaces;
+//!   `input_config`: its `[inputs.*]` sections; `interface_config`: its
+//!   sections for the bus's standard interfaces;
 //! - `event`: the inputs and the readings that flow to the pipeline;
 //! - `condition`: filters, plausibility, staleness, the door-open fraction;
 //! - `passenger_count`: absolute counts, boardings and exitings → occupancy;
@@ -48,6 +49,7 @@ pub mod error;
 pub mod event;
 pub mod fd_limit;
 pub mod guard;
+pub mod input_config;
 pub mod interface_config;
 pub mod load;
 pub mod memory;
