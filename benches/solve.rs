@@ -3,21 +3,10 @@
 //! takes 0.2 s). Run with `cargo bench --bench solve`.
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use hvac_setpoint::cli::bench::winter;
 use hvac_setpoint::comfort::pmv::PmvContext;
-use hvac_setpoint::physics::model::{BusModel, Scenario};
+use hvac_setpoint::physics::model::BusModel;
 use hvac_setpoint::solver::{Method, PmvWindow, RadiantChoice, SolveOptions, solve};
-
-fn winter() -> Scenario {
-    Scenario {
-        t_amb_c: -5.0,
-        dni_w_m2: 200.0,
-        dhi_w_m2: 80.0,
-        sun_altitude_deg: 15.0,
-        passengers: 30.0,
-        door_open_frac: 0.1,
-        zeta_sh: 0.5,
-    }
-}
 
 fn benches(c: &mut Criterion) {
     let model = BusModel::bundled();

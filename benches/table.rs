@@ -3,26 +3,18 @@
 //! `cargo bench --bench table`; needs `lookup/default.table`.
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
-use hvac_setpoint::table::{Table, TableInputs};
+use hvac_setpoint::cli::bench::query_inputs;
+use hvac_setpoint::table::Table;
 
 const TABLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table");
 
 fn benches(c: &mut Criterion) {
     let table = Table::load(TABLE).expect("lookup/default.table");
-    let mut i = 0u32;
+    let mut i = 0u64;
     c.bench_function("table_query_all_fields", |b| {
         b.iter(|| {
-            // Walk through varied inputs so that the cell search is real.
             i = i.wrapping_add(1);
-            let f = (i % 97) as f64 / 97.0;
-            let q = TableInputs {
-                t_amb_c: -20.0 + 55.0 * f,
-                ghi_w_m2: 900.0 * (1.0 - f),
-                passengers: 150.0 * f,
-                door_open_frac: 0.5 * f,
-                sun_altitude_deg: None,
-                zeta_sh: None,
-            };
+            let q = query_inputs(i);
             black_box(table.query(black_box(&q), 1))
         })
     });

@@ -68,8 +68,8 @@ enum Work {
     Pmv,
 }
 
-/// The solve benchmark's winter hour (`benches/solve.rs`).
-fn winter() -> Scenario {
+/// The winter hour of the solve kernels, here and in `benches/solve.rs`.
+pub fn winter() -> Scenario {
     Scenario {
         t_amb_c: -5.0,
         dni_w_m2: 200.0,
@@ -78,6 +78,21 @@ fn winter() -> Scenario {
         passengers: 30.0,
         door_open_frac: 0.1,
         zeta_sh: 0.5,
+    }
+}
+
+/// The `i`-th query of the table kernels, here and in `benches/table.rs`:
+/// a walk through 97 points across the default table's axes, so that the
+/// cell search is real.
+pub fn query_inputs(i: u64) -> TableInputs {
+    let f = (i % 97) as f64 / 97.0;
+    TableInputs {
+        t_amb_c: -20.0 + 55.0 * f,
+        ghi_w_m2: 900.0 * (1.0 - f),
+        passengers: 150.0 * f,
+        door_open_frac: 0.5 * f,
+        sun_altitude_deg: None,
+        zeta_sh: None,
     }
 }
 
@@ -97,15 +112,7 @@ fn run_kernel(work: &Work, n: u64) -> f64 {
         }
         Work::Query(table) => {
             for i in 0..n {
-                let f = (i % 97) as f64 / 97.0;
-                let q = TableInputs {
-                    t_amb_c: -20.0 + 55.0 * f,
-                    ghi_w_m2: 900.0 * (1.0 - f),
-                    passengers: 150.0 * f,
-                    door_open_frac: 0.5 * f,
-                    sun_altitude_deg: None,
-                    zeta_sh: None,
-                };
+                let q = query_inputs(i);
                 sum += table.query(black_box(&q), 1).heating_setpoint_c;
             }
         }

@@ -9,7 +9,7 @@
 //! not do its work (bad arguments, files or configs; clap's usage errors
 //! are 2 too).
 
-mod bench;
+pub mod bench;
 mod curve;
 mod fleet;
 mod generate;
