@@ -22,10 +22,25 @@ pub const KELVIN_OFFSET_K: f64 = 273.15;
 /// at `t_rh_c` with the area-weighted view fraction `rh_view_fraction`
 /// (clamped to 0…1) and the inner shell at `t_si_c` with the rest; eq. (18).
 pub fn mean_radiant_temperature_c(t_si_c: f64, t_rh_c: f64, rh_view_fraction: f64) -> f64 {
+    mean_radiant_temperature_from_fourth_powers_c(
+        fourth_power_k4(t_si_c),
+        fourth_power_k4(t_rh_c),
+        rh_view_fraction,
+    )
+}
+
+/// (t + 273.15)⁴ (K⁴) for a temperature `t_c` (°C), the term of eq. (18).
+#[inline]
+pub fn fourth_power_k4(t_c: f64) -> f64 {
+    (t_c + KELVIN_OFFSET_K).powi(4)
+}
+
+/// [`mean_radiant_temperature_c`] from the surfaces' [`fourth_power_k4`]
+/// (bit for bit the same), for many passengers facing the same surfaces.
+#[inline]
+pub fn mean_radiant_temperature_from_fourth_powers_c(t_si_k4: f64, t_rh_k4: f64, rh_view_fraction: f64) -> f64 {
     let w = rh_view_fraction.clamp(0.0, 1.0);
-    let t_si_k = t_si_c + KELVIN_OFFSET_K;
-    let t_rh_k = t_rh_c + KELVIN_OFFSET_K;
-    let t4 = (1.0 - w) * t_si_k.powi(4) + w * t_rh_k.powi(4);
+    let t4 = (1.0 - w) * t_si_k4 + w * t_rh_k4;
     t4.sqrt().sqrt() - KELVIN_OFFSET_K
 }
 

@@ -145,6 +145,10 @@ pub fn within_iso_ranges(inp: &PmvInputs, pmv: f64) -> bool {
         && (-2.0..=2.0).contains(&pmv)
 }
 
+/// How many people [`PmvContext::clothing_surface_temperatures_from_c`]
+/// solves at once.
+pub const TCL_LANES: usize = 4;
+
 /// The PMV terms that depend on the air temperature, velocity, humidity,
 /// activity and clothing only, precomputed once so that many passengers
 /// with different mean radiant temperatures are evaluated cheaply.
@@ -152,6 +156,7 @@ pub fn within_iso_ranges(inp: &PmvInputs, pmv: f64) -> bool {
 #[derive(Debug, Clone, Copy)]
 pub struct PmvContext {
     ta_c: f64,
+    rh_pct: f64,
     m_w_m2: f64,
     mw_w_m2: f64,
     pa_pa: f64,
@@ -173,7 +178,6 @@ impl PmvContext {
         let m = met * 58.15;
         let w = wme_met * 58.15;
         let mw = m - w;
-        let pa = vapour_pressure_pa(ta_c, rh_pct);
         let icl = 0.155 * clo;
         // Clause 4, eq. (4): clothing surface area factor.
         let fcl = if icl <= 0.078 {
@@ -182,6 +186,32 @@ impl PmvContext {
             1.05 + 0.645 * icl
         };
         let hcf = 12.1 * vel_m_s.sqrt();
+        PmvContext {
+            ta_c: f64::NAN,
+            rh_pct,
+            m_w_m2: m,
+            mw_w_m2: mw,
+            pa_pa: f64::NAN,
+            icl_m2k_w: icl,
+            fcl,
+            hcf_w_m2k: hcf,
+            // (h_cf/2.38)⁴, less a relative margin far larger than the
+            // rounding of powf and of the product.
+            forced_below_k: (hcf / 2.38).powi(4) * (1.0 - 1e-6),
+            heat_loss_fixed_w_m2: f64::NAN,
+            ts: 0.303 * (-0.036 * m).exp() + 0.028,
+        }
+        .with_air_temperature(ta_c)
+    }
+
+    /// The same context at air temperature `ta_c`: bit for bit
+    /// `PmvContext::new(ta_c, …)` with this context's other inputs, the
+    /// terms that do not involve t_a (h_cf, f_cl, the sensitivity factor)
+    /// reused rather than recomputed (the solvers evaluate the PMV at many
+    /// cabin temperatures of one scenario).
+    pub fn with_air_temperature(&self, ta_c: f64) -> Self {
+        let (m, mw) = (self.m_w_m2, self.mw_w_m2);
+        let pa = vapour_pressure_pa(ta_c, self.rh_pct);
         // Eq. (1): skin diffusion, sweating, latent and dry respiration.
         let hl1 = 3.05e-3 * (5733.0 - 6.99 * mw - pa);
         let hl2 = if mw > 58.15 { 0.42 * (mw - 58.15) } else { 0.0 };
@@ -189,17 +219,9 @@ impl PmvContext {
         let hl4 = 0.0014 * m * (34.0 - ta_c);
         PmvContext {
             ta_c,
-            m_w_m2: m,
-            mw_w_m2: mw,
             pa_pa: pa,
-            icl_m2k_w: icl,
-            fcl,
-            hcf_w_m2k: hcf,
-            // (h_cf/2.38)⁴, less a relative margin far larger than the
-            // rounding of powf and of the product.
-            forced_below_k: (hcf / 2.38).powi(4) * (1.0 - 1e-6),
             heat_loss_fixed_w_m2: hl1 + hl2 + hl3 + hl4,
-            ts: 0.303 * (-0.036 * m).exp() + 0.028,
+            ..*self
         }
     }
 
@@ -250,18 +272,7 @@ impl PmvContext {
         let c = 35.7 - 0.028 * self.mw_w_m2;
         let tra4 = (tr_c + 273.0).powi(4);
         let k = self.icl_m2k_w * self.fcl;
-        let residual = |tcl: f64| -> (f64, f64) {
-            let t_k = tcl + 273.0;
-            let d = tcl - self.ta_c;
-            let (hc, dhc) = match self.natural_hc(d) {
-                // d(h_c·d)/dt_cl = 1.25·h_cn for natural convection.
-                Some(hcn) if hcn > self.hcf_w_m2k => (hcn, 0.25 * hcn),
-                _ => (self.hcf_w_m2k, 0.0),
-            };
-            let f = tcl - c + k * (3.96e-8 * (t_k.powi(4) - tra4) + hc * d);
-            let df = 1.0 + k * (4.0 * 3.96e-8 * t_k.powi(3) + hc + dhc);
-            (f, df)
-        };
+        let residual = |tcl: f64| self.tcl_residual(tcl, c, k, tra4);
         let mut lo = self.ta_c.min(tr_c).min(c);
         let mut hi = self.ta_c.max(tr_c).max(c);
         if hi - lo < 1e-12 || k == 0.0 {
@@ -291,6 +302,106 @@ impl PmvContext {
             }
         }
         x
+    }
+
+    /// The residual of Clause 4, eq. (2) at `tcl` and its derivative, with
+    /// c = 35.7 − 0.028(M−W), k = I_cl·f_cl and `tra4` = (t_r + 273)⁴.
+    #[inline(always)]
+    fn tcl_residual(&self, tcl: f64, c: f64, k: f64, tra4: f64) -> (f64, f64) {
+        let t_k = tcl + 273.0;
+        let d = tcl - self.ta_c;
+        let (hc, dhc) = match self.natural_hc(d) {
+            // d(h_c·d)/dt_cl = 1.25·h_cn for natural convection.
+            Some(hcn) if hcn > self.hcf_w_m2k => (hcn, 0.25 * hcn),
+            _ => (self.hcf_w_m2k, 0.0),
+        };
+        let f = tcl - c + k * (3.96e-8 * (t_k.powi(4) - tra4) + hc * d);
+        let df = 1.0 + k * (4.0 * 3.96e-8 * t_k.powi(3) + hc + dhc);
+        (f, df)
+    }
+
+    /// [`Self::clothing_surface_temperature_from_c`] for up to
+    /// [`TCL_LANES`] people at once: person `i` has mean radiant temperature
+    /// `tr_c[i]` and starts from `tcl_c[i]`, which is replaced by the
+    /// solution. Each person's iteration is the scalar one, operation for
+    /// operation (so the results are bit for bit the same); they only run
+    /// in lockstep, so that the independent Newton chains (each bound by
+    /// the latency of its division) overlap in the CPU.
+    pub fn clothing_surface_temperatures_from_c(&self, tr_c: &[f64], tcl_c: &mut [f64]) {
+        const L: usize = TCL_LANES;
+        let n = tr_c.len();
+        assert!(n <= L && tcl_c.len() == n);
+        let c = 35.7 - 0.028 * self.mw_w_m2;
+        let k = self.icl_m2k_w * self.fcl;
+        let mut x = [0.0; L];
+        let mut lo = [0.0; L];
+        let mut hi = [0.0; L];
+        let mut tra4 = [0.0; L];
+        let mut active = [false; L];
+        let mut remaining = 0;
+        for i in 0..n {
+            let tr = tr_c[i];
+            tra4[i] = (tr + 273.0).powi(4);
+            lo[i] = self.ta_c.min(tr).min(c);
+            hi[i] = self.ta_c.max(tr).max(c);
+            if hi[i] - lo[i] < 1e-12 || k == 0.0 {
+                tcl_c[i] = if k == 0.0 { c } else { lo[i] };
+                continue;
+            }
+            let guess_c = tcl_c[i];
+            x[i] = if guess_c.is_finite() {
+                guess_c.clamp(lo[i], hi[i])
+            } else {
+                0.5 * (lo[i] + hi[i])
+            };
+            active[i] = true;
+            remaining += 1;
+        }
+        let mut iterations = 0;
+        while remaining > 0 && iterations < 100 {
+            for i in 0..n {
+                if !active[i] {
+                    continue;
+                }
+                let (f, df) = self.tcl_residual(x[i], c, k, tra4[i]);
+                let step = f / df;
+                if step.abs() <= 1e-12 * (1.0 + x[i].abs()) {
+                    tcl_c[i] = x[i] - step;
+                    active[i] = false;
+                    remaining -= 1;
+                    continue;
+                }
+                if f > 0.0 {
+                    hi[i] = x[i];
+                } else {
+                    lo[i] = x[i];
+                }
+                let next = x[i] - step;
+                x[i] = if next > lo[i] && next < hi[i] {
+                    next
+                } else {
+                    0.5 * (lo[i] + hi[i])
+                };
+                if hi[i] - lo[i] <= 1e-12 {
+                    tcl_c[i] = x[i];
+                    active[i] = false;
+                    remaining -= 1;
+                }
+            }
+            iterations += 1;
+        }
+        for i in 0..n {
+            if active[i] {
+                tcl_c[i] = x[i];
+            }
+        }
+    }
+
+    /// PMV (Clause 4, eq. 1) at mean radiant temperature `tr_c` for a
+    /// clothing surface temperature `tcl_c` already solved (by
+    /// [`Self::clothing_surface_temperatures_from_c`]).
+    pub fn pmv_at_tcl(&self, tr_c: f64, tcl_c: f64) -> f64 {
+        self.pmv_from_tcl(tr_c, tcl_c).0
     }
 
     /// PMV (Clause 4, eq. 1) for a person with mean radiant temperature
@@ -376,6 +487,27 @@ mod tests {
             }
         }
         assert!(skipped > 0);
+    }
+
+    #[test]
+    fn air_temperature_swap_and_lockstep_tcl_are_bit_exact() {
+        let base = PmvContext::new(f64::NAN, 0.1, 40.0, 1.2, 1.45, 0.0);
+        for ta in [-20.0, 3.3, 17.0, 19.600310013639614, 22.0, 29.9, 45.0] {
+            let fresh = PmvContext::new(ta, 0.1, 40.0, 1.2, 1.45, 0.0);
+            let swapped = base.with_air_temperature(ta);
+            assert_eq!(format!("{fresh:?}"), format!("{swapped:?}"));
+            for n in 1..=TCL_LANES {
+                let tr: Vec<f64> = (0..n).map(|i| ta - 15.0 + 9.0 * i as f64).collect();
+                let guesses = [f64::NAN, ta, 30.0, -5.0];
+                let mut tcl: Vec<f64> = (0..n).map(|i| guesses[i % 4]).collect();
+                let scalar: Vec<f64> =
+                    (0..n).map(|i| fresh.clothing_surface_temperature_from_c(tr[i], tcl[i])).collect();
+                swapped.clothing_surface_temperatures_from_c(&tr, &mut tcl);
+                for i in 0..n {
+                    assert_eq!(scalar[i].to_bits(), tcl[i].to_bits(), "ta {ta} lane {i}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -27,8 +27,8 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::comfort::clothing::clothing_insulation_clo;
-use crate::comfort::mrt::mean_radiant_temperature_c;
-use crate::comfort::pmv::{PmvContext, ppd_from_pmv};
+use crate::comfort::mrt::{fourth_power_k4, mean_radiant_temperature_from_fourth_powers_c};
+use crate::comfort::pmv::{PmvContext, TCL_LANES, ppd_from_pmv};
 use crate::physics::geometry::comfort_weights;
 use crate::physics::heat::{BalanceTerms, HeatFlows, Temps, balance_residuals_w};
 use crate::physics::model::{BusModel, KELVIN_OFFSET, Scenario, ScenarioError};
@@ -274,8 +274,11 @@ pub fn passive_state(model: &BusModel, sc: &Scenario, rh_on: bool) -> Result<Sta
 /// table and the year-round study ask one scenario for many windows).
 pub struct ScenarioSolver<'a> {
     model: &'a BusModel,
-    off: Branch<'a>,
-    on: Option<Branch<'a>>,
+    sc: Scenario,
+    /// The branches are prepared when first asked for (a solve with the
+    /// panels off never needs theirs).
+    off: std::cell::OnceCell<Branch<'a>>,
+    on: std::cell::OnceCell<Branch<'a>>,
     passive_off: std::cell::OnceCell<Result<State, SolveError>>,
     passive_on: std::cell::OnceCell<Result<State, SolveError>>,
 }
@@ -286,8 +289,9 @@ impl<'a> ScenarioSolver<'a> {
         sc.validate(model.capacity())?;
         Ok(ScenarioSolver {
             model,
-            off: Branch::new(model, sc, false),
-            on: model.has_radiant_heaters().then(|| Branch::new(model, sc, true)),
+            sc: *sc,
+            off: Default::default(),
+            on: Default::default(),
             passive_off: Default::default(),
             passive_on: Default::default(),
         })
@@ -295,9 +299,12 @@ impl<'a> ScenarioSolver<'a> {
 
     fn branch(&self, rh_on: bool) -> Result<&Branch<'a>, SolveError> {
         if rh_on {
-            self.on.as_ref().ok_or(SolveError::NoRadiantHeaters)
+            if !self.model.has_radiant_heaters() {
+                return Err(SolveError::NoRadiantHeaters);
+            }
+            Ok(self.on.get_or_init(|| Branch::new(self.model, &self.sc, true)))
         } else {
-            Ok(&self.off)
+            Ok(self.off.get_or_init(|| Branch::new(self.model, &self.sc, false)))
         }
     }
 
@@ -350,7 +357,7 @@ impl<'a> ScenarioSolver<'a> {
     /// The panels-off branch of [`Self::min_power`] alone.
     pub fn min_power_off(&self, window: PmvWindow) -> Result<State, SolveError> {
         let p = self.passive(false)?;
-        root::solve_branch(&self.off, &p, window)
+        root::solve_branch(self.branch(false)?, &p, window)
     }
 
     /// [`Self::min_power`] with [`RadiantChoice::Auto`] and the panels-off
@@ -397,6 +404,10 @@ pub(crate) struct Branch<'a> {
     /// (view fraction to the panels, weight) of each passenger counted.
     pub passengers: Vec<(f64, f64)>,
     pub weight_sum: f64,
+    /// The passengers' PMV context but for the air temperature.
+    pmv_base: PmvContext,
+    /// The panels' (T_rh + 273.15)⁴ (K⁴) of eq. (18).
+    t_rh_k4: f64,
     /// Last clothing surface temperature of each passenger (°C), the warm
     /// start of the next PMV evaluation.
     tcl_c: std::cell::RefCell<Vec<f64>>,
@@ -415,40 +426,70 @@ impl<'a> Branch<'a> {
         };
         let weight_sum = passengers.iter().map(|p| p.1).sum();
         let tcl_c = std::cell::RefCell::new(vec![f64::NAN; passengers.len()]);
+        let clo = clothing_insulation_clo(sc.t_amb_c, model.config.comfort.clo_floor)
+            * model.config.comfort.clo_scale.unwrap_or(1.0);
+        let c = &model.config;
+        // The air temperature is set at each evaluation.
+        let pmv_base = PmvContext::new(
+            f64::NAN,
+            c.comfort.v_cab_m_per_s,
+            c.comfort.phi_cab_pct,
+            c.passengers.met,
+            clo,
+            0.0,
+        );
         Branch {
             model,
             terms,
             rh_on,
-            clo: clothing_insulation_clo(sc.t_amb_c, model.config.comfort.clo_floor)
-                * model.config.comfort.clo_scale.unwrap_or(1.0),
+            clo,
             passengers,
             weight_sum,
+            pmv_base,
+            t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
             tcl_c,
         }
     }
 
     /// Passengers' mean PMV and mean radiant temperature (°C) at a cabin air
     /// and inner-shell temperature (eqs. 17–18).
+    ///
+    /// The same arithmetic as evaluating, passenger by passenger,
+    /// `PmvContext::new(t_cab_c, …).pmv_warm(mean_radiant_temperature_c(…))`,
+    /// with what does not change across passengers or cabin temperatures
+    /// computed once (the PMV terms free of t_a, the panels' T⁴, the shell's
+    /// T⁴ per call), and the clothing temperatures solved
+    /// [`TCL_LANES`] passengers at a time.
     pub fn comfort(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
-        let c = &self.model.config;
-        let ctx = PmvContext::new(
-            t_cab_c,
-            c.comfort.v_cab_m_per_s,
-            c.comfort.phi_cab_pct,
-            c.passengers.met,
-            self.clo,
-            0.0,
-        );
-        let t_rh_c = self.terms.t_rh_k - KELVIN_OFFSET;
+        let ctx = self.pmv_base.with_air_temperature(t_cab_c);
+        let t_si_k4 = fourth_power_k4(t_si_c);
         let (mut pmv, mut tmr) = (0.0, 0.0);
         let mut tcl = self.tcl_c.borrow_mut();
-        for (&(view, w), tcl) in self.passengers.iter().zip(tcl.iter_mut()) {
-            let t_mr_c = mean_radiant_temperature_c(t_si_c, t_rh_c, view);
+        if self.passengers.len() == 1 {
+            let (view, w) = self.passengers[0];
+            let tcl = &mut tcl[0];
+            let t_mr_c = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, self.t_rh_k4, view);
             if !tcl.is_finite() {
                 *tcl = ctx.clothing_surface_temperature_c(t_mr_c);
             }
             pmv += w * ctx.pmv_warm(t_mr_c, tcl);
             tmr += w * t_mr_c;
+            return (pmv / self.weight_sum, tmr / self.weight_sum);
+        }
+        for (people, tcl) in self.passengers.chunks(TCL_LANES).zip(tcl.chunks_mut(TCL_LANES)) {
+            let mut t_mr = [0.0; TCL_LANES];
+            let t_mr = &mut t_mr[..people.len()];
+            for ((&(view, _), t_mr), tcl) in people.iter().zip(t_mr.iter_mut()).zip(tcl.iter_mut()) {
+                *t_mr = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, self.t_rh_k4, view);
+                if !tcl.is_finite() {
+                    *tcl = ctx.clothing_surface_temperature_c(*t_mr);
+                }
+            }
+            ctx.clothing_surface_temperatures_from_c(t_mr, tcl);
+            for ((&(_, w), &t_mr_c), &tcl) in people.iter().zip(t_mr.iter()).zip(tcl.iter()) {
+                pmv += w * ctx.pmv_at_tcl(t_mr_c, tcl);
+                tmr += w * t_mr_c;
+            }
         }
         (pmv / self.weight_sum, tmr / self.weight_sum)
     }
