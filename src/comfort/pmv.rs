@@ -260,9 +260,13 @@ impl PmvContext {
     /// The residual is strictly increasing in t_cl, so the root is unique and
     /// lies between min and max of (t_a, t_r, 35.7 − 0.028(M−W)).
     pub fn clothing_surface_temperature_c(&self, tr_c: f64) -> f64 {
-        // Start from the Annex D first guess.
-        let guess = self.ta_c + (35.5 - self.ta_c) / (3.5 * self.icl_m2k_w + 0.1);
-        self.clothing_surface_temperature_from_c(tr_c, guess)
+        self.clothing_surface_temperature_from_c(tr_c, self.annex_d_tcl_guess_c())
+    }
+
+    /// The first guess of t_cl in Annex D, where
+    /// [`Self::clothing_surface_temperature_c`] starts.
+    pub fn annex_d_tcl_guess_c(&self) -> f64 {
+        self.ta_c + (35.5 - self.ta_c) / (3.5 * self.icl_m2k_w + 0.1)
     }
 
     /// [`Self::clothing_surface_temperature_c`] started from `guess_c` (for

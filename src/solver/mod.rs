@@ -479,10 +479,19 @@ impl<'a> Branch<'a> {
         for (people, tcl) in self.passengers.chunks(TCL_LANES).zip(tcl.chunks_mut(TCL_LANES)) {
             let mut t_mr = [0.0; TCL_LANES];
             let t_mr = &mut t_mr[..people.len()];
-            for ((&(view, _), t_mr), tcl) in people.iter().zip(t_mr.iter_mut()).zip(tcl.iter_mut()) {
+            for (&(view, _), t_mr) in people.iter().zip(t_mr.iter_mut()) {
                 *t_mr = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, self.t_rh_k4, view);
-                if !tcl.is_finite() {
-                    *tcl = ctx.clothing_surface_temperature_c(*t_mr);
+            }
+            // First evaluation: a cold start from the Annex D guess
+            // (`clothing_surface_temperature_c`), all lanes at once.
+            if tcl.iter().all(|t| !t.is_finite()) {
+                tcl.fill(ctx.annex_d_tcl_guess_c());
+                ctx.clothing_surface_temperatures_from_c(t_mr, tcl);
+            } else {
+                for (&t_mr, tcl) in t_mr.iter().zip(tcl.iter_mut()) {
+                    if !tcl.is_finite() {
+                        *tcl = ctx.clothing_surface_temperature_c(t_mr);
+                    }
                 }
             }
             ctx.clothing_surface_temperatures_from_c(t_mr, tcl);
