@@ -12,23 +12,37 @@
 //! malformed line stops the run with an error naming its 1-based line
 //! number; the rows before it have been written and flushed.
 //!
-//! Speed: lines are read in blocks of [`BLOCK_LINES`] (one bounded line at a
-//! time, see `bounded_io`), and each block is parsed (`fast-float2`),
-//! computed and formatted (`ryu`) on all cores (`rayon`), then written in
-//! order; memory stays at a few blocks whatever the input's length.
+//! Speed (issue 15): the input is read in blocks of [`BLOCK_BYTES`] of
+//! whole lines (`batch_blocks`: one `read` into a reused buffer, no copy
+//! per line); each block is cut at line ends into pieces of about
+//! [`PIECE_BYTES`] that the `rayon` workers parse (a fast path for plain
+//! decimals, else `fast-float2`), compute and format (`ryu`) into reused
+//! output buffers, while this thread writes the rows of the block before
+//! and reads the next one. Rows are written in input order; the first bad
+//! line still stops the run with every row before it written. Memory stays
+//! at two blocks and their output whatever the input's length.
 
-use std::io::{BufRead, BufWriter, Write};
+use std::io::{BufRead, BufWriter, Read, Write};
 
-use rayon::prelude::*;
 use thiserror::Error;
 
-use super::pmv::{PmvInputs, pmv_ppd, within_iso_ranges};
-use crate::bounded_io::{Line, LineReader, caps};
+use super::batch_blocks::{Block, Trailer, split_pieces};
+use super::batch_parse::{parse_row, plain_row};
+#[cfg(test)]
+use super::pmv::pmv_ppd;
+use super::pmv::{PmvInputs, pmv_ppd_pa, within_iso_ranges_pa};
+use crate::bounded_io::caps;
 
-/// Lines read before a block is computed.
-pub const BLOCK_LINES: usize = 1 << 15;
-/// Lines one worker takes from a block at a time.
-const CHUNK_LINES: usize = 1 << 11;
+/// Bytes read before a block is computed: 1 MiB, about 33 000 rows of
+/// the usual 30 bytes, so that the fixed cost per block (a scope on the
+/// workers, the first read and the last write, which do not overlap with
+/// computing) is small against the block's work, and two blocks with their
+/// output stay a few MB.
+pub const BLOCK_BYTES: usize = 1 << 20;
+/// Bytes of a block one worker takes at a time: 64 kiB, 16 pieces a block,
+/// enough for the workers to balance (rows cost unequal Newton steps) and
+/// few enough that spawning them costs nothing measurable.
+pub const PIECE_BYTES: usize = 1 << 16;
 
 /// The input fields, in order.
 pub const INPUT_FIELDS: [&str; 6] = ["ta", "tr", "vel", "rh", "met", "clo"];
@@ -107,76 +121,6 @@ impl BatchError {
     }
 }
 
-/// Parse one data line into the six inputs.
-fn parse_row(text: &str) -> Result<[f64; 6], LineProblem> {
-    let mut values = [0.0; 6];
-    let mut found = 0;
-    let mut field = |raw: &str| -> Result<(), LineProblem> {
-        if found < 6 {
-            let name = INPUT_FIELDS[found];
-            let v: f64 = fast_float2::parse(raw).map_err(|_| LineProblem::NotANumber {
-                field: name,
-                text: raw.to_string(),
-            })?;
-            if !v.is_finite() {
-                return Err(LineProblem::NotFinite {
-                    field: name,
-                    text: raw.to_string(),
-                });
-            }
-            values[found] = v;
-        }
-        found += 1;
-        Ok(())
-    };
-    if text.is_ascii() {
-        // The common case, byte by byte: split at commas, trim ASCII
-        // whitespace (what `str::trim` trims in ASCII text).
-        let b = text.as_bytes();
-        let mut start = 0;
-        loop {
-            let end = b[start..]
-                .iter()
-                .position(|&c| c == b',')
-                .map_or(b.len(), |k| start + k);
-            let (mut s0, mut e0) = (start, end);
-            while s0 < e0 && b[s0].is_ascii_whitespace() {
-                s0 += 1;
-            }
-            while e0 > s0 && b[e0 - 1].is_ascii_whitespace() {
-                e0 -= 1;
-            }
-            field(&text[s0..e0])?;
-            if end == b.len() {
-                break;
-            }
-            start = end + 1;
-        }
-    } else {
-        for raw in text.split(',') {
-            field(raw.trim())?;
-        }
-    }
-    if found != INPUT_FIELDS.len() {
-        return Err(LineProblem::FieldCount { found });
-    }
-    let [ta, tr, vel, rh, met, clo] = values;
-    for (name, t) in [("ta", ta), ("tr", tr)] {
-        if t <= -273.15 {
-            return Err(LineProblem::BelowAbsoluteZero { field: name, value: t });
-        }
-    }
-    for (name, v) in [("vel", vel), ("met", met), ("clo", clo)] {
-        if v < 0.0 {
-            return Err(LineProblem::Negative { field: name, value: v });
-        }
-    }
-    if !(0.0..=100.0).contains(&rh) {
-        return Err(LineProblem::Humidity { value: rh });
-    }
-    Ok(values)
-}
-
 /// True when `text` is a header line: every field is one of the names, or
 /// none parses as a number (a header in the wrong form).
 fn header_kind(text: &str) -> Option<bool> {
@@ -192,80 +136,109 @@ fn header_kind(text: &str) -> Option<bool> {
     all_words.then_some(false)
 }
 
-/// What one worker made of a run of lines: their output rows, and the
-/// first error (after which it stopped).
+/// What one worker made of a piece of a block: its output rows, how many
+/// lines it went through, and the first error (after which it stopped),
+/// with the 1-based number of its line within the piece. Kept from block
+/// to block so that the output buffers are allocated once.
 #[derive(Default)]
-struct ChunkOut {
-    text: String,
+struct PieceOut {
+    text: Vec<u8>,
     rows: usize,
     outside: usize,
-    error: Option<BatchError>,
+    lines: usize,
+    error: Option<(usize, LineProblem)>,
 }
 
-/// Compute the lines `spans` (line number, start, end in `bytes`).
-fn compute(spans: &[(usize, usize, usize)], bytes: &[u8]) -> ChunkOut {
-    let mut out = ChunkOut {
-        text: String::with_capacity(spans.len() * 40),
-        ..ChunkOut::default()
-    };
-    let mut fmt = ryu::Buffer::new();
-    for &(line, start, end) in spans {
-        let bad = |problem| Some(BatchError::Line { line, problem });
-        let Ok(text) = std::str::from_utf8(&bytes[start..end]) else {
-            out.error = bad(LineProblem::NotUtf8);
-            return out;
-        };
-        let text = text.trim();
-        if text.is_empty() {
-            continue;
-        }
-        let [ta, tr, vel, rh, met, clo] = match parse_row(text) {
-            Ok(v) => v,
-            Err(p) => {
-                out.error = bad(p);
-                return out;
-            }
-        };
-        let inputs = PmvInputs {
-            ta_c: ta,
-            tr_c: tr,
-            vel_m_s: vel,
-            rh_pct: rh,
-            met,
-            clo,
-            wme_met: 0.0,
-        };
-        let r = match pmv_ppd(&inputs) {
-            Ok(r) if r.pmv.is_finite() && r.ppd_pct.is_finite() => r,
-            Ok(r) => {
-                out.error = bad(LineProblem::NoFiniteResult {
-                    detail: format!("PMV = {}, PPD = {}", r.pmv, r.ppd_pct),
-                });
-                return out;
-            }
-            Err(e) => {
-                out.error = bad(LineProblem::NoFiniteResult { detail: e.to_string() });
-                return out;
-            }
-        };
-        if !within_iso_ranges(&inputs, r.pmv) {
-            out.outside += 1;
-        }
-        out.text.push_str(fmt.format_finite(r.pmv));
-        out.text.push(',');
-        out.text.push_str(fmt.format_finite(r.ppd_pct));
-        out.text.push('\n');
-        out.rows += 1;
+/// One input line: `Ok(None)` for a blank line, `Ok(Some(outside))` when a
+/// `pmv,ppd` row was appended to `out` (`outside`: beyond the ranges of
+/// ISO 7730 Clause 4).
+fn compute_line(raw: &[u8], out: &mut Vec<u8>, fmt: &mut ryu::Buffer) -> Result<Option<bool>, LineProblem> {
+    if raw.len() > caps::CSV_LINE_BYTES {
+        return Err(LineProblem::TooLong {
+            len: raw.len() as u64,
+            max: caps::CSV_LINE_BYTES,
+        });
     }
-    out
+    let [ta, tr, vel, rh, met, clo] = match plain_row(raw) {
+        Some(values) => values,
+        None => {
+            let text = std::str::from_utf8(raw).map_err(|_| LineProblem::NotUtf8)?;
+            let text = text.trim();
+            if text.is_empty() {
+                return Ok(None);
+            }
+            parse_row(text)?
+        }
+    };
+    let inputs = PmvInputs {
+        ta_c: ta,
+        tr_c: tr,
+        vel_m_s: vel,
+        rh_pct: rh,
+        met,
+        clo,
+        wme_met: 0.0,
+    };
+    let (r, pa) = match pmv_ppd_pa(&inputs) {
+        Ok((r, pa)) if r.pmv.is_finite() && r.ppd_pct.is_finite() => (r, pa),
+        Ok((r, _)) => {
+            return Err(LineProblem::NoFiniteResult {
+                detail: format!("PMV = {}, PPD = {}", r.pmv, r.ppd_pct),
+            });
+        }
+        Err(e) => return Err(LineProblem::NoFiniteResult { detail: e.to_string() }),
+    };
+    out.extend_from_slice(fmt.format_finite(r.pmv).as_bytes());
+    out.push(b',');
+    out.extend_from_slice(fmt.format_finite(r.ppd_pct).as_bytes());
+    out.push(b'\n');
+    Ok(Some(!within_iso_ranges_pa(&inputs, pa, r.pmv)))
+}
+
+/// Compute the whole lines `piece` into `out`.
+fn compute_piece(piece: &[u8], out: &mut PieceOut) {
+    out.text.clear();
+    out.rows = 0;
+    out.outside = 0;
+    out.lines = 0;
+    out.error = None;
+    let mut fmt = ryu::Buffer::new();
+    let mut pos = 0;
+    while pos < piece.len() {
+        let end = memchr::memchr(b'\n', &piece[pos..]).map_or(piece.len(), |k| pos + k);
+        out.lines += 1;
+        match compute_line(&piece[pos..end], &mut out.text, &mut fmt) {
+            Ok(None) => {}
+            Ok(Some(outside)) => {
+                out.rows += 1;
+                out.outside += usize::from(outside);
+            }
+            Err(p) => {
+                out.error = Some((out.lines, p));
+                return;
+            }
+        }
+        pos = end + 1;
+    }
 }
 
 /// Run the batch: rows from `input`, `pmv,ppd` rows to `output` (see the
 /// module comment).
 pub fn run_pmv_batch<R: BufRead, W: Write>(input: R, output: W) -> Result<BatchSummary, BatchError> {
+    run_pmv_batch_blocks(input, output, BLOCK_BYTES)
+}
+
+/// [`run_pmv_batch`] with blocks of `block_bytes` (more than twice
+/// `caps::CSV_LINE_BYTES`); the tests use small ones to put block
+/// boundaries everywhere.
+fn run_pmv_batch_blocks<R: BufRead, W: Write>(
+    mut input: R,
+    output: W,
+    block_bytes: usize,
+) -> Result<BatchSummary, BatchError> {
     let mut out = BufWriter::with_capacity(1 << 16, output);
     let mut summary = BatchSummary::default();
-    let result = run_blocks(input, &mut out, &mut summary);
+    let result = run_blocks(&mut input, &mut out, &mut summary, block_bytes);
     // Flush what was written, on success and on error alike.
     let flushed = out.flush().map_err(BatchError::Write);
     result?;
@@ -273,102 +246,134 @@ pub fn run_pmv_batch<R: BufRead, W: Write>(input: R, output: W) -> Result<BatchS
     Ok(summary)
 }
 
-fn run_blocks<R: BufRead, W: Write>(input: R, out: &mut W, summary: &mut BatchSummary) -> Result<(), BatchError> {
-    writeln!(out, "pmv,ppd").map_err(BatchError::Write)?;
-    let mut lines = LineReader::new(input, caps::CSV_LINE_BYTES);
-    let mut seen_content = false;
-    let mut bytes: Vec<u8> = Vec::with_capacity(BLOCK_LINES * 40);
-    let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(BLOCK_LINES);
-    loop {
-        bytes.clear();
-        spans.clear();
-        let mut stop: Option<BatchError> = None;
-        let mut eof = false;
-        while spans.len() < BLOCK_LINES {
-            let next_no = lines.line_no() as usize + 1;
-            let (line_no, line) = match lines.next_line() {
-                Ok(Some((n, l))) => (n as usize, l),
-                Ok(None) => {
-                    eof = true;
-                    break;
-                }
-                Err(source) => {
-                    stop = Some(BatchError::Read { line: next_no, source });
-                    break;
-                }
-            };
-            let raw = match line {
-                Line::Complete(b) => b,
-                Line::TooLong { len } => {
-                    stop = Some(BatchError::Line {
-                        line: line_no,
-                        problem: LineProblem::TooLong {
-                            len,
-                            max: caps::CSV_LINE_BYTES,
-                        },
-                    });
-                    break;
-                }
-            };
-            if !seen_content {
-                // The first non-blank line may be the header (and carry a
-                // byte-order mark).
-                let Ok(text) = std::str::from_utf8(raw) else {
-                    stop = Some(BatchError::Line {
-                        line: line_no,
-                        problem: LineProblem::NotUtf8,
-                    });
-                    break;
-                };
-                let text = if line_no == 1 {
-                    text.trim_start_matches('\u{feff}')
-                } else {
-                    text
-                };
-                let text = text.trim();
-                if text.is_empty() {
-                    continue;
-                }
-                seen_content = true;
-                match header_kind(text) {
-                    Some(true) => {
-                        summary.had_header = true;
-                        continue;
-                    }
-                    Some(false) => {
-                        stop = Some(BatchError::Line {
-                            line: line_no,
-                            problem: LineProblem::BadHeader { text: text.to_string() },
-                        });
-                        break;
-                    }
-                    None => {
-                        let start = bytes.len();
-                        bytes.extend_from_slice(text.as_bytes());
-                        spans.push((line_no, start, bytes.len()));
-                        continue;
-                    }
-                }
-            }
-            let start = bytes.len();
-            bytes.extend_from_slice(raw);
-            spans.push((line_no, start, bytes.len()));
+/// The lines before the first one with content, and that line (a header
+/// or the first row, written to `out` at once), on this thread; the
+/// bytes and lines of `lines` they took.
+fn leading_lines<W: Write>(
+    lines: &[u8],
+    line_base: usize,
+    seen_content: &mut bool,
+    summary: &mut BatchSummary,
+    out: &mut W,
+) -> Result<(usize, usize), BatchError> {
+    let mut pos = 0;
+    let mut n = 0;
+    while pos < lines.len() {
+        let end = memchr::memchr(b'\n', &lines[pos..]).map_or(lines.len(), |k| pos + k);
+        let raw = &lines[pos..end];
+        pos = (end + 1).min(lines.len());
+        n += 1;
+        let line = line_base + n;
+        let bad = |problem| BatchError::Line { line, problem };
+        if raw.len() > caps::CSV_LINE_BYTES {
+            return Err(bad(LineProblem::TooLong {
+                len: raw.len() as u64,
+                max: caps::CSV_LINE_BYTES,
+            }));
         }
-        let outs: Vec<ChunkOut> = spans.par_chunks(CHUNK_LINES).map(|c| compute(c, &bytes)).collect();
-        for o in outs {
-            out.write_all(o.text.as_bytes()).map_err(BatchError::Write)?;
+        let text = std::str::from_utf8(raw).map_err(|_| bad(LineProblem::NotUtf8))?;
+        // The first line may carry a byte-order mark.
+        let text = if line == 1 { text.trim_start_matches('\u{feff}') } else { text };
+        let text = text.trim();
+        if text.is_empty() {
+            continue;
+        }
+        *seen_content = true;
+        match header_kind(text) {
+            Some(true) => summary.had_header = true,
+            Some(false) => return Err(bad(LineProblem::BadHeader { text: text.to_string() })),
+            None => {
+                let mut row = Vec::new();
+                if let Some(outside) = compute_line(text.as_bytes(), &mut row, &mut ryu::Buffer::new()).map_err(bad)? {
+                    summary.rows += 1;
+                    summary.outside_iso_ranges += usize::from(outside);
+                }
+                out.write_all(&row).map_err(BatchError::Write)?;
+            }
+        }
+        break;
+    }
+    Ok((pos, n))
+}
+
+/// Write the rows of `outs` in order.
+fn write_outs<W: Write>(out: &mut W, outs: &[PieceOut]) -> Result<(), BatchError> {
+    for o in outs {
+        out.write_all(&o.text).map_err(BatchError::Write)?;
+    }
+    Ok(())
+}
+
+fn run_blocks<R: Read, W: Write>(
+    input: &mut R,
+    out: &mut W,
+    summary: &mut BatchSummary,
+    block_bytes: usize,
+) -> Result<(), BatchError> {
+    writeln!(out, "pmv,ppd").map_err(BatchError::Write)?;
+    let (mut cur, mut next) = (Block::new(block_bytes), Block::new(block_bytes));
+    // The pieces of `cur` being computed, and those of the block before,
+    // computed and checked, whose rows are written meanwhile.
+    let (mut cur_outs, mut done_outs): (Vec<PieceOut>, Vec<PieceOut>) = (Vec::new(), Vec::new());
+    // Lines before `cur`.
+    let mut line_base = 0;
+    let mut seen_content = false;
+    cur.fill(&[], input);
+    loop {
+        let (mut start, mut lines) = (0, line_base);
+        if !seen_content {
+            // Only blank lines so far: nothing is waiting in `done_outs`.
+            let (bytes, n) = leading_lines(cur.lines(), line_base, &mut seen_content, summary, out)?;
+            start = bytes;
+            lines += n;
+        }
+        let pieces = split_pieces(&cur.lines()[start..], PIECE_BYTES);
+        cur_outs.resize_with(pieces.len(), PieceOut::default);
+        let mut written = Ok(());
+        {
+            let (cur, next, input) = (&cur, &mut next, &mut *input);
+            let (cur_outs, done_outs, out) = (&mut cur_outs[..], &done_outs[..], &mut *out);
+            // The workers compute this block while this thread writes the
+            // rows of the one before and reads the next: I/O and compute
+            // overlap, and the output keeps the input's order.
+            rayon::in_place_scope(|s| {
+                for (piece, o) in pieces.iter().zip(cur_outs.iter_mut()) {
+                    s.spawn(move |_| compute_piece(piece, o));
+                }
+                written = write_outs(out, done_outs);
+                if written.is_ok() && !cur.last() {
+                    next.fill(cur.carry(), input);
+                }
+            });
+        }
+        written?;
+        for (i, o) in cur_outs.iter_mut().enumerate() {
             summary.rows += o.rows;
             summary.outside_iso_ranges += o.outside;
-            if let Some(e) = o.error {
-                return Err(e);
+            if let Some((k, problem)) = o.error.take() {
+                write_outs(out, &cur_outs[..=i])?;
+                return Err(BatchError::Line { line: lines + k, problem });
             }
+            lines += o.lines;
         }
-        if let Some(e) = stop {
-            return Err(e);
+        if cur.last() {
+            write_outs(out, &cur_outs)?;
+            let line = lines + 1;
+            return match cur.trailer.take() {
+                None => Ok(()),
+                Some(Trailer::TooLong { len }) => Err(BatchError::Line {
+                    line,
+                    problem: LineProblem::TooLong {
+                        len,
+                        max: caps::CSV_LINE_BYTES,
+                    },
+                }),
+                Some(Trailer::Read(source)) => Err(BatchError::Read { line, source }),
+            };
         }
-        if eof {
-            return Ok(());
-        }
+        line_base = lines;
+        std::mem::swap(&mut cur, &mut next);
+        std::mem::swap(&mut cur_outs, &mut done_outs);
     }
 }
 

@@ -96,6 +96,12 @@ pub fn ppd_from_pmv(pmv: f64) -> f64 {
 /// # Ok::<(), hvac_setpoint::comfort::pmv::PmvError>(())
 /// ```
 pub fn pmv_ppd(inp: &PmvInputs) -> Result<PmvResult, PmvError> {
+    pmv_ppd_pa(inp).map(|(r, _)| r)
+}
+
+/// [`pmv_ppd`] and the water vapour partial pressure (Pa) it used, for
+/// [`within_iso_ranges_pa`] without a second `exp` (the batch tool).
+pub fn pmv_ppd_pa(inp: &PmvInputs) -> Result<(PmvResult, f64), PmvError> {
     for (name, value) in [
         ("ta_c", inp.ta_c),
         ("tr_c", inp.tr_c),
@@ -124,18 +130,26 @@ pub fn pmv_ppd(inp: &PmvInputs) -> Result<PmvResult, PmvError> {
     }
     let ctx = PmvContext::new(inp.ta_c, inp.vel_m_s, inp.rh_pct, inp.met, inp.clo, inp.wme_met);
     let (pmv, t_cl_c) = ctx.pmv_and_tcl(inp.tr_c);
-    Ok(PmvResult {
-        pmv,
-        ppd_pct: ppd_from_pmv(pmv),
-        t_cl_c,
-    })
+    Ok((
+        PmvResult {
+            pmv,
+            ppd_pct: ppd_from_pmv(pmv),
+            t_cl_c,
+        },
+        ctx.vapour_pressure_pa(),
+    ))
 }
 
 /// True when every input lies inside the ranges of ISO 7730 Clause 4 and the
 /// PMV inside −2…+2 (where the standard recommends its use).
 pub fn within_iso_ranges(inp: &PmvInputs, pmv: f64) -> bool {
+    within_iso_ranges_pa(inp, vapour_pressure_pa(inp.ta_c, inp.rh_pct), pmv)
+}
+
+/// [`within_iso_ranges`] with the vapour pressure `pa` (Pa) of the inputs
+/// already known (from [`pmv_ppd_pa`]).
+pub fn within_iso_ranges_pa(inp: &PmvInputs, pa: f64, pmv: f64) -> bool {
     let m_w_m2 = inp.met * 58.15;
-    let pa = vapour_pressure_pa(inp.ta_c, inp.rh_pct);
     (46.0..=232.0).contains(&m_w_m2)
         && (0.0..=2.0).contains(&inp.clo)
         && (10.0..=30.0).contains(&inp.ta_c)
