@@ -1,8 +1,10 @@
 //! Reading untrusted input within bounds. Every file the project reads
 //! into memory (configs, DBC, weather years, tables) and every line-based
-//! stream it parses (candump logs and stdin, `pmv` rows) goes through
-//! here, so that no input, however large or broken, can make a process
-//! grow without limit:
+//! stream it parses (candump logs and stdin) goes through here, so that
+//! no input, however large or broken, can make a process grow without
+//! limit (`pmv` rows are cut into lines in blocks by
+//! `comfort::batch_blocks`, for speed, under the same cap
+//! [`caps::CSV_LINE_BYTES`]):
 //!
 //! - [`read_capped`] and [`read_text_capped`] read a whole file only up to
 //!   a size cap and refuse anything larger (`/dev/zero` included) with the

@@ -273,7 +273,11 @@ fn leading_lines<W: Write>(
         }
         let text = std::str::from_utf8(raw).map_err(|_| bad(LineProblem::NotUtf8))?;
         // The first line may carry a byte-order mark.
-        let text = if line == 1 { text.trim_start_matches('\u{feff}') } else { text };
+        let text = if line == 1 {
+            text.trim_start_matches('\u{feff}')
+        } else {
+            text
+        };
         let text = text.trim();
         if text.is_empty() {
             continue;
@@ -352,7 +356,10 @@ fn run_blocks<R: Read, W: Write>(
             summary.outside_iso_ranges += o.outside;
             if let Some((k, problem)) = o.error.take() {
                 write_outs(out, &cur_outs[..=i])?;
-                return Err(BatchError::Line { line: lines + k, problem });
+                return Err(BatchError::Line {
+                    line: lines + k,
+                    problem,
+                });
             }
             lines += o.lines;
         }

@@ -66,7 +66,11 @@ impl Block {
 
     /// The partial line the next block starts with.
     pub fn carry(&self) -> &[u8] {
-        if self.last() { &[] } else { &self.buf[self.end..self.filled] }
+        if self.last() {
+            &[]
+        } else {
+            &self.buf[self.end..self.filled]
+        }
     }
 
     /// Fill the block: `carry` (the previous block's partial line, at most

@@ -175,4 +175,3 @@ pub(super) fn parse_row(text: &str) -> Result<[f64; 6], LineProblem> {
     }
     Ok(values)
 }
-

@@ -214,7 +214,11 @@ fn reference<R: BufRead>(input: R) -> (Result<BatchSummary, String>, Vec<u8>) {
             let Ok(text) = std::str::from_utf8(&raw) else {
                 return (err(LineProblem::NotUtf8), out);
             };
-            let text = if n == 1 { text.trim_start_matches('\u{feff}') } else { text };
+            let text = if n == 1 {
+                text.trim_start_matches('\u{feff}')
+            } else {
+                text
+            };
             let text = text.trim();
             if text.is_empty() {
                 continue;
@@ -271,7 +275,7 @@ struct Choppy<'a> {
 impl std::io::Read for Choppy<'_> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         self.step = (self.step * 7 + 3) % 5003;
-        if self.step % 11 == 0 {
+        if self.step.is_multiple_of(11) {
             return Err(std::io::ErrorKind::Interrupted.into());
         }
         let end = self.fail_at.unwrap_or(self.data.len());
@@ -303,10 +307,25 @@ fn messy_input(rng: &mut rand_chacha::ChaCha8Rng) -> Vec<u8> {
         let row = match rng.gen_range(0..120) {
             0 => String::new(),
             1 => " \t \r".to_string(),
-            2 => format!(" {:.1} , {:.2},0.1 ,60,1.2,0.5 \r", rng.gen_range(10.0..35.0), rng.gen_range(5.0..45.0)),
+            2 => format!(
+                " {:.1} , {:.2},0.1 ,60,1.2,0.5 \r",
+                rng.gen_range(10.0..35.0),
+                rng.gen_range(5.0..45.0)
+            ),
             3 => "+22.5,.5e2,1e-1,5.,1.2,-0".to_string(),
-            4 => format!("{},{},0.{},{},1.{},{}", rng.gen_range(-20..50), rng.gen_range(0..60), rng.gen_range(0..99), rng.gen_range(0..=100), rng.gen_range(0..30), rng.gen_range(0..3)),
-            5 if rng.gen_bool(0.3) => format!("22,22,0.1,60,1.2,0.5{}", " ".repeat(caps::CSV_LINE_BYTES - 20 + rng.gen_range(0..2))),
+            4 => format!(
+                "{},{},0.{},{},1.{},{}",
+                rng.gen_range(-20..50),
+                rng.gen_range(0..60),
+                rng.gen_range(0..99),
+                rng.gen_range(0..=100),
+                rng.gen_range(0..30),
+                rng.gen_range(0..3)
+            ),
+            5 if rng.gen_bool(0.3) => format!(
+                "22,22,0.1,60,1.2,0.5{}",
+                " ".repeat(caps::CSV_LINE_BYTES - 20 + rng.gen_range(0..2))
+            ),
             6 if rng.gen_bool(0.1) => "9".repeat(rng.gen_range(4000..20000)),
             _ => format!(
                 "{:.1},{:.2},{:.2},{:.1},{:.2},{:.2}",
@@ -320,7 +339,13 @@ fn messy_input(rng: &mut rand_chacha::ChaCha8Rng) -> Vec<u8> {
         };
         v.extend_from_slice(row.as_bytes());
         if bad_at == Some(i) {
-            let bad: &[u8] = [&b"22,22,0.1,60,1.2"[..], b"22,x,0.1,60,1.2,0.5", b"\xff\xfe", b"22,22,0.1,101,1.2,0.5", b"\x0b22,22,0.1,60,1.2,0.5"][rng.gen_range(0..5)];
+            let bad: &[u8] = [
+                &b"22,22,0.1,60,1.2"[..],
+                b"22,x,0.1,60,1.2,0.5",
+                b"\xff\xfe",
+                b"22,22,0.1,101,1.2,0.5",
+                b"\x0b22,22,0.1,60,1.2,0.5",
+            ][rng.gen_range(0..5)];
             v.extend_from_slice(b"\n");
             v.extend_from_slice(bad);
         }
@@ -342,7 +367,17 @@ fn blocks_give_what_line_by_line_reading_gave() {
     for case in 0..300 {
         let input = messy_input(&mut rng);
         let fail_at = rng.gen_bool(0.2).then(|| rng.gen_range(0..=input.len()));
-        let reader = |step| std::io::BufReader::with_capacity(64, Choppy { data: &input, pos: 0, step, fail_at });
+        let reader = |step| {
+            std::io::BufReader::with_capacity(
+                64,
+                Choppy {
+                    data: &input,
+                    pos: 0,
+                    step,
+                    fail_at,
+                },
+            )
+        };
         let (want, want_out) = reference(reader(1));
         match &want {
             Ok(s) => rows += s.rows,
@@ -357,7 +392,10 @@ fn blocks_give_what_line_by_line_reading_gave() {
             assert!(out == want_out, "case {case}, block {block}: output differs");
         }
     }
-    assert!(rows > 10_000 && read > 20 && long > 20 && bad > 20, "{rows} {read} {long} {bad}");
+    assert!(
+        rows > 10_000 && read > 20 && long > 20 && bad > 20,
+        "{rows} {read} {long} {bad}"
+    );
 }
 
 #[test]
@@ -366,8 +404,14 @@ fn plain_decimals_read_as_fast_float2_reads_them() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7730);
     let mut taken = 0;
     for i in 0..200_000 {
-        let digits: String = (0..rng.gen_range(0..19)).map(|_| char::from(b'0' + rng.gen_range(0..10))).collect();
-        let mut s = if rng.gen_bool(0.3) { format!("-{digits}") } else { digits.clone() };
+        let digits: String = (0..rng.gen_range(0..19))
+            .map(|_| char::from(b'0' + rng.gen_range(0..10)))
+            .collect();
+        let mut s = if rng.gen_bool(0.3) {
+            format!("-{digits}")
+        } else {
+            digits.clone()
+        };
         if i % 3 != 0 && !digits.is_empty() {
             let at = rng.gen_range(0..=s.len());
             s.insert(at, '.');
@@ -381,17 +425,52 @@ fn plain_decimals_read_as_fast_float2_reads_them() {
         }
     }
     assert!(taken > 50_000, "{taken}");
-    for s in ["999999999999999", "0.00000000000001", "-0", "-0.0", "123456789012345", "9.99999999999999"] {
-        assert_eq!(plain_decimal(s.as_bytes()).map(f64::to_bits), s.parse::<f64>().ok().map(f64::to_bits), "{s}");
+    for s in [
+        "999999999999999",
+        "0.00000000000001",
+        "-0",
+        "-0.0",
+        "123456789012345",
+        "9.99999999999999",
+    ] {
+        assert_eq!(
+            plain_decimal(s.as_bytes()).map(f64::to_bits),
+            s.parse::<f64>().ok().map(f64::to_bits),
+            "{s}"
+        );
     }
-    for s in ["1234567890123456", "0.000000000000001", "1.", ".5", "+1", "1e5", "", "-", "1.2.3", "--1", "1-2"] {
+    for s in [
+        "1234567890123456",
+        "0.000000000000001",
+        "1.",
+        ".5",
+        "+1",
+        "1e5",
+        "",
+        "-",
+        "1.2.3",
+        "--1",
+        "1-2",
+    ] {
         assert_eq!(plain_decimal(s.as_bytes()), None, "{s}");
     }
     // A plain row is read as the general reader reads it, or declined.
     for line in ["22,22,0.1,60,1.2,0.5", " 22 ,\t22, 0.1 ,60,1.2,0.5\r"] {
-        assert_eq!(plain_row(line.as_bytes()).ok_or(()), parse_row(line.trim()).map_err(|_| ()), "{line:?}");
+        assert_eq!(
+            plain_row(line.as_bytes()).ok_or(()),
+            parse_row(line.trim()).map_err(|_| ()),
+            "{line:?}"
+        );
     }
-    for line in ["22,22,0.1,60,1.2", "22,22,0.1,101,1.2,0.5", "-300,22,0.1,60,1.2,0.5", "22,22,0.1,60,1.2,0.5,", "\x0b22,22,0.1,60,1.2,0.5", "", "1e1,22,0.1,60,1.2,0.5"] {
+    for line in [
+        "22,22,0.1,60,1.2",
+        "22,22,0.1,101,1.2,0.5",
+        "-300,22,0.1,60,1.2,0.5",
+        "22,22,0.1,60,1.2,0.5,",
+        "\x0b22,22,0.1,60,1.2,0.5",
+        "",
+        "1e1,22,0.1,60,1.2,0.5",
+    ] {
         assert_eq!(plain_row(line.as_bytes()), None, "{line:?}");
     }
 }
