@@ -20,6 +20,7 @@ pub mod file;
 pub mod grid;
 pub mod interp;
 pub mod pricing;
+mod query;
 pub mod validate;
 
 use std::path::Path;
@@ -27,8 +28,7 @@ use std::path::Path;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::comfort::pmv::ppd_from_pmv;
-use crate::hvac::{Delivery, HvacSystem};
+use crate::hvac::HvacSystem;
 use crate::physics::config::{BusConfig, Heating};
 use crate::physics::cop::CopModel;
 use crate::solver::Mode;
@@ -52,8 +52,6 @@ pub(crate) const NP: usize = POINT_FIELDS.len();
 const NW: usize = WINDOW_FIELDS.len();
 /// Values per branch in a record.
 pub(crate) const NB: usize = NP + NW;
-/// Most values one query interpolates (two branches).
-const MAX_QUERY_FIELDS: usize = 2 * NB;
 
 #[derive(Debug, Error)]
 pub enum TableError {
@@ -130,6 +128,8 @@ pub struct Table {
     /// The unit of the header (`table build --unit`), pricing with its
     /// capacities; `None`: the bus file's curves and limits.
     system: Option<HvacSystem>,
+    /// What queries need, worked out at load time.
+    plan: query::QueryPlan,
 }
 
 /// The data layout: window-major, then grid point (row-major), then one
@@ -225,7 +225,9 @@ impl Table {
             None => None,
             Some(u) => Some(pricing::unit_system(u, &bus).map_err(bad)?),
         };
+        let plan = query::QueryPlan::new(&header, &grid, record_len);
         Ok(Table {
+            plan,
             header,
             identity,
             grid,
@@ -333,178 +335,8 @@ impl Table {
         self.grid.points()
     }
 
-    /// Interpolate the setpoint for window `window` (index) at `inputs`.
-    /// Allocation-free.
-    ///
-    /// The shipped table at 0 °C, no sun, 30 passengers, doors open 10 %
-    /// of the time, in the default window (EN ISO 7730 category B):
-    ///
-    /// ```
-    /// use hvac_setpoint::solver::Mode;
-    /// use hvac_setpoint::table::{Table, TableInputs};
-    ///
-    /// let table = Table::load(concat!(env!("CARGO_MANIFEST_DIR"), "/lookup/default.table"))?;
-    /// let inputs = TableInputs {
-    ///     t_amb_c: 0.0,
-    ///     ghi_w_m2: 0.0,
-    ///     passengers: 30.0,
-    ///     door_open_frac: 0.1,
-    ///     sun_altitude_deg: None,
-    ///     zeta_sh: None,
-    /// };
-    /// let sp = table.query(&inputs, table.default_window_index()?);
-    /// assert_eq!(sp.mode, Mode::Heating);
-    /// assert!(sp.heating_setpoint_c <= sp.cooling_setpoint_c);
-    /// assert!((15.0..30.0).contains(&sp.t_cab_c), "{}", sp.t_cab_c);
-    /// # Ok::<(), hvac_setpoint::table::TableError>(())
-    /// ```
-    pub fn query(&self, inputs: &TableInputs, window: usize) -> Setpoint {
-        let mut x = [0.0; MAX_AXES];
-        for (d, a) in self.header.axes.iter().enumerate() {
-            x[d] = match a.name {
-                AxisName::TAmbC => inputs.t_amb_c,
-                AxisName::GhiWM2 => inputs.ghi_w_m2,
-                AxisName::Passengers => inputs.passengers,
-                AxisName::DoorOpenFrac => inputs.door_open_frac,
-                AxisName::SunAltitudeDeg => inputs.sun_altitude_deg.unwrap_or(f64::NAN),
-                AxisName::ZetaSh => inputs.zeta_sh.unwrap_or(f64::NAN),
-            };
-        }
-        let loc = self.grid.locate(&x[..self.grid.dims()]);
-        let nb = self.branches;
-        let block = self.grid.points() * self.record_len;
-        let data = &self.data[window * block..(window + 1) * block];
-        let mut v = [0.0; MAX_QUERY_FIELDS];
-        self.grid
-            .interpolate(data, self.record_len, &loc, &[(0, self.record_len)], &mut v);
-        let w = &self.header.windows[window];
-        let t_amb = if self.header.axes.iter().any(|a| a.name == AxisName::TAmbC) {
-            inputs
-                .t_amb_c
-                .clamp(self.grid_min(AxisName::TAmbC), self.grid_max(AxisName::TAmbC))
-        } else {
-            self.header.defaults.t_amb_c.unwrap_or(inputs.t_amb_c)
-        };
-        let mut best: Option<(usize, Branch)> = None;
-        let mut p_off = 0.0;
-        let mut p_on = None;
-        for b in 0..nb {
-            let p = &v[b * NB..b * NB + NP];
-            let s = &v[b * NB + NP..(b + 1) * NB];
-            let br = self.decide(p, s, w.pmv_min, w.pmv_max, t_amb);
-            if b == 0 {
-                p_off = br.p_tot_w;
-            } else {
-                p_on = Some(br.p_tot_w);
-            }
-            // A branch the unit can hold beats one it cannot; then the
-            // cheaper (without a unit every branch is held).
-            let wins = |o: &Branch| match (br.held, o.held) {
-                (true, false) => true,
-                (false, true) => false,
-                _ => br.p_tot_w < o.p_tot_w,
-            };
-            if best.as_ref().is_none_or(|(_, o)| wins(o)) {
-                best = Some((b, br));
-            }
-        }
-        let (b, br) = best.expect("at least one branch");
-        Setpoint {
-            t_cab_c: br.t_cab_c,
-            heating_setpoint_c: br.heating_setpoint_c,
-            cooling_setpoint_c: br.cooling_setpoint_c,
-            passive_t_cab_c: br.passive_t_cab_c,
-            mode: br.mode,
-            rh_on: b == 1,
-            q_hvac_w: br.q_hvac_w,
-            p_hvac_w: br.p_hvac_w,
-            p_rh_w: br.p_rh_w,
-            p_tot_w: br.p_tot_w,
-            pmv: br.pmv,
-            ppd: ppd_from_pmv(br.pmv),
-            p_tot_rh_off_w: p_off,
-            p_tot_rh_on_w: p_on,
-            exceeds_capacity: !br.held
-                || (self.system.is_none() && (br.q_hvac_w > self.limits[0] || -br.q_hvac_w > self.limits[1]))
-                || (b == 1 && br.p_rh_w > self.limits[2]),
-            outside: loc.outside,
-        }
-    }
-
-    fn grid_min(&self, name: AxisName) -> f64 {
-        self.header
-            .axes
-            .iter()
-            .find(|a| a.name == name)
-            .map_or(f64::NEG_INFINITY, |a| a.breakpoints[0])
-    }
-
-    fn grid_max(&self, name: AxisName) -> f64 {
-        self.header
-            .axes
-            .iter()
-            .find(|a| a.name == name)
-            .map_or(f64::INFINITY, |a| a.breakpoints[a.breakpoints.len() - 1])
-    }
-
-    /// The minimum-power decision of Sec. 3.2 on interpolated values.
-    fn decide(&self, p: &[f64], s: &[f64], pmv_min: f64, pmv_max: f64, t_amb_c: f64) -> Branch {
-        let (passive_t, passive_pmv, passive_p_rh) = (p[0], p[1], p[2]);
-        let (heat_sp, q_heat, p_rh_heat, cool_sp, q_cool, p_rh_cool) = (s[0], s[1], s[2], s[3], s[4], s[5]);
-        let (mode, t_cab, q, p_rh, pmv) = if q_heat > 0.0 {
-            (Mode::Heating, heat_sp, q_heat, p_rh_heat, pmv_min)
-        } else if q_cool < 0.0 {
-            (Mode::Cooling, cool_sp, q_cool, p_rh_cool, pmv_max)
-        } else {
-            // (max/min, not clamp: never a panic, whatever the numbers.)
-            (
-                Mode::Passive,
-                passive_t.max(heat_sp.min(cool_sp)).min(cool_sp.max(heat_sp)),
-                0.0,
-                passive_p_rh,
-                passive_pmv.max(pmv_min).min(pmv_max),
-            )
-        };
-        let (p_hvac, held) = match &self.system {
-            None => (self.cop.electric_power_w(q, t_cab - t_amb_c), true),
-            Some(sys) => match sys.price(q, t_cab - t_amb_c, t_amb_c) {
-                Delivery::Held(p) => (p.p_hvac_w, true),
-                Delivery::Short { .. } => (sys.price_at_capacity(q, t_cab - t_amb_c, t_amb_c).p_hvac_w, false),
-            },
-        };
-        Branch {
-            mode,
-            t_cab_c: t_cab,
-            heating_setpoint_c: heat_sp,
-            cooling_setpoint_c: cool_sp,
-            passive_t_cab_c: passive_t,
-            q_hvac_w: q,
-            p_hvac_w: p_hvac,
-            p_rh_w: p_rh.max(0.0),
-            p_tot_w: p_hvac + p_rh.max(0.0),
-            pmv,
-            held,
-        }
-    }
-
     /// The unit the table prices with, if it was built with one.
     pub fn system(&self) -> Option<&HvacSystem> {
         self.system.as_ref()
     }
-}
-
-/// One branch's decision.
-struct Branch {
-    mode: Mode,
-    t_cab_c: f64,
-    heating_setpoint_c: f64,
-    cooling_setpoint_c: f64,
-    passive_t_cab_c: f64,
-    q_hvac_w: f64,
-    p_hvac_w: f64,
-    p_rh_w: f64,
-    p_tot_w: f64,
-    pmv: f64,
-    /// The unit delivers the branch's heat (always without a unit).
-    held: bool,
 }
