@@ -143,7 +143,7 @@ impl FastAxis {
     /// Like [`RectGrid::locate`] on this axis: the offsets (in `f32`
     /// values) of the lower and upper breakpoint and their weights, and
     /// whether `v` was clamped.
-    #[inline]
+    #[inline(always)]
     fn locate(&self, v: f64) -> (usize, usize, f32, f32, bool) {
         let bp = &self.breakpoints[..];
         let n = bp.len();
@@ -160,6 +160,9 @@ impl FastAxis {
         // with bp[i] <= v < bp[i + 1] (what `lower_cell` finds).
         let j = (((v - self.lo) * self.inv_width) as usize).min(self.cell.len() - 1);
         let mut i = self.cell[j] as usize;
+        // A bucket is no wider than a cell: one step without a branch …
+        i += usize::from(bp[i + 1] <= v);
+        // … and, should rounding have it so, more.
         while bp[i + 1] <= v {
             i += 1;
         }
@@ -175,6 +178,21 @@ impl FastAxis {
             false,
         )
     }
+}
+
+/// Σ weight × record over the corners (offset, weight), in `f32`, the
+/// corners in order (not inlined: alone, the loop vectorises in lanes of
+/// consecutive fields).
+#[inline(never)]
+fn accumulate<const R: usize>(data: &[f32], corners: &[(usize, f32)]) -> [f32; R] {
+    let mut acc = [0.0f32; R];
+    for &(offset, w) in corners {
+        let rec: &[f32; R] = data[offset..offset + R].try_into().expect("a record");
+        for (a, r) in acc.iter_mut().zip(rec) {
+            *a += w * r;
+        }
+    }
+    acc
 }
 
 impl Table {
@@ -243,25 +261,24 @@ impl Table {
         // in axis order), but always split.
         let mut corners = [(base, 1.0f32); C];
         let mut outside = [false; MAX_AXES];
-        let mut n = 1;
-        for (d, axis) in self.plan.axes.iter().enumerate() {
+        let dims = C.trailing_zeros() as usize;
+        // Locate on every axis first (independent: they overlap), then
+        // build the corners.
+        let mut cells = [(0, 0, 0.0, 0.0); MAX_AXES];
+        for (d, axis) in self.plan.axes[..dims].iter().enumerate() {
             let (lo, hi, wl, wh, out) = axis.locate(x[axis.input]);
+            cells[d] = (lo, hi, wl, wh);
             outside[d] = out;
-            let (low, high) = corners.split_at_mut(n);
-            for (l, h) in low.iter_mut().zip(high.iter_mut()) {
-                let (o, w) = *l;
-                *l = (o + lo, w * wl);
-                *h = (o + hi, w * wh);
-            }
-            n *= 2;
         }
-        let mut acc = [0.0f32; R];
-        for &(offset, w) in &corners {
-            let rec: &[f32; R] = self.data[offset..offset + R].try_into().expect("a record");
-            for (a, r) in acc.iter_mut().zip(rec) {
-                *a += w * r;
+        for (d, &(lo, hi, wl, wh)) in cells[..dims].iter().enumerate() {
+            let n = 1 << d;
+            for k in 0..n {
+                let (o, w) = corners[k];
+                corners[k] = (o + lo, w * wl);
+                corners[n + k] = (o + hi, w * wh);
             }
         }
+        let acc = accumulate::<R>(&self.data, &corners);
         v.iter_mut().zip(&acc).for_each(|(o, a)| *o = f64::from(*a));
         outside
     }
