@@ -20,6 +20,7 @@ pub struct CopModel {
 
 impl CopModel {
     /// Heating COP γ_hp at cabin-minus-ambient difference `dt_k` (K).
+    #[inline]
     pub fn heating_cop(&self, dt_k: f64) -> f64 {
         match self.heating {
             Heating::Ptc => 1.0,
@@ -33,6 +34,7 @@ impl CopModel {
 
     /// Cooling COP γ_ac at cabin-minus-ambient difference `dt_k` (K); the
     /// lift is T∞ − T_cab.
+    #[inline]
     pub fn cooling_cop(&self, dt_k: f64) -> f64 {
         let c = &self.air_conditioner;
         let lift = (-dt_k + c.approach_k).max(1e-9);
@@ -42,6 +44,7 @@ impl CopModel {
     /// Electric power (W) for HVAC heat `q_hvac_w` (positive heats), eq. (15)
     /// with γ chosen by the sign of the heat, i.e. eq. (22) with one of
     /// Q_hp, Q_ac zero.
+    #[inline]
     pub fn electric_power_w(&self, q_hvac_w: f64, dt_k: f64) -> f64 {
         if q_hvac_w >= 0.0 {
             q_hvac_w / self.heating_cop(dt_k)

@@ -224,7 +224,7 @@ fn synthetic(axes: &[(AxisName, Vec<f64>)], branches: usize, unit: Option<&str>,
     header.fields = field_list(&header.branches);
     if !axes.iter().any(|a| a.0 == AxisName::TAmbC) {
         // Without an ambient axis: the default, or else the input.
-        header.defaults.t_amb_c = (seed % 4 != 0).then_some(3.0);
+        header.defaults.t_amb_c = (!seed.is_multiple_of(4)).then_some(3.0);
     }
     let bus = BusConfig::from_toml_str(&header.bus_toml, Path::new("bus.toml")).unwrap();
     let system = unit.map(|f| {
