@@ -22,11 +22,7 @@ pub const KELVIN_OFFSET_K: f64 = 273.15;
 /// at `t_rh_c` with the area-weighted view fraction `rh_view_fraction`
 /// (clamped to 0…1) and the inner shell at `t_si_c` with the rest; eq. (18).
 pub fn mean_radiant_temperature_c(t_si_c: f64, t_rh_c: f64, rh_view_fraction: f64) -> f64 {
-    mean_radiant_temperature_from_fourth_powers_c(
-        fourth_power_k4(t_si_c),
-        fourth_power_k4(t_rh_c),
-        rh_view_fraction,
-    )
+    mean_radiant_temperature_from_fourth_powers_c(fourth_power_k4(t_si_c), fourth_power_k4(t_rh_c), rh_view_fraction)
 }
 
 /// (t + 273.15)⁴ (K⁴) for a temperature `t_c` (°C), the term of eq. (18).
