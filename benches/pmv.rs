@@ -22,15 +22,7 @@ const POINTS: [(f64, f64, f64, f64, f64, f64); 4] = [
 fn benches(c: &mut Criterion) {
     let inputs: Vec<PmvInputs> = POINTS
         .iter()
-        .map(|&(ta_c, tr_c, vel_m_s, rh_pct, met, clo)| PmvInputs {
-            ta_c,
-            tr_c,
-            vel_m_s,
-            rh_pct,
-            met,
-            clo,
-            wme_met: 0.0,
-        })
+        .map(|&(ta_c, tr_c, vel_m_s, rh_pct, met, clo)| PmvInputs::without_work(ta_c, tr_c, vel_m_s, rh_pct, met, clo))
         .collect();
     let mut i = 0usize;
     c.bench_function("pmv_ppd_one_evaluation", |b| {

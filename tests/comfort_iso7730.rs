@@ -13,18 +13,6 @@ use rand_chacha::ChaCha8Rng;
 use thermalcomfort::models::pmv::{Iso7730Model, PmvPpdInputs, PmvPpdIsoOptions, pmv_ppd_iso};
 use thermalcomfort::{ClothingInsulation, Humidity, MetabolicRate, Speed, Temperature};
 
-fn inputs(ta_c: f64, tr_c: f64, vel_m_s: f64, rh_pct: f64, met: f64, clo: f64) -> PmvInputs {
-    PmvInputs {
-        ta_c,
-        tr_c,
-        vel_m_s,
-        rh_pct,
-        met,
-        clo,
-        wme_met: 0.0,
-    }
-}
-
 /// EN ISO 7730:2005 Table D.1 rows: (t_a °C, t_r °C, v_ar m/s, RH %, met,
 /// clo, PMV, PPD %). Row 7 is printed as PMV 0.50 in the standard, a known
 /// misprint: independent codes (pythermalcomfort, the CBE comfort tool) and
@@ -50,7 +38,7 @@ fn reproduces_iso7730_table_d1() {
     let mut failures = Vec::new();
     for (n, row) in TABLE_D1.iter().enumerate() {
         let [ta, tr, v, rh, met, clo, pmv_table, ppd_table] = *row;
-        let r = pmv_ppd(&inputs(ta, tr, v, rh, met, clo)).unwrap();
+        let r = pmv_ppd(&PmvInputs::without_work(ta, tr, v, rh, met, clo)).unwrap();
         let d_pmv = r.pmv - pmv_table;
         let d_ppd = r.ppd_pct - ppd_table;
         // The table's PPD is that of its printed, rounded PMV, to integer
@@ -94,7 +82,7 @@ fn batch_tool_reproduces_table_d1() {
         assert!((v[0] - row[6]).abs() <= 0.01, "{line} vs {row:?}");
         assert!((v[1] - row[7]).abs() <= 0.5, "{line} vs {row:?}");
         // Unrounded: the exact value of the library, bit for bit.
-        let r = pmv_ppd(&inputs(row[0], row[1], row[2], row[3], row[4], row[5])).unwrap();
+        let r = pmv_ppd(&PmvInputs::without_work(row[0], row[1], row[2], row[3], row[4], row[5])).unwrap();
         assert_eq!((v[0], v[1]), (r.pmv, r.ppd_pct));
     }
 }
@@ -126,7 +114,7 @@ fn random_iso_points(n: usize, seed: u64) -> Vec<PmvInputs> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut points = Vec::with_capacity(n);
     while points.len() < n {
-        let inp = inputs(
+        let inp = PmvInputs::without_work(
             rng.gen_range(10.0..=30.0),
             rng.gen_range(10.0..=40.0),
             rng.gen_range(0.0..=1.0),
@@ -252,7 +240,7 @@ fn agrees_with_thermalcomfort_oracle() {
 #[test]
 fn oracle_on_table_d1() {
     for row in &TABLE_D1 {
-        let inp = inputs(row[0], row[1], row[2], row[3], row[4], row[5]);
+        let inp = PmvInputs::without_work(row[0], row[1], row[2], row[3], row[4], row[5]);
         let ours = pmv_ppd(&inp).unwrap().pmv;
         let theirs = oracle_pmv(&inp);
         assert!((ours - theirs).abs() < 0.01, "{row:?}: {ours} vs {theirs}");
@@ -275,7 +263,7 @@ proptest! {
         clo in 0.0f64..2.0,
         dt in 0.01f64..5.0,
     ) {
-        let p = |ta: f64, tr: f64| pmv_ppd(&inputs(ta, tr, vel, rh, met, clo)).unwrap().pmv;
+        let p = |ta: f64, tr: f64| pmv_ppd(&PmvInputs::without_work(ta, tr, vel, rh, met, clo)).unwrap().pmv;
         let base = p(ta, tr);
         prop_assert!(p(ta + dt, tr) > base, "t_a: {} -> {}", base, p(ta + dt, tr));
         prop_assert!(p(ta, tr + dt) > base, "t_r: {} -> {}", base, p(ta, tr + dt));

@@ -86,14 +86,7 @@ pub fn winter() -> Scenario {
 /// cell search is real.
 pub fn query_inputs(i: u64) -> TableInputs {
     let f = (i % 97) as f64 / 97.0;
-    TableInputs {
-        t_amb_c: -20.0 + 55.0 * f,
-        ghi_w_m2: 900.0 * (1.0 - f),
-        passengers: 150.0 * f,
-        door_open_frac: 0.5 * f,
-        sun_altitude_deg: None,
-        zeta_sh: None,
-    }
+    TableInputs::new(-20.0 + 55.0 * f, 900.0 * (1.0 - f), 150.0 * f, 0.5 * f)
 }
 
 /// Run the kernel `n` times; the sum of one output of each is returned so
@@ -118,15 +111,7 @@ fn run_kernel(work: &Work, n: u64) -> f64 {
         }
         Work::Pmv => {
             for i in 0..n {
-                let inp = PmvInputs {
-                    ta_c: 21.0,
-                    tr_c: 15.0 + (i % 97) as f64 / 8.0,
-                    vel_m_s: 0.1,
-                    rh_pct: 40.0,
-                    met: 1.2,
-                    clo: 1.2,
-                    wme_met: 0.0,
-                };
+                let inp = PmvInputs::without_work(21.0, 15.0 + (i % 97) as f64 / 8.0, 0.1, 40.0, 1.2, 1.2);
                 if let Ok(r) = pmv_ppd(black_box(&inp)) {
                     sum += r.pmv;
                 }

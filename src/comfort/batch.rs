@@ -170,15 +170,7 @@ fn compute_line(raw: &[u8], out: &mut Vec<u8>, fmt: &mut ryu::Buffer) -> Result<
             parse_row(text)?
         }
     };
-    let inputs = PmvInputs {
-        ta_c: ta,
-        tr_c: tr,
-        vel_m_s: vel,
-        rh_pct: rh,
-        met,
-        clo,
-        wme_met: 0.0,
-    };
+    let inputs = PmvInputs::without_work(ta, tr, vel, rh, met, clo);
     let (r, pa) = match pmv_ppd_pa(&inputs) {
         Ok((r, pa)) if r.pmv.is_finite() && r.ppd_pct.is_finite() => (r, pa),
         Ok((r, _)) => {

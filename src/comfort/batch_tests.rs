@@ -21,16 +21,7 @@ fn header_blank_lines_and_whitespace() {
     let row: Vec<f64> = lines[1].split(',').map(|f| f.parse().unwrap()).collect();
     assert!((row[0] + 0.75).abs() < 0.01 && (row[1] - 17.0).abs() < 0.5);
     // Unrounded, and shortest round trip.
-    let r1 = pmv_ppd(&PmvInputs {
-        ta_c: 22.0,
-        tr_c: 22.0,
-        vel_m_s: 0.1,
-        rh_pct: 60.0,
-        met: 1.2,
-        clo: 0.5,
-        wme_met: 0.0,
-    })
-    .unwrap();
+    let r1 = pmv_ppd(&PmvInputs::without_work(22.0, 22.0, 0.1, 60.0, 1.2, 0.5)).unwrap();
     let back: Vec<f64> = lines[1].split(',').map(|f| f.parse().unwrap()).collect();
     assert_eq!(back, [r1.pmv, r1.ppd_pct], "the exact doubles, read back");
     assert_eq!(
@@ -162,15 +153,14 @@ fn blocks_in_parallel_give_the_rows_in_order_and_the_first_error() {
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), n + 1);
     for (i, l) in lines[1..].iter().enumerate().step_by(997) {
-        let want = pmv_ppd(&PmvInputs {
-            ta_c: 15.0 + (i % 17) as f64,
-            tr_c: 20.0 + (i % 13) as f64 * 0.5,
-            vel_m_s: 0.1,
-            rh_pct: 50.0,
-            met: 1.2,
-            clo: 0.6,
-            wme_met: 0.0,
-        })
+        let want = pmv_ppd(&PmvInputs::without_work(
+            15.0 + (i % 17) as f64,
+            20.0 + (i % 13) as f64 * 0.5,
+            0.1,
+            50.0,
+            1.2,
+            0.6,
+        ))
         .unwrap();
         let got: Vec<f64> = l.split(',').map(|f| f.parse().unwrap()).collect();
         assert_eq!(got, [want.pmv, want.ppd_pct], "row {i}");
@@ -244,15 +234,7 @@ fn reference<R: BufRead>(input: R) -> (Result<BatchSummary, String>, Vec<u8>) {
             Ok(v) => v,
             Err(p) => return (err(p), out),
         };
-        let inputs = PmvInputs {
-            ta_c: ta,
-            tr_c: tr,
-            vel_m_s: vel,
-            rh_pct: rh,
-            met,
-            clo,
-            wme_met: 0.0,
-        };
+        let inputs = PmvInputs::without_work(ta, tr, vel, rh, met, clo);
         let r = pmv_ppd(&inputs).unwrap();
         assert!(r.pmv.is_finite() && r.ppd_pct.is_finite(), "{inputs:?}");
         if !within_iso_ranges(&inputs, r.pmv) {

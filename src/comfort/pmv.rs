@@ -39,6 +39,23 @@ pub struct PmvInputs {
     pub wme_met: f64,
 }
 
+impl PmvInputs {
+    /// A person doing no mechanical work (W = 0, as a passenger), the six
+    /// inputs in the column order of a `pmv` batch row: t_a and t_r (°C),
+    /// v_ar (m/s), RH (%), met, clo.
+    pub fn without_work(ta_c: f64, tr_c: f64, vel_m_s: f64, rh_pct: f64, met: f64, clo: f64) -> Self {
+        PmvInputs {
+            ta_c,
+            tr_c,
+            vel_m_s,
+            rh_pct,
+            met,
+            clo,
+            wme_met: 0.0,
+        }
+    }
+}
+
 /// PMV and PPD with the clothing surface temperature they rest on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PmvResult {

@@ -4,18 +4,6 @@
 
 use super::*;
 
-fn inp(ta: f64, tr: f64, v: f64, rh: f64, met: f64, clo: f64) -> PmvInputs {
-    PmvInputs {
-        ta_c: ta,
-        tr_c: tr,
-        vel_m_s: v,
-        rh_pct: rh,
-        met,
-        clo,
-        wme_met: 0.0,
-    }
-}
-
 #[test]
 fn tcl_satisfies_clause4_eq2() {
     let ctx = PmvContext::new(22.0, 0.1, 60.0, 1.2, 0.5, 0.0);
@@ -76,9 +64,9 @@ fn air_temperature_swap_and_lockstep_tcl_are_bit_exact() {
 
 #[test]
 fn rejects_bad_inputs() {
-    assert!(pmv_ppd(&inp(f64::NAN, 22.0, 0.1, 50.0, 1.2, 0.5)).is_err());
-    assert!(pmv_ppd(&inp(22.0, 22.0, -0.1, 50.0, 1.2, 0.5)).is_err());
-    assert!(pmv_ppd(&inp(22.0, 22.0, 0.1, 150.0, 1.2, 0.5)).is_err());
+    assert!(pmv_ppd(&PmvInputs::without_work(f64::NAN, 22.0, 0.1, 50.0, 1.2, 0.5)).is_err());
+    assert!(pmv_ppd(&PmvInputs::without_work(22.0, 22.0, -0.1, 50.0, 1.2, 0.5)).is_err());
+    assert!(pmv_ppd(&PmvInputs::without_work(22.0, 22.0, 0.1, 150.0, 1.2, 0.5)).is_err());
 }
 
 #[test]
@@ -90,7 +78,7 @@ fn ppd_minimum_is_five_percent() {
 #[test]
 fn still_air_and_no_clothing_are_finite() {
     for clo in [0.0, 0.05, 1.0, 2.5] {
-        let r = pmv_ppd(&inp(20.0, 30.0, 0.0, 50.0, 1.2, clo)).unwrap();
+        let r = pmv_ppd(&PmvInputs::without_work(20.0, 30.0, 0.0, 50.0, 1.2, clo)).unwrap();
         assert!(r.pmv.is_finite() && r.ppd_pct.is_finite());
     }
 }

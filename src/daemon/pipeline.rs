@@ -388,14 +388,7 @@ impl Pipeline {
     /// passengers, door fraction), filled into `msg`; returns the target
     /// (heating, cooling) setpoints.
     fn table_setpoint(&self, msg: &mut SetpointMessage, reasons: &mut Vec<String>, x: [f64; 4]) -> (f64, f64) {
-        let q = TableInputs {
-            t_amb_c: x[0],
-            ghi_w_m2: x[1],
-            passengers: x[2],
-            door_open_frac: x[3],
-            sun_altitude_deg: None,
-            zeta_sh: None,
-        };
+        let q = TableInputs::new(x[0], x[1], x[2], x[3]);
         let sp = self.table.query(&q, self.window);
         for (d, axis) in self.table.axes().enumerate() {
             let name = match axis {

@@ -84,6 +84,21 @@ pub struct TableInputs {
     pub zeta_sh: Option<f64>,
 }
 
+impl TableInputs {
+    /// The four inputs of the shipped tables' axes, without the sun's
+    /// altitude or the shading fraction.
+    pub fn new(t_amb_c: f64, ghi_w_m2: f64, passengers: f64, door_open_frac: f64) -> Self {
+        TableInputs {
+            t_amb_c,
+            ghi_w_m2,
+            passengers,
+            door_open_frac,
+            sun_altitude_deg: None,
+            zeta_sh: None,
+        }
+    }
+}
+
 /// The interpolated operating point, named as in `solve --json`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Setpoint {

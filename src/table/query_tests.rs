@@ -16,7 +16,8 @@ use crate::table::field_list;
 use crate::table::file::{AxisInfo, UnitInfo};
 use crate::table::{file, pricing};
 
-/// The query as it was: generic locate and interpolate, then decide.
+/// The query as it was: generic locate and interpolate, the ambient from
+/// the header, then the decision.
 fn reference(t: &Table, inputs: &TableInputs, window: usize) -> Setpoint {
     let mut x = [0.0; MAX_AXES];
     for (d, a) in t.header.axes.iter().enumerate() {
@@ -43,48 +44,9 @@ fn reference(t: &Table, inputs: &TableInputs, window: usize) -> Setpoint {
             .clamp(a.breakpoints[0], a.breakpoints[a.breakpoints.len() - 1]),
         None => t.header.defaults.t_amb_c.unwrap_or(inputs.t_amb_c),
     };
-    let mut best: Option<(usize, Branch)> = None;
-    let mut p_off = 0.0;
-    let mut p_on = None;
-    for b in 0..t.branches {
-        let p = &v[b * NB..b * NB + NP];
-        let s = &v[b * NB + NP..(b + 1) * NB];
-        let br = t.decide(p, s, w.pmv_min, w.pmv_max, t_amb);
-        if b == 0 {
-            p_off = br.p_tot_w;
-        } else {
-            p_on = Some(br.p_tot_w);
-        }
-        let wins = |o: &Branch| match (br.held, o.held) {
-            (true, false) => true,
-            (false, true) => false,
-            _ => br.p_tot_w < o.p_tot_w,
-        };
-        if best.as_ref().is_none_or(|(_, o)| wins(o)) {
-            best = Some((b, br));
-        }
-    }
-    let (b, br) = best.expect("at least one branch");
-    Setpoint {
-        t_cab_c: br.t_cab_c,
-        heating_setpoint_c: br.heating_setpoint_c,
-        cooling_setpoint_c: br.cooling_setpoint_c,
-        passive_t_cab_c: br.passive_t_cab_c,
-        mode: br.mode,
-        rh_on: b == 1,
-        q_hvac_w: br.q_hvac_w,
-        p_hvac_w: br.p_hvac_w,
-        p_rh_w: br.p_rh_w,
-        p_tot_w: br.p_tot_w,
-        pmv: br.pmv,
-        ppd: ppd_from_pmv(br.pmv),
-        p_tot_rh_off_w: p_off,
-        p_tot_rh_on_w: p_on,
-        exceeds_capacity: !br.held
-            || (t.system.is_none() && (br.q_hvac_w > t.limits[0] || -br.q_hvac_w > t.limits[1]))
-            || (b == 1 && br.p_rh_w > t.limits[2]),
-        outside: loc.outside,
-    }
+    // The decision is the fast query's own (`choose`, the code that was
+    // the end of the old query, moved): what changed is the above.
+    t.choose(&v, w.pmv_min, w.pmv_max, t_amb, loc.outside)
 }
 
 /// Every field, floats by their bits.
@@ -193,14 +155,7 @@ fn every_grid_point_of_the_shipped_table_answers_as_before() {
     let mut x = vec![0.0; t.grid.dims()];
     for p in (0..t.grid.points()).step_by(7) {
         t.grid.point(p, &mut x);
-        let q = TableInputs {
-            t_amb_c: x[0],
-            ghi_w_m2: x[1],
-            passengers: x[2],
-            door_open_frac: x[3],
-            sun_altitude_deg: None,
-            zeta_sh: None,
-        };
+        let q = TableInputs::new(x[0], x[1], x[2], x[3]);
         for w in 0..t.header.windows.len() {
             assert_eq!(bits(&t.query(&q, w)), bits(&reference(&t, &q, w)), "{q:?}");
         }
