@@ -8,15 +8,13 @@
 //! - the publish deadline (the period after the last message: at least
 //!   one message every `output.period_ms`) → [`Daemon::on_tick`];
 //! - SIGHUP → [`Daemon::on_reload`]: everything read and checked on a
-//!   blocking thread (a table takes tens of ms to load and check, more on a
-//!   slow CPU, and the publish deadline must not wait for it), then
-//!   [`Daemon::on_reload_loaded`] applies it as a whole, or refuses it as a
-//!   whole (also when it changes a key only a restart can apply); SIGHUPs
-//!   during a reload are coalesced into one more;
+//!   blocking thread, then [`Daemon::on_reload_loaded`] applies it as a
+//!   whole, or refuses it as a whole (`server/reload.rs`);
 //! - the CM1 period (`output.cm1.period_ms`) → [`Daemon::on_cm1_tick`]:
 //!   the latest published setpoint's target as a J1939 CM1 command,
 //!   through the CAN writer;
-//! - a supervised task that ended → [`Daemon::on_task_exit`];
+//! - a supervised task that ended → [`Daemon::on_task_exit`] (the tasks
+//!   are started and restarted in `server/spawn.rs`);
 //! - the watchdog and the log-summary timers;
 //! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
 //!   frame, and a CM1 saying "not available": the controller goes back to
@@ -30,7 +28,7 @@ use std::time::Duration;
 
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
-use tracing::{error, info, warn};
+use tracing::{info, warn};
 
 use super::can_mapping::{SharedMapping, current};
 use super::can_socket::OutFrame;
@@ -44,14 +42,15 @@ use super::message::{SetpointMessage, Status};
 use super::notify::{Note, Notifier};
 use super::pipeline::Pipeline;
 use super::shutdown::CancellationToken;
-use super::tasks::{Action, Exit, TaskEnd, TaskKind, Tasks};
+use super::tasks::{TaskKind, Tasks};
 use super::zenoh_io::{self, Latest};
-use super::{can_socket, fd_limit, stdin_source};
+use super::fd_limit;
+
+mod reload;
+mod spawn;
 
 /// Queued input events at most (a burst of about 1 s of a saturated bus).
 const EVENT_QUEUE: usize = 8192;
-/// Queued setpoint frames for the CAN writer at most.
-const CAN_OUT_QUEUE: usize = 16;
 /// Events taken from the queue before the pipeline is evaluated once.
 const DRAIN_MAX: usize = 4096;
 /// How long the tasks get to stop after the final message.
@@ -237,92 +236,6 @@ impl Daemon {
         Ok(d)
     }
 
-    /// Start (or restart) a task of `kind` after `delay`.
-    fn spawn_task(&mut self, kind: TaskKind, delay: Duration) {
-        let cfg = self.loaded.cfg.clone();
-        let (mapping, tx, counters, clock) = (
-            self.mapping.clone(),
-            self.events_tx.clone(),
-            self.counters.clone(),
-            self.clock,
-        );
-        let cancel = self.cancel.child_token();
-        match kind {
-            TaskKind::CanReader => self.tasks.spawn(kind, delay, async move {
-                can_socket::run_reader(cfg.can.clone(), mapping, tx, counters, clock, cancel).await;
-                TaskEnd::Done
-            }),
-            TaskKind::CanWriter => {
-                let (out_tx, out_rx) = mpsc::channel(CAN_OUT_QUEUE);
-                self.can_out = Some(out_tx);
-                self.tasks.spawn(kind, delay, async move {
-                    can_socket::run_writer(cfg.can.clone(), out_rx, counters).await;
-                    TaskEnd::Done
-                });
-            }
-            TaskKind::StdinReader => {
-                let reader = stdin_source::spawn(mapping, tx, counters, clock);
-                self.tasks.spawn(kind, delay, async move {
-                    // At stop nobody waits for the thread (see stdin_source).
-                    tokio::select! {
-                        _ = cancel.cancelled() => TaskEnd::Done,
-                        end = reader => match end {
-                            stdin_source::StdinEnd::ReadError(e) => TaskEnd::Failed(e),
-                            // A panic is restarted (reading goes on).
-                            stdin_source::StdinEnd::ThreadFailed(e) => panic!("{e}"),
-                            _ => TaskEnd::Done,
-                        },
-                    }
-                });
-            }
-            TaskKind::StatusQueryable => {
-                let task = zenoh_io::run_status_queryable(
-                    self.session.clone(),
-                    cfg.key(&cfg.output.status_key),
-                    self.latest.clone(),
-                    counters,
-                    clock,
-                    self.config_path.display().to_string(),
-                    cancel,
-                );
-                self.tasks.spawn(kind, delay, async move {
-                    match task.await {
-                        Ok(()) => TaskEnd::Done,
-                        Err(e) => TaskEnd::Failed(e.to_string()),
-                    }
-                });
-            }
-            TaskKind::Guard(i) => {
-                let task = self.guard_task(self.guarded[i].clone(), None);
-                self.tasks.spawn(kind, delay, task);
-            }
-        }
-    }
-
-    /// A guard's task; it binds its listener itself when not given one.
-    fn guard_task(
-        &self,
-        ep: GuardedEndpoint,
-        listener: Option<tokio::net::TcpListener>,
-    ) -> impl Future<Output = TaskEnd> + Send + 'static {
-        let (cfg, counters, cancel) = (
-            self.loaded.cfg.zenoh.guard.clone(),
-            self.counters.clone(),
-            self.cancel.child_token(),
-        );
-        async move {
-            let listener = match listener {
-                Some(l) => l,
-                None => match guard::bind(&ep).await {
-                    Ok(l) => l,
-                    Err(e) => return TaskEnd::Failed(format!("cannot listen on {}: {e}", ep.public)),
-                },
-            };
-            guard::run(listener, ep, cfg, counters, cancel).await;
-            TaskEnd::Done
-        }
-    }
-
     /// One arrival (all its readings), with whatever else is queued, then
     /// a message if one is due.
     pub async fn on_input(&mut self, ev: Event) {
@@ -344,70 +257,6 @@ impl Daemon {
         let now_s = self.clock.now_s().max(self.pipeline.next_due_s());
         if let Some(msg) = self.pipeline.poll(now_s, unix_now_s()) {
             self.publish(msg).await;
-        }
-    }
-
-    /// SIGHUP: read and check everything on a blocking thread (one at a
-    /// time; a SIGHUP meanwhile asks for one more after it).
-    pub fn on_reload(&mut self) {
-        if self.reloading.is_some() {
-            self.reload_again = true;
-            return;
-        }
-        let path = self.config_path.clone();
-        self.reloading = Some(tokio::task::spawn_blocking(move || load_all(&path)));
-    }
-
-    /// A reload was read and checked: apply it all, or refuse it all.
-    pub fn on_reload_loaded(&mut self, loaded: Result<Loaded, DaemonError>) {
-        let result = loaded.and_then(|new| {
-            let keys = self.loaded.restart_only_changes(&new);
-            if !keys.is_empty() {
-                return Err(DaemonError::RestartOnly {
-                    config: self.config_path.clone(),
-                    keys: keys.join(", "),
-                });
-            }
-            self.pipeline
-                .reload(new.cfg.clone(), new.table.clone())
-                .map_err(|source| DaemonError::Window {
-                    config: self.config_path.clone(),
-                    source,
-                })?;
-            Ok(new)
-        });
-        match result {
-            Ok(new) => {
-                *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
-                self.pipeline.set_baseline(new.baseline.clone());
-                Counters::inc(&self.counters.reloads_ok);
-                info!(identity = %new.table.identity, window = %new.cfg.window, "reloaded configuration and table");
-                if new.cfg.output.cm1.period_ms != self.cm1_period_ms {
-                    self.cm1_period_ms = new.cfg.output.cm1.period_ms;
-                    self.cm1_timer = cm1_interval(self.cm1_period_ms);
-                }
-                self.loaded = new;
-            }
-            Err(e) => {
-                Counters::inc(&self.counters.reloads_failed);
-                error!(error = %e, "reload refused, the old configuration keeps serving (reloads_failed)");
-            }
-        }
-        if std::mem::take(&mut self.reload_again) {
-            self.on_reload();
-        }
-    }
-
-    /// A supervised task ended while the daemon runs.
-    pub fn on_task_exit(&mut self, kind: TaskKind, exit: Exit) {
-        match (&exit, super::tasks::action(kind, &exit)) {
-            (Exit::Returned(TaskEnd::Done), Action::Leave) => info!(task = %kind, "task finished"),
-            (_, Action::Leave) => warn!(task = %kind, exit = ?exit, "task ended; not restarted"),
-            (_, Action::Restart { after }) => {
-                Counters::inc(&self.counters.task_restarts);
-                error!(task = %kind, exit = ?exit, restart_in = ?after, "task ended unexpectedly, restarting (task_restarts)");
-                self.spawn_task(kind, after);
-            }
         }
     }
 
