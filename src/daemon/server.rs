@@ -36,6 +36,7 @@ use super::clock::{Clock, unix_now_s};
 use super::counters::Counters;
 use super::error::DaemonError;
 use super::event::Event;
+use super::fd_limit;
 use super::guard::{self, GuardedEndpoint};
 use super::load::{Loaded, load_all};
 use super::message::{SetpointMessage, Status};
@@ -44,7 +45,6 @@ use super::pipeline::Pipeline;
 use super::shutdown::CancellationToken;
 use super::tasks::{TaskKind, Tasks};
 use super::zenoh_io::{self, Latest};
-use super::fd_limit;
 
 mod reload;
 mod spawn;
