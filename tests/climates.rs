@@ -64,10 +64,16 @@ fn strip(mut v: Value) -> Value {
     v
 }
 
-/// The study on the bundled year against the outputs of the code before
-/// issue 14 (commit 4715373): summary.json value for value (runtimes
-/// aside), every other output file byte for byte (summary.md without its
-/// runtime line). tests/golden/ holds what that code wrote.
+/// The study on the bundled year against the recorded outputs:
+/// summary.json value for value (runtimes aside), every other output file
+/// byte for byte (summary.md without its runtime line). tests/golden/
+/// holds what the code before issue 14 wrote (commit 4715373), written
+/// again once by issue 15's root search (secant brackets, √√ for the
+/// fourth root of the PMV's natural convection). That changed results by
+/// solver noise only: 6 of the full study's 19 files changed; summary.json
+/// moved by at most 2e-9 relative where a figure is not itself noise
+/// (PMV excesses of 5e-11 became 7e-11), and two sensitivity rows of
+/// exactly equal effect (N_pass and Q_met) swapped places.
 fn same_as_before(quick: bool) {
     let name = if quick { "quick" } else { "full" };
     let out = scratch(name);
@@ -83,7 +89,7 @@ fn same_as_before(quick: bool) {
     let got: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert!(
         strip(got) == want,
-        "summary.json of the {name} study differs from before issue 14"
+        "summary.json of the {name} study differs from tests/golden/"
     );
     for line in golden(&format!("study_{name}_files.sha256")).lines() {
         let (sha, f) = line.split_once("  ").unwrap();
@@ -97,11 +103,7 @@ fn same_as_before(quick: bool) {
                 .join("\n")
                 .into_bytes();
         }
-        assert_eq!(
-            sha256_hex(&bytes),
-            sha,
-            "{name} study: {f} differs from before issue 14"
-        );
+        assert_eq!(sha256_hex(&bytes), sha, "{name} study: {f} differs from tests/golden/");
     }
 }
 

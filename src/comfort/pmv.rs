@@ -275,13 +275,16 @@ impl PmvContext {
     /// h_c = h_cf, Clause 4 eq. 3, whatever its exact value). Skipping the
     /// power there changes no result: the comparison it would feed has the
     /// same outcome. (`powf` was half the time of the year-round study.)
+    /// |d|^0.25 is taken as √√|d|: two correctly rounded square roots, a
+    /// few cycles each, where `powf` takes about a hundred instructions;
+    /// the two differ in the last bit at most (issue 15).
     #[inline]
     fn natural_hc(&self, d: f64) -> Option<f64> {
         let a = d.abs();
         if a < self.forced_below_k {
             None
         } else {
-            Some(2.38 * a.powf(0.25))
+            Some(2.38 * a.sqrt().sqrt())
         }
     }
 

@@ -21,7 +21,8 @@ fn tcl_satisfies_clause4_eq2() {
 #[test]
 fn skipping_natural_convection_only_where_it_cannot_win() {
     // Around the forced/natural threshold (h_cf/2.38)⁴ ≈ 6.68 K at
-    // 0.1 m/s the shortcut must give the exact h_c of Clause 4 eq. (3).
+    // 0.1 m/s the shortcut must give the exact h_c of Clause 4 eq. (3)
+    // (|d|^0.25 as √√|d|, as `natural_hc` takes it).
     let ctx = PmvContext::new(22.0, 0.1, 40.0, 1.2, 1.0, 0.0);
     let d0 = (12.1 * 0.1f64.sqrt() / 2.38).powi(4);
     let mut skipped = 0;
@@ -29,10 +30,11 @@ fn skipping_natural_convection_only_where_it_cannot_win() {
         let d = d0 * (1.0 + f64::from(i) * 1e-7);
         for sign in [1.0, -1.0] {
             let tcl = 22.0 + sign * d;
-            let exact = (2.38 * (tcl - 22.0f64).abs().powf(0.25)).max(ctx.hcf_w_m2k);
+            let exact = (2.38 * (tcl - 22.0f64).abs().sqrt().sqrt()).max(ctx.hcf_w_m2k);
             assert_eq!(ctx.hc(tcl).to_bits(), exact.to_bits(), "d = {d}");
             if ctx.natural_hc(sign * d).is_none() {
                 skipped += 1;
+                assert!(2.38 * d.sqrt().sqrt() < ctx.hcf_w_m2k);
                 assert!(2.38 * d.powf(0.25) < ctx.hcf_w_m2k);
             }
         }

@@ -411,6 +411,9 @@ pub(crate) struct Branch<'a> {
     /// Last clothing surface temperature of each passenger (°C), the warm
     /// start of the next PMV evaluation.
     tcl_c: std::cell::RefCell<Vec<f64>>,
+    /// The last [`Self::comfort`]: (t_cab °C, t_si °C) → (PMV, T_mr °C).
+    /// A search's root is asked for again by the state built on it.
+    last_comfort: std::cell::Cell<[f64; 4]>,
 }
 
 impl<'a> Branch<'a> {
@@ -448,6 +451,7 @@ impl<'a> Branch<'a> {
             pmv_base,
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
             tcl_c,
+            last_comfort: std::cell::Cell::new([f64::NAN; 4]),
         }
     }
 
@@ -461,6 +465,16 @@ impl<'a> Branch<'a> {
     /// T⁴ per call), and the clothing temperatures solved
     /// [`TCL_LANES`] passengers at a time.
     pub fn comfort(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
+        let [c, s, pmv, tmr] = self.last_comfort.get();
+        if c == t_cab_c && s == t_si_c {
+            return (pmv, tmr);
+        }
+        let (pmv, tmr) = self.comfort_at(t_cab_c, t_si_c);
+        self.last_comfort.set([t_cab_c, t_si_c, pmv, tmr]);
+        (pmv, tmr)
+    }
+
+    fn comfort_at(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
         let ctx = self.pmv_base.with_air_temperature(t_cab_c);
         let t_si_k4 = fourth_power_k4(t_si_c);
         let (mut pmv, mut tmr) = (0.0, 0.0);
