@@ -14,6 +14,7 @@
 //! the heat at the cooling setpoint is negative, otherwise passive; the
 //! cheaper branch wins. So switching boundaries stay sharp.
 
+mod accumulate;
 pub mod build;
 pub mod climate;
 pub mod file;

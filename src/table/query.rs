@@ -16,6 +16,7 @@
 //! corner of weight zero, which adds an exact zero to every sum (the data
 //! are finite, as the loader checks).
 
+use super::accumulate::{accumulate, avx2_detected};
 use super::file::TableHeader;
 use super::grid::AxisName;
 use super::interp::{MAX_AXES, RectGrid};
@@ -35,6 +36,32 @@ pub(super) struct QueryPlan {
     /// The ambient temperature the powers are priced at: clamped to the
     /// axis, the header's default, or else the input.
     t_amb: AmbientSource,
+    /// Per window: its PMV limits and their PPDs.
+    windows: Box<[WindowPlan]>,
+    /// The CPU has AVX2: queries run [`Table::query_avx2`].
+    avx2: bool,
+}
+
+/// A window's PMV limits, and the PPD at each: in heating and cooling mode
+/// the query's PMV is a limit, and its PPD (the same function of the same
+/// number) is worked out here once.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct WindowPlan {
+    pmv_min: f64,
+    pmv_max: f64,
+    ppd_min: f64,
+    ppd_max: f64,
+}
+
+impl WindowPlan {
+    pub(super) fn new(pmv_min: f64, pmv_max: f64) -> Self {
+        WindowPlan {
+            pmv_min,
+            pmv_max,
+            ppd_min: ppd_from_pmv(pmv_min),
+            ppd_max: ppd_from_pmv(pmv_max),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -102,7 +129,25 @@ impl QueryPlan {
                 .t_amb_c
                 .map_or(AmbientSource::Input, AmbientSource::Default),
         };
-        QueryPlan { axes, t_amb }
+        let windows = header
+            .windows
+            .iter()
+            .map(|w| WindowPlan::new(w.pmv_min, w.pmv_max))
+            .collect();
+        QueryPlan {
+            axes,
+            t_amb,
+            windows,
+            avx2: avx2_detected(),
+        }
+    }
+
+    /// Query without AVX2 even where the CPU has it (the tests' check of
+    /// the portable code).
+    #[cfg(test)]
+    pub(super) fn without_avx2(mut self) -> Self {
+        self.avx2 = false;
+        self
     }
 }
 
@@ -180,21 +225,6 @@ impl FastAxis {
     }
 }
 
-/// Σ weight × record over the corners (offset, weight), in `f32`, the
-/// corners in order (not inlined: alone, the loop vectorises in lanes of
-/// consecutive fields).
-#[inline(never)]
-fn accumulate<const R: usize>(data: &[f32], corners: &[(usize, f32)]) -> [f32; R] {
-    let mut acc = [0.0f32; R];
-    for &(offset, w) in corners {
-        let rec: &[f32; R] = data[offset..offset + R].try_into().expect("a record");
-        for (a, r) in acc.iter_mut().zip(rec) {
-            *a += w * r;
-        }
-    }
-    acc
-}
-
 impl Table {
     /// Interpolate the setpoint for window `window` (index) at `inputs`.
     /// Allocation-free.
@@ -222,6 +252,27 @@ impl Table {
     /// # Ok::<(), hvac_setpoint::table::TableError>(())
     /// ```
     pub fn query(&self, inputs: &TableInputs, window: usize) -> Setpoint {
+        #[cfg(target_arch = "x86_64")]
+        if self.plan.avx2 {
+            // SAFETY: the CPU has AVX2 (detected at load).
+            return unsafe { self.query_avx2(inputs, window) };
+        }
+        self.query_with::<false>(inputs, window)
+    }
+
+    /// [`Self::query`] compiled for AVX2 (the accumulation in 8-lane
+    /// registers, see `accumulate.rs`; the rest gains the three-operand
+    /// instructions).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn query_avx2(&self, inputs: &TableInputs, window: usize) -> Setpoint {
+        self.query_with::<true>(inputs, window)
+    }
+
+    /// The query; `AVX2`: accumulate with AVX2 (the caller runs on a CPU
+    /// with it).
+    #[inline(always)]
+    fn query_with<const AVX2: bool>(&self, inputs: &TableInputs, window: usize) -> Setpoint {
         let x = input_array(inputs);
         let base = window * self.grid.points() * self.record_len;
         let mut v = [0.0f64; 2 * NB];
@@ -230,27 +281,27 @@ impl Table {
         macro_rules! by_corners {
             ($($dims:literal => $corners:literal),*) => {
                 match self.plan.axes.len() {
-                    $($dims if one => self.interpolate::<$corners, NB>(&x, base, &mut v),
-                    $dims => self.interpolate::<$corners, { 2 * NB }>(&x, base, &mut v),)*
+                    $($dims if one => self.interpolate::<$corners, NB, AVX2>(&x, base, &mut v),
+                    $dims => self.interpolate::<$corners, { 2 * NB }, AVX2>(&x, base, &mut v),)*
                     _ => unreachable!("1 to {MAX_AXES} axes"),
                 }
             };
         }
         let outside = by_corners!(1 => 2, 2 => 4, 3 => 8, 4 => 16, 5 => 32, 6 => 64);
-        let w = &self.header.windows[window];
+        let w = &self.plan.windows[window];
         let t_amb = match self.plan.t_amb {
             AmbientSource::Clamped(lo, hi) => inputs.t_amb_c.clamp(lo, hi),
             AmbientSource::Default(t) => t,
             AmbientSource::Input => inputs.t_amb_c,
         };
-        self.choose(&v, w.pmv_min, w.pmv_max, t_amb, outside)
+        self.choose(&v, w, t_amb, outside)
     }
 
     /// The `R` values of each record of the `C` = 2^N corners of `x`'s
     /// cell, interpolated into `v`, from the block at `base`; the clamped
-    /// axes.
-    #[inline]
-    fn interpolate<const C: usize, const R: usize>(
+    /// axes. `AVX2`: the caller runs on a CPU with it.
+    #[inline(always)]
+    fn interpolate<const C: usize, const R: usize, const AVX2: bool>(
         &self,
         x: &[f64; 6],
         base: usize,
@@ -278,20 +329,29 @@ impl Table {
                 corners[n + k] = (o + hi, w * wh);
             }
         }
+        #[cfg(target_arch = "x86_64")]
+        let acc = if AVX2 {
+            // SAFETY: `AVX2` only on a CPU with it.
+            unsafe { super::accumulate::accumulate_avx2::<R>(&self.data, &corners) }
+        } else {
+            accumulate::<R>(&self.data, &corners)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
         let acc = accumulate::<R>(&self.data, &corners);
         v.iter_mut().zip(&acc).for_each(|(o, a)| *o = f64::from(*a));
         outside
     }
 
     /// Decide each branch on the interpolated values `v` and pick one.
-    fn choose(&self, v: &[f64], pmv_min: f64, pmv_max: f64, t_amb: f64, outside: [bool; MAX_AXES]) -> Setpoint {
+    #[inline(always)]
+    pub(super) fn choose(&self, v: &[f64], w: &WindowPlan, t_amb: f64, outside: [bool; MAX_AXES]) -> Setpoint {
         let mut best: Option<(usize, Branch)> = None;
         let mut p_off = 0.0;
         let mut p_on = None;
         for b in 0..self.branches {
             let p = &v[b * NB..b * NB + NP];
             let s = &v[b * NB + NP..(b + 1) * NB];
-            let br = self.decide(p, s, pmv_min, pmv_max, t_amb);
+            let br = self.decide(p, s, w.pmv_min, w.pmv_max, t_amb);
             if b == 0 {
                 p_off = br.p_tot_w;
             } else {
@@ -321,7 +381,11 @@ impl Table {
             p_rh_w: br.p_rh_w,
             p_tot_w: br.p_tot_w,
             pmv: br.pmv,
-            ppd: ppd_from_pmv(br.pmv),
+            ppd: match br.mode {
+                Mode::Heating => w.ppd_min,
+                Mode::Cooling => w.ppd_max,
+                Mode::Passive => ppd_from_pmv(br.pmv),
+            },
             p_tot_rh_off_w: p_off,
             p_tot_rh_on_w: p_on,
             exceeds_capacity: !br.held
@@ -332,6 +396,7 @@ impl Table {
     }
 
     /// The minimum-power decision of Sec. 3.2 on interpolated values.
+    #[inline(always)]
     fn decide(&self, p: &[f64], s: &[f64], pmv_min: f64, pmv_max: f64, t_amb_c: f64) -> Branch {
         let (passive_t, passive_pmv, passive_p_rh) = (p[0], p[1], p[2]);
         let (heat_sp, q_heat, p_rh_heat, cool_sp, q_cool, p_rh_cool) = (s[0], s[1], s[2], s[3], s[4], s[5]);

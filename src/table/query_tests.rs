@@ -3,7 +3,7 @@
 //! `RectGrid::interpolate`): every field bit for bit, on random and edge
 //! inputs, on the shipped table and on synthetic tables with the
 //! sun-altitude and shading axes, one-breakpoint axes, one branch, and a
-//! unit.
+//! unit; on a CPU with AVX2 both the AVX2 and the portable query.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,8 +45,13 @@ fn reference(t: &Table, inputs: &TableInputs, window: usize) -> Setpoint {
         None => t.header.defaults.t_amb_c.unwrap_or(inputs.t_amb_c),
     };
     // The decision is the fast query's own (`choose`, the code that was
-    // the end of the old query, moved): what changed is the above.
-    t.choose(&v, w.pmv_min, w.pmv_max, t_amb, loc.outside)
+    // the end of the old query, moved): what changed is the above; and
+    // the PPD, worked out here from the PMV as it was.
+    let s = t.choose(&v, &WindowPlan::new(w.pmv_min, w.pmv_max), t_amb, loc.outside);
+    Setpoint {
+        ppd: ppd_from_pmv(s.pmv),
+        ..s
+    }
 }
 
 /// Every field, floats by their bits.
@@ -130,17 +135,31 @@ fn input_for(t: &Table, rng: &mut ChaCha8Rng) -> TableInputs {
     }
 }
 
+/// `t`, and on a CPU with AVX2 also `t` without it: the portable query.
+fn both_paths(t: &Table) -> Vec<Table> {
+    let mut v = vec![t.clone()];
+    if t.plan.avx2 {
+        let mut portable = t.clone();
+        portable.plan = portable.plan.without_avx2();
+        v.push(portable);
+    }
+    v
+}
+
 fn assert_identical(t: &Table, queries: usize, seed: u64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    for i in 0..queries {
-        let q = input_for(t, &mut rng);
-        let w = rng.gen_range(0..t.header.windows.len());
-        let (new, old) = (t.query(&q, w), reference(t, &q, w));
-        assert_eq!(
-            bits(&new),
-            bits(&old),
-            "query {i}, window {w}: {q:?}\nnew {new:?}\nold {old:?}"
-        );
+    for t in both_paths(t) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for i in 0..queries {
+            let q = input_for(&t, &mut rng);
+            let w = rng.gen_range(0..t.header.windows.len());
+            let (new, old) = (t.query(&q, w), reference(&t, &q, w));
+            assert_eq!(
+                bits(&new),
+                bits(&old),
+                "query {i}, window {w}, AVX2 {}: {q:?}\nnew {new:?}\nold {old:?}",
+                t.plan.avx2
+            );
+        }
     }
 }
 
@@ -151,13 +170,14 @@ fn the_shipped_table_answers_bit_for_bit_as_before() {
 
 #[test]
 fn every_grid_point_of_the_shipped_table_answers_as_before() {
-    let t = default_table();
-    let mut x = vec![0.0; t.grid.dims()];
-    for p in (0..t.grid.points()).step_by(7) {
-        t.grid.point(p, &mut x);
-        let q = TableInputs::new(x[0], x[1], x[2], x[3]);
-        for w in 0..t.header.windows.len() {
-            assert_eq!(bits(&t.query(&q, w)), bits(&reference(&t, &q, w)), "{q:?}");
+    for t in both_paths(&default_table()) {
+        let mut x = vec![0.0; t.grid.dims()];
+        for p in (0..t.grid.points()).step_by(7) {
+            t.grid.point(p, &mut x);
+            let q = TableInputs::new(x[0], x[1], x[2], x[3]);
+            for w in 0..t.header.windows.len() {
+                assert_eq!(bits(&t.query(&q, w)), bits(&reference(&t, &q, w)), "{q:?}");
+            }
         }
     }
 }
