@@ -5,8 +5,11 @@
 //! What does not depend on the query is worked out once at load time into a
 //! [`QueryPlan`]: which input each axis reads, how the ambient temperature
 //! is clamped, each axis' breakpoints with a bucket index that turns the
-//! cell search into a multiplication and at most a step or two, and the
-//! corner offsets in `f32` units. The arithmetic is exactly that of
+//! cell search into a multiplication and at most a step or two, the
+//! corner offsets in `f32` units, each window's PMV limits with their PPD
+//! (the PPD of a heating or cooling answer), and whether the CPU has AVX2
+//! (then the query runs compiled for it, the corners summed in 8-lane
+//! registers: `accumulate.rs`). The arithmetic is exactly that of
 //! [`RectGrid::locate`](super::interp::RectGrid::locate) and
 //! [`RectGrid::interpolate`](super::interp::RectGrid::interpolate) — the
 //! same weights, multiplied in the same order, summed over the corners in
