@@ -206,7 +206,9 @@ impl FastAxis {
         }
         // bp[0] < v < bp[n - 1]: the bucket's guess, then the unique i
         // with bp[i] <= v < bp[i + 1] (what `lower_cell` finds).
-        let j = (((v - self.lo) * self.inv_width) as usize).min(self.cell.len() - 1);
+        // (As `u32`: a shorter saturating conversion than to `usize`, the
+        // same bucket after the `min`, as there are at most MAX_BUCKETS.)
+        let j = (((v - self.lo) * self.inv_width) as u32 as usize).min(self.cell.len() - 1);
         let mut i = self.cell[j] as usize;
         // A bucket is no wider than a cell: one step without a branch …
         i += usize::from(bp[i + 1] <= v);
