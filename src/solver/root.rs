@@ -112,7 +112,7 @@ struct Reducer<'b, 'a> {
     last: Cell<[(f64, f64); 2]>,
     /// The last [`KEPT`] evaluations (T_cab K, what followed), newest at
     /// `kept_next - 1`.
-    kept: Cell<[Option<(f64, Reduced)>; KEPT]>,
+    kept: [Cell<Option<(f64, Reduced)>>; KEPT],
     kept_next: Cell<usize>,
     evaluations: Cell<u32>,
 }
@@ -122,7 +122,7 @@ impl<'b, 'a> Reducer<'b, 'a> {
         Reducer {
             b,
             last: Cell::new([(f64::NAN, f64::NAN); 2]),
-            kept: Cell::new([None; KEPT]),
+            kept: Default::default(),
             kept_next: Cell::new(0),
             evaluations: Cell::new(0),
         }
@@ -131,9 +131,8 @@ impl<'b, 'a> Reducer<'b, 'a> {
     /// What an earlier evaluation at exactly `t_cab_k` gave.
     fn kept_at(&self, t_cab_k: f64) -> Option<Reduced> {
         self.kept
-            .get()
-            .into_iter()
-            .flatten()
+            .iter()
+            .filter_map(Cell::get)
             .find(|(x, _)| *x == t_cab_k)
             .map(|(_, r)| r)
     }
@@ -187,10 +186,8 @@ impl<'b, 'a> Reducer<'b, 'a> {
             q_hvac_w: q_hvac,
             p_rh_w: p_rh,
         };
-        let mut kept = self.kept.get();
         let i = self.kept_next.get();
-        kept[i % KEPT] = Some((t_cab_k, r));
-        self.kept.set(kept);
+        self.kept[i % KEPT].set(Some((t_cab_k, r)));
         self.kept_next.set(i + 1);
         Ok(r)
     }
