@@ -14,7 +14,7 @@
 //! and keep the cheaper (Sec. 3.1). Both report the whole state, built by
 //! the same [`finish_state`] from the same heat-flow functions.
 //!
-//! Size (about 590 lines): the solver's public vocabulary (window, mode,
+//! Size (about 600 lines): the solver's public vocabulary (window, mode,
 //! state, errors, options) and the one [`ScenarioSolver`] both methods
 //! share, with the argument for its pruning beside the code it licenses;
 //! the methods themselves are `root.rs` and `optimize.rs`.
