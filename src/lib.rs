@@ -7,6 +7,7 @@
 //! minimum-power solvers (root finding and optimisation, Sec. 3). The
 //! binary `hvac-setpoint` is a thin command-line front over it.
 
+pub mod baseline;
 pub mod bounded_io;
 pub mod can;
 pub mod cli;
@@ -23,3 +24,4 @@ pub mod table;
 #[doc(hidden)]
 pub mod testing;
 pub mod weather;
+pub mod wire;

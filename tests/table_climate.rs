@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use hvac_setpoint::daemon::baseline::LiveBaseline;
+use hvac_setpoint::daemon::pipeline::baseline::LiveBaseline;
 use hvac_setpoint::hvac::{Delivery, HvacUnit};
 use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::state_at_t_cab;

@@ -1,6 +1,6 @@
 //! `hvac-setpoint curve`: the single-input setpoint curve T_set = f(T_amb)
 //! for HVAC controllers that take nothing else, derived from the year's
-//! hourly optimal states ([`crate::study::curve`]); a thin front that
+//! hourly optimal states ([`crate::study::savings::curve`]); a thin front that
 //! writes it as CSV and as a `[fallback]` table for the daemon.
 
 use std::path::{Path, PathBuf};
@@ -14,8 +14,8 @@ use crate::physics::config::{BusConfig, Heating};
 use crate::physics::model::BusModel;
 use crate::solver::PmvWindow;
 use crate::study::config::StudyConfig;
-use crate::study::curve;
-use crate::study::policies::{FamilyRef, PolicyStats, price};
+use crate::study::savings::curve;
+use crate::study::savings::policies::{FamilyRef, PolicyStats, price};
 use crate::study::{self, concepts::Family};
 use crate::table::Table;
 use crate::table::grid::AxisName;
@@ -153,7 +153,8 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
         cop: model.cop.clone(),
         radiant: false,
     };
-    let with_curve = crate::study::hourly::curve_hours(&model, &derived.curve(), std::slice::from_ref(&fam), scenarios);
+    let with_curve =
+        crate::study::savings::hourly::curve_hours(&model, &derived.curve(), std::slice::from_ref(&fam), scenarios);
     let (mut opt, mut cur) = (PolicyStats::default(), PolicyStats::default());
     let (mut opt_far, mut cur_far) = (
         crate::study::aggregate::MonthlyMean::default(),

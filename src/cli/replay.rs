@@ -7,8 +7,8 @@ use anyhow::Context;
 use clap::Args;
 
 use super::Incomplete;
-use crate::daemon::day_plot::day_svg;
-use crate::daemon::digest::Digest;
+use crate::daemon::replay::day_plot::day_svg;
+use crate::daemon::replay::digest::Digest;
 use crate::daemon::replay::{LogProblem, ReplayOptions, Speed, replay, timeline_line};
 
 /// Problems of the log printed one by one; the rest are counted.

@@ -32,7 +32,7 @@ pub struct ServeArgs {
 }
 
 pub fn run(a: ServeArgs) -> anyhow::Result<()> {
-    crate::daemon::memory::fix_mmap_threshold();
+    crate::daemon::io::memory::fix_mmap_threshold();
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()

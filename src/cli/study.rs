@@ -113,7 +113,7 @@ pub struct StudyArgs {
     pub year: super::year::YearArgs,
     /// Baseline setpoint curves to measure the savings against (format:
     /// config/baselines.toml).
-    #[arg(long, default_value = crate::study::baselines::DEFAULT_BASELINES_FILE)]
+    #[arg(long, default_value = crate::baseline::DEFAULT_BASELINES_FILE)]
     pub baselines: PathBuf,
     /// Leave the savings against the baselines out.
     #[arg(long, conflicts_with = "baselines")]
@@ -225,8 +225,8 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
         writeln!(
             w,
             "  → {out}/{} and {out}/{}",
-            crate::study::baseline_report::files::BASELINES,
-            crate::study::baseline_report::files::SIDE_BY_SIDE
+            crate::study::savings::baseline_report::files::BASELINES,
+            crate::study::savings::baseline_report::files::SIDE_BY_SIDE
         )?;
     }
     if let Some(c) = &r.climates {

@@ -67,6 +67,59 @@ counters! {
     guard_accept_errors: "Failed accepts (e.g. out of file descriptors), each answered by closing one waiting connection.",
 }
 
+impl CounterSnapshot {
+    /// The daemon's stop line: every counter a field of its own, like every
+    /// other log line, in two events (an event takes at most 32 fields):
+    /// what came in, then what went out and what the daemon did.
+    pub fn log_stopped(&self) {
+        tracing::info!(
+            frames = self.frames,
+            frames_decoded = self.frames_decoded,
+            frames_unknown_id = self.frames_unknown_id,
+            frames_bad_dlc = self.frames_bad_dlc,
+            frames_error = self.frames_error,
+            frames_remote = self.frames_remote,
+            frames_unsupported = self.frames_unsupported,
+            stdin_lines_malformed = self.stdin_lines_malformed,
+            signals_not_available = self.signals_not_available,
+            samples_accepted = self.samples_accepted,
+            samples_clamped = self.samples_clamped,
+            samples_rejected = self.samples_rejected,
+            zenoh_samples = self.zenoh_samples,
+            zenoh_bad_payload = self.zenoh_bad_payload,
+            zenoh_queue_full = self.zenoh_queue_full,
+            stale_events = self.stale_events,
+            passenger_counts_on_board = self.passenger_counts_on_board,
+            passenger_counts_boarding = self.passenger_counts_boarding,
+            passenger_counts_exiting = self.passenger_counts_exiting,
+            passenger_counts_unknown_type = self.passenger_counts_unknown_type,
+            passenger_door_counter_resets = self.passenger_door_counter_resets,
+            "stopped: inputs"
+        );
+        tracing::info!(
+            publishes = self.publishes,
+            publish_errors = self.publish_errors,
+            can_kernel_drops = self.can_kernel_drops,
+            can_reconnects = self.can_reconnects,
+            can_out_frames = self.can_out_frames,
+            can_out_cm1_frames = self.can_out_cm1_frames,
+            can_out_dropped = self.can_out_dropped,
+            can_out_open_errors = self.can_out_open_errors,
+            reloads_ok = self.reloads_ok,
+            reloads_failed = self.reloads_failed,
+            task_restarts = self.task_restarts,
+            guard_accepted = self.guard_accepted,
+            guard_passed = self.guard_passed,
+            guard_hello_timeouts = self.guard_hello_timeouts,
+            guard_not_tls = self.guard_not_tls,
+            guard_evicted = self.guard_evicted,
+            guard_refused = self.guard_refused,
+            guard_accept_errors = self.guard_accept_errors,
+            "stopped: outputs"
+        );
+    }
+}
+
 impl Counters {
     pub fn add(counter: &AtomicU64, n: u64) {
         counter.fetch_add(n, Relaxed);
@@ -74,5 +127,50 @@ impl Counters {
 
     pub fn inc(counter: &AtomicU64) {
         counter.fetch_add(1, Relaxed);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+
+    #[derive(Clone, Default)]
+    struct Captured(Arc<Mutex<Vec<u8>>>);
+
+    impl Write for Captured {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_stop_line_logs_every_counter_as_a_field() {
+        let c = Counters::default();
+        Counters::add(&c.frames, 7);
+        Counters::add(&c.guard_accept_errors, 3);
+        let snap = c.snapshot();
+        let out = Captured::default();
+        let w = out.clone();
+        let sub = tracing_subscriber::fmt()
+            .with_writer(move || w.clone())
+            .with_ansi(false)
+            .finish();
+        tracing::subscriber::with_default(sub, || snap.log_stopped());
+        let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
+        assert!(!text.contains("CounterSnapshot"), "a debug dump: {text}");
+        let serde_json::Value::Object(fields) = serde_json::to_value(snap).unwrap() else {
+            panic!()
+        };
+        assert!(fields.len() > 30);
+        for (name, v) in fields {
+            assert!(text.contains(&format!(" {name}={v}")), "{name} is not a field: {text}");
+        }
     }
 }

@@ -7,8 +7,8 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-use super::config::DaemonConfigError;
 use crate::can::DbcError;
+use crate::daemon::config::DaemonConfigError;
 use crate::table::TableError;
 
 #[derive(Debug, Error)]
@@ -26,7 +26,7 @@ pub enum DaemonError {
     #[error("{config}: {source}")]
     Baseline {
         config: PathBuf,
-        source: super::baseline::BaselineError,
+        source: crate::daemon::pipeline::baseline::BaselineError,
     },
     #[error("cannot read zenoh.config_file {path}: {source}")]
     ZenohFile { path: PathBuf, source: std::io::Error },

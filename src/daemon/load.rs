@@ -7,11 +7,11 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::baseline::LiveBaseline;
-use super::can_mapping::{CanMapping, MappingError};
-use super::config::DaemonConfig;
-use super::error::DaemonError;
 use crate::bounded_io::{caps, read_text_capped};
+use crate::daemon::can_mapping::{CanMapping, MappingError};
+use crate::daemon::config::DaemonConfig;
+use crate::daemon::error::DaemonError;
+use crate::daemon::pipeline::baseline::LiveBaseline;
 use crate::table::Table;
 
 /// A loaded configuration.

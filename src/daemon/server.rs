@@ -30,21 +30,21 @@ use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
-use super::can_mapping::{SharedMapping, current};
-use super::can_socket::OutFrame;
-use super::clock::{Clock, unix_now_s};
-use super::counters::Counters;
-use super::error::DaemonError;
-use super::event::Event;
-use super::fd_limit;
-use super::guard::{self, GuardedEndpoint};
-use super::load::{Loaded, load_all};
-use super::message::{SetpointMessage, Status};
-use super::notify::{Note, Notifier};
-use super::pipeline::Pipeline;
-use super::shutdown::CancellationToken;
-use super::tasks::{TaskKind, Tasks};
-use super::zenoh_io::{self, Latest};
+use crate::daemon::can_mapping::{SharedMapping, current};
+use crate::daemon::clock::{Clock, unix_now_s};
+use crate::daemon::counters::Counters;
+use crate::daemon::error::DaemonError;
+use crate::daemon::event::Event;
+use crate::daemon::io::can_socket::OutFrame;
+use crate::daemon::io::fd_limit;
+use crate::daemon::io::guard::{self, GuardedEndpoint};
+use crate::daemon::io::notify::{Note, Notifier};
+use crate::daemon::io::zenoh_io::{self, Latest};
+use crate::daemon::load::{Loaded, load_all};
+use crate::daemon::pipeline::Pipeline;
+use crate::daemon::shutdown::CancellationToken;
+use crate::daemon::tasks::{TaskKind, Tasks};
+use crate::wire::setpoint::{SetpointMessage, Status};
 
 mod reload;
 mod spawn;
@@ -345,7 +345,7 @@ impl Daemon {
             what: "closing the Zenoh session".into(),
             message: e.to_string(),
         })?;
-        info!(counters = ?self.counters.snapshot(), "stopped");
+        self.counters.snapshot().log_stopped();
         Ok(())
     }
 }

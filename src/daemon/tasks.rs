@@ -124,7 +124,7 @@ impl Tasks {
     /// Wait for all to end within `limit` (after cancellation), aborting
     /// the rest; returns how many were aborted.
     pub async fn join_within(&mut self, limit: Duration) -> usize {
-        let n = super::shutdown::join_within(&mut self.set, limit).await;
+        let n = crate::daemon::shutdown::join_within(&mut self.set, limit).await;
         self.kinds.clear();
         n
     }

@@ -8,30 +8,12 @@
 
 use std::fmt::Write as _;
 
-use serde::Deserialize;
-
 /// The measurement the points go to.
 pub const MEASUREMENT: &str = "setpoint";
 
-/// The fields of a setpoint message that are stored (others are ignored).
-#[derive(Debug, Deserialize)]
-pub struct StoredSetpoint {
-    pub schema: String,
-    pub vehicle: String,
-    pub seq: u64,
-    pub time_unix_s: f64,
-    pub status: String,
-    pub heating_setpoint_c: f64,
-    pub cooling_setpoint_c: f64,
-    pub t_cab_target_c: Option<f64>,
-    pub t_cab_c: Option<f64>,
-    pub mode: Option<String>,
-    pub t_cab_measured_c: Option<f64>,
-    pub rh_measured_pct: Option<f64>,
-    pub p_tot_w: Option<f64>,
-    pub p_baseline_w: Option<f64>,
-    pub pmv: Option<f64>,
-}
+/// The fields of a setpoint message that are stored: the wire contract's
+/// view for the recorder.
+pub use crate::wire::views::StoredView as StoredSetpoint;
 
 /// A tag value or key, escaped.
 fn tag(out: &mut String, s: &str) {

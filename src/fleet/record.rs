@@ -24,9 +24,10 @@ use tracing::{info, warn};
 
 use super::influx::{Influx, WriteError};
 use super::line_protocol::{StoredSetpoint, point};
-use super::row::{SCHEMA_MAJOR, SCHEMA_PREFIX, vehicle_of};
 use super::seen::Seen;
 use super::{FleetError, session};
+use crate::wire::Template;
+use crate::wire::views::View;
 
 /// Samples queued from Zenoh's threads at most (more are dropped, counted).
 const QUEUE: usize = 4096;
@@ -85,11 +86,10 @@ enum Heard {
 
 /// The point of a sample, or None when it is no setpoint message this
 /// build reads.
-fn to_point(key: &str, payload: &[u8], time_ns: Option<u64>) -> Option<(String, u64, String)> {
-    let vehicle = vehicle_of(key).ok()?;
-    let m: StoredSetpoint = serde_json::from_slice(payload).ok()?;
-    let major = m.schema.strip_prefix(SCHEMA_PREFIX)?.parse::<u32>().ok()?;
-    if major != SCHEMA_MAJOR || m.vehicle != vehicle {
+pub(crate) fn to_point(key: &str, payload: &[u8], time_ns: Option<u64>) -> Option<(String, u64, String)> {
+    let vehicle = Template::SETPOINT.vehicle_of(key).ok()?;
+    let m = StoredSetpoint::parse(payload).ok()?;
+    if m.vehicle != vehicle {
         return None;
     }
     let t = time_ns.unwrap_or((m.time_unix_s * 1e9) as u64);

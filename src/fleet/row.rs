@@ -1,54 +1,24 @@
 //! The fleet view's state, without I/O: one row per bus, built from the
-//! setpoint messages (`bus/{vehicle}/hvac/setpoint`, schema
-//! `hvac-setpoint/setpoint/…`) and the liveliness tokens
-//! (`bus/{vehicle}/hvac/alive`) a watcher hears, rendered as a text table
+//! setpoint messages ([`Template::SETPOINT`], read through the wire
+//! contract's [`RowView`]) and the liveliness tokens ([`Template::ALIVE`])
+//! a watcher hears, rendered as a text table
 //! for a terminal or as one JSON line per update.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use thiserror::Error;
 
-/// The schema family the view reads; a newer major version is refused, not
-/// guessed at.
-pub const SCHEMA_PREFIX: &str = "hvac-setpoint/setpoint/";
-/// The schema major version the view reads.
-pub const SCHEMA_MAJOR: u32 = 1;
+use crate::wire::views::{RowView, View, ViewError};
+use crate::wire::{KeyError, Template};
 
 #[derive(Debug, Error, PartialEq)]
 pub enum RowError {
-    #[error("key {0}: not bus/<vehicle>/hvac/<name>")]
-    Key(String),
-    #[error("{key}: payload is not a setpoint message: {message}")]
-    Payload { key: String, message: String },
-    #[error("{key}: schema {schema:?} is not {SCHEMA_PREFIX}{SCHEMA_MAJOR} (update hvac-setpoint to read it)")]
-    Schema { key: String, schema: String },
-}
-
-/// The vehicle of a key `bus/{vehicle}/hvac/{name}`.
-pub fn vehicle_of(key: &str) -> Result<&str, RowError> {
-    let mut it = key.split('/');
-    match (it.next(), it.next(), it.next(), it.next(), it.next()) {
-        (Some("bus"), Some(v), Some("hvac"), Some(_), None) if !v.is_empty() => Ok(v),
-        _ => Err(RowError::Key(key.to_owned())),
-    }
-}
-
-/// The fields of a setpoint message the view shows (the message has more;
-/// unknown fields are ignored, so that a minor schema change reads).
-#[derive(Debug, Deserialize)]
-struct SetpointView {
-    schema: String,
-    seq: u64,
-    time_unix_s: f64,
-    status: String,
-    heating_setpoint_c: f64,
-    cooling_setpoint_c: f64,
-    mode: Option<String>,
-    t_cab_measured_c: Option<f64>,
-    p_tot_w: Option<f64>,
-    p_baseline_w: Option<f64>,
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    #[error("{key}: {source}")]
+    View { key: String, source: ViewError },
 }
 
 /// One bus as last heard.
@@ -146,18 +116,11 @@ impl Fleet {
     /// older message than the row's (a history reply after the live one)
     /// counts but does not overwrite it.
     pub fn on_setpoint(&mut self, key: &str, payload: &[u8], source_unix_s: Option<f64>) -> Result<&Row, RowError> {
-        let vehicle = vehicle_of(key)?;
-        let v: SetpointView = serde_json::from_slice(payload).map_err(|e| RowError::Payload {
+        let vehicle = Template::SETPOINT.vehicle_of(key)?;
+        let v = RowView::parse(payload).map_err(|source| RowError::View {
             key: key.to_owned(),
-            message: e.to_string(),
+            source,
         })?;
-        let major = v.schema.strip_prefix(SCHEMA_PREFIX).and_then(|m| m.parse::<u32>().ok());
-        if major != Some(SCHEMA_MAJOR) {
-            return Err(RowError::Schema {
-                key: key.to_owned(),
-                schema: v.schema,
-            });
-        }
         let r = self.row(vehicle);
         r.messages += 1;
         let t = source_unix_s.unwrap_or(v.time_unix_s);
@@ -178,7 +141,7 @@ impl Fleet {
 
     /// A liveliness token on `key` appeared (`present`) or went away.
     pub fn on_alive(&mut self, key: &str, present: bool) -> Result<(Change, &Row), RowError> {
-        let r = self.row(vehicle_of(key)?);
+        let r = self.row(Template::ALIVE.vehicle_of(key)?);
         r.alive = present;
         r.gone = !present;
         Ok((if present { Change::Alive } else { Change::Gone }, r))
@@ -252,20 +215,6 @@ mod tests {
     }
 
     #[test]
-    fn keys_name_their_vehicle() {
-        assert_eq!(vehicle_of("bus/bus-4201/hvac/setpoint"), Ok("bus-4201"));
-        for bad in [
-            "bus//hvac/setpoint",
-            "car/x/hvac/setpoint",
-            "bus/x/hvac",
-            "bus/x/hvac/a/b",
-            "",
-        ] {
-            assert!(vehicle_of(bad).is_err(), "{bad}");
-        }
-    }
-
-    #[test]
     fn a_row_follows_the_newest_message_and_its_token() {
         let mut f = Fleet::default();
         let k = "bus/b1/hvac/setpoint";
@@ -304,17 +253,29 @@ mod tests {
     fn bad_payloads_and_other_schemas_are_refused() {
         let mut f = Fleet::default();
         let k = "bus/b1/hvac/setpoint";
-        assert!(matches!(f.on_setpoint(k, b"{", None), Err(RowError::Payload { .. })));
+        assert!(matches!(
+            f.on_setpoint(k, b"{", None),
+            Err(RowError::View {
+                source: ViewError::Payload(_),
+                ..
+            })
+        ));
         assert!(matches!(
             f.on_setpoint(k, b"\xff\x00", None),
-            Err(RowError::Payload { .. })
+            Err(RowError::View {
+                source: ViewError::Payload(_),
+                ..
+            })
         ));
         let v2 = String::from_utf8(msg(1, 1.0, "ok"))
             .unwrap()
             .replace("/setpoint/1", "/setpoint/2");
         assert!(matches!(
             f.on_setpoint(k, v2.as_bytes(), None),
-            Err(RowError::Schema { .. })
+            Err(RowError::View {
+                source: ViewError::Schema(_),
+                ..
+            })
         ));
         assert!(f.get("b1").is_none(), "a refused message makes no row");
     }

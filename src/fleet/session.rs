@@ -54,8 +54,8 @@ pub async fn subscribe_setpoints(
     on_sample: impl Fn(zenoh::sample::Sample) + Send + Sync + 'static,
 ) -> Result<zenoh_ext::AdvancedSubscriber<()>, FleetError> {
     use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
-    let key = super::watch::SETPOINTS;
-    s.declare_subscriber(key)
+    let key = crate::wire::Template::SETPOINT.all();
+    s.declare_subscriber(&key)
         .history(HistoryConfig::default().detect_late_publishers())
         .recovery(RecoveryConfig::default().heartbeat())
         .callback(on_sample)

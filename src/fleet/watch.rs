@@ -1,5 +1,6 @@
 //! `hvac-setpoint fleet watch`: the fleet's live view. An advanced
-//! subscriber on `bus/*/hvac/setpoint` (the publishers' cached history
+//! subscriber on every bus's setpoints (`bus/*/hvac/setpoint`, the wire
+//! contract's [`Template::SETPOINT`]) (the publishers' cached history
 //! when they are found, recovery of missed messages by their sequence
 //! numbers and heartbeats, and a listener for the ones it cannot get back)
 //! and a liveliness subscriber on `bus/*/hvac/alive` (with the tokens
@@ -23,10 +24,8 @@ use tracing::warn;
 
 use super::row::{Change, Fleet, Row, json_line};
 use super::{FleetError, session};
+use crate::wire::Template;
 
-/// The key expressions watched.
-pub const SETPOINTS: &str = "bus/*/hvac/setpoint";
-pub const ALIVE: &str = "bus/*/hvac/alive";
 /// Updates queued from Zenoh's threads at most (more are dropped and
 /// counted: the view never blocks Zenoh).
 const QUEUE: usize = 4096;
@@ -123,7 +122,7 @@ pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Hea
     let on_alive = send;
     let alive = s
         .liveliness()
-        .declare_subscriber(ALIVE)
+        .declare_subscriber(Template::ALIVE.all())
         .history(true)
         .callback(move |sample| {
             on_alive(Heard::Alive {
@@ -132,7 +131,10 @@ pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Hea
             })
         })
         .await
-        .map_err(FleetError::zenoh(format!("cannot subscribe to the tokens {ALIVE}")))?;
+        .map_err(FleetError::zenoh(format!(
+            "cannot subscribe to the tokens {}",
+            Template::ALIVE.all()
+        )))?;
     Ok((
         Listening {
             _sub: sub,

@@ -14,41 +14,29 @@
 //! - [`headline`]: the headline numbers and the paper's claims.
 //! - [`plots`], [`report`]: SVG figures, CSV files, summary.md/json;
 //!   [`plot_style`]: the presentation all the study's figures share.
-//! - What the optimal setpoints save against today's setpoint curves
-//!   (issue 11): [`baselines`] (the curves of `config/baselines.toml` and
-//!   the controller that follows them), [`policies`] (a policy's hours
-//!   priced and averaged), [`hourly`] (every scenario under every
-//!   baseline, the table and the optima), [`all_windows`] (the Pareto
-//!   front over every PMV window), [`curve`] (a single-input curve
-//!   derived from the optimal states), [`savings`] (the savings),
-//!   [`side_by_side`] (optimum, table, curve and baselines at one window),
-//!   [`baseline_report`] and [`baseline_plots`] (outputs).
-//! - Other climates, other heat pumps, capacity limits (issue 14):
+//! - [`savings`]: what the optimal setpoints save against today's setpoint
+//!   curves ([`crate::baseline`]): every scenario under every baseline,
+//!   the table and the optima, the Pareto front over every PMV window, a
+//!   single-input curve derived from the optimal states, side by side at
+//!   one window, with their report and figures.
+//! - Other climates, other heat pumps, capacity limits:
 //!   [`climates`] (every climate × concept with unmet hours, the tipping
 //!   points, the sizing sweep), run with `--climates`.
 
 pub mod aggregate;
-pub mod all_windows;
-pub mod baseline_plots;
-pub mod baseline_report;
-pub mod baselines;
 pub mod climates;
 pub mod clock;
 pub mod concepts;
 pub mod config;
-pub mod curve;
 pub mod headline;
-pub mod hourly;
 pub mod pareto;
 pub mod passengers;
 pub mod plot_style;
 pub mod plots;
-pub mod policies;
 pub mod report;
 pub mod savings;
 pub mod scenarios;
 pub mod sensitivity;
-pub mod side_by_side;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -128,7 +116,7 @@ impl Default for StudyOptions {
             dst: None,
             quick: false,
             scenarios_only: false,
-            baselines_file: Some(baselines::DEFAULT_BASELINES_FILE.into()),
+            baselines_file: Some(crate::baseline::DEFAULT_BASELINES_FILE.into()),
             climates: None,
             progress: false,
         }

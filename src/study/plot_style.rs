@@ -1,5 +1,5 @@
 //! The presentation the study's SVG figures share (plotters' SVG backend),
-//! used by [`super::plots`], [`super::baseline_plots`] and
+//! used by [`super::plots`], [`super::savings::baseline_plots`] and
 //! [`super::climates::plots`]: a white figure rendered to SVG text, the
 //! chart frame (caption, margin, label areas), axes with their
 //! descriptions, the framed legend box, lines with a legend key, dots,

@@ -159,9 +159,9 @@ fn a_curve_derived_from_other_days_does_as_well_as_the_table() {
     // days, and compare there with the curve derived from the odd days
     // themselves, the exact optimum and the table (HP-AC, window B).
     use chrono::Datelike;
-    use hvac_setpoint::study::all_windows;
-    use hvac_setpoint::study::hourly::curve_hours;
-    use hvac_setpoint::study::policies::{PolicyStats, price};
+    use hvac_setpoint::study::savings::all_windows;
+    use hvac_setpoint::study::savings::hourly::curve_hours;
+    use hvac_setpoint::study::savings::policies::{PolicyStats, price};
     let r = full();
     let b = savings(r);
     let fi = family_index(b, Family::HpAc);
@@ -184,7 +184,7 @@ fn a_curve_derived_from_other_days_does_as_well_as_the_table() {
         .map(|s| all_windows::level_hour(&ScenarioSolver::new(model, &s.scenario).unwrap(), levels).ok())
         .collect();
     let front = all_windows::front(&all_windows::window_points(&sc_odd, &level_hours, levels, fam));
-    let summary = |hours: &mut dyn Iterator<Item = (u32, hvac_setpoint::study::policies::Hour)>| {
+    let summary = |hours: &mut dyn Iterator<Item = (u32, hvac_setpoint::study::savings::policies::Hour)>| {
         let mut st = PolicyStats::default();
         let mut far = 0usize;
         for (month, h) in hours {

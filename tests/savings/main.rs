@@ -12,13 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use hvac_setpoint::baseline::{BaselinesConfig, SetpointCurve};
 use hvac_setpoint::daemon::config::{DaemonConfig, FallbackConfig};
 use hvac_setpoint::solver::{self, Method, Mode, PmvWindow, RadiantChoice, ScenarioSolver, SolveOptions};
-use hvac_setpoint::study::baselines::{BaselinesConfig, SetpointCurve};
 use hvac_setpoint::study::concepts::Family;
-use hvac_setpoint::study::policies::Hour;
 use hvac_setpoint::study::savings::BaselineStudy;
-use hvac_setpoint::study::{self, StudyOptions, StudyResults, curve};
+use hvac_setpoint::study::savings::curve;
+use hvac_setpoint::study::savings::policies::Hour;
+use hvac_setpoint::study::{self, StudyOptions, StudyResults};
 use hvac_setpoint::testing::Edit;
 
 fn root() -> &'static Path {

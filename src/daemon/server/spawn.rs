@@ -12,9 +12,9 @@ use tracing::{error, info, warn};
 
 use super::Daemon;
 use crate::daemon::counters::Counters;
-use crate::daemon::guard::{self, GuardedEndpoint};
+use crate::daemon::io::guard::{self, GuardedEndpoint};
+use crate::daemon::io::{can_socket, stdin_source, zenoh_io};
 use crate::daemon::tasks::{self, Action, Exit, TaskEnd, TaskKind};
-use crate::daemon::{can_socket, stdin_source, zenoh_io};
 
 /// Queued setpoint frames for the CAN writer at most.
 const CAN_OUT_QUEUE: usize = 16;

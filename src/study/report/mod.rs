@@ -76,13 +76,13 @@ pub fn write_all(r: &StudyResults, dir: &Path) -> Result<(), StudyError> {
     let mut md = summary_md(r, head, sens);
     let mut json = summary_json(r, head, sens);
     if let Some(b) = &r.baselines {
-        use super::baseline_report as br;
+        use super::savings::baseline_report as br;
         write(dir, br::files::BASELINES, &br::baselines_csv(b))?;
         write(dir, br::files::MONTHLY, &br::monthly_csv(b))?;
         write(dir, br::files::SIDE_BY_SIDE, &br::side_by_side_csv(b))?;
         write(dir, br::files::WINDOWS, &br::windows_csv(b))?;
         write(dir, br::files::CURVE, &b.curve.to_csv())?;
-        plot(br::files::FIG10, super::baseline_plots::baselines_svg(r, b))?;
+        plot(br::files::FIG10, super::savings::baseline_plots::baselines_svg(r, b))?;
         md.push('\n');
         md.push_str(&br::summary_md(r, b));
         let (baselines, comparison) = br::summary_json(b);

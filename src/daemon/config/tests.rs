@@ -1,0 +1,220 @@
+//! Tests of the daemon config (`mod.rs`, `inputs.rs`, `interfaces.rs`): the
+//! shipped file, errors naming the key, defaults, restart-only keys.
+
+use super::*;
+use crate::testing::Edit;
+
+const BUNDLED: &str = include_str!("../../../config/daemon.toml");
+
+/// The bundled file with `from` replaced by `to`; fails if `from` is
+/// not in it (a test must never silently test the unedited file).
+fn edited(from: &str, to: &str) -> String {
+    edit_bundled(&[(from, to)])
+}
+
+fn parse(text: &str) -> DaemonConfig {
+    DaemonConfig::from_toml_str(text, Path::new("daemon.toml")).unwrap()
+}
+
+#[test]
+fn reload_sees_which_keys_need_a_restart() {
+    let old = parse(BUNDLED);
+    assert!(old.restart_only_changes(&old.clone()).is_empty());
+    // Live keys: no restart needed.
+    let live = parse(
+        &edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 250").edit("grace_s = 300.0", "grace_s = 5.0"),
+    );
+    assert!(old.restart_only_changes(&live).is_empty());
+    // Restart-only keys are named.
+    let new = parse(
+        &edited("vehicle = \"bus-4201\"", "vehicle = \"bus-9\"")
+            .edit("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"tcp/127.0.0.1:7448\"]"),
+    );
+    assert_eq!(old.restart_only_changes(&new), ["vehicle", "zenoh.listen"]);
+    let new = parse(&edited("interface = \"vcan0\"", "interface = \"can0\""));
+    assert_eq!(old.restart_only_changes(&new), ["can.interface"]);
+    // The bus interfaces (issue 12): CM1 and the CAN signals and limits
+    // of the passenger count and the cabin feedback are live …
+    let live = parse(
+        &edited(
+            "enabled = false\nmessage = \"CM1\"",
+            "enabled = true\nmessage = \"CM1\"",
+        )
+        .edit("period_ms = 1000\n# J1939", "period_ms = 100\n# J1939")
+        .edit("destination_address = 0x19", "destination_address = 0x1A")
+        .edit("type_signal = \"PassengerCountType\"", "type_signal = \"\"")
+        .edit("max_drift = 10.0", "max_drift = 4.0")
+        .edit("margin_k = 2.0", "margin_k = 1.0")
+        .edit("signal = \"RelativeHumidity\"", "signal = \"Other\""),
+    );
+    assert!(live.output.cm1.enabled && live.output.cm1.period_ms == 100);
+    assert_eq!(live.output.cm1.destination_address, 0x1A);
+    assert!(
+        old.restart_only_changes(&live).is_empty(),
+        "{:?}",
+        old.restart_only_changes(&live)
+    );
+    // … their Zenoh subscriptions are not.
+    let new = parse(
+        &edited("door_counts = \"increments\"", "door_counts = \"totals\"")
+            .edit("door/*\"", "doors/*\"")
+            .edit(
+                "source = \"can\"\nmessage = \"AAI\"",
+                "source = \"zenoh\"\nkey = \"bus/{vehicle}/cabin/rh\"\nmessage = \"AAI\"",
+            ),
+    );
+    assert_eq!(
+        old.restart_only_changes(&new),
+        [
+            "passenger_count.door_counts_key",
+            "passenger_count.door_counts",
+            "feedback.cabin_humidity.source"
+        ]
+    );
+}
+
+#[test]
+fn the_bus_interface_sections_default_to_their_shipped_values() {
+    // An older daemon.toml, without the sections of issue 12, loads
+    // with the values the shipped file sets.
+    let shipped = parse(BUNDLED);
+    let cut = |text: &str, from: &str, to: &str| {
+        let (a, b) = (text.find(from).unwrap(), text.find(to).unwrap());
+        format!("{}{}", &text[..a], &text[b..])
+    };
+    let old_style = cut(BUNDLED, "\n[output.cm1]\n", "\n[fallback]\n");
+    let old_style = &old_style[..old_style.find("\n[passenger_count]\n").unwrap()];
+    assert!(!old_style.contains("cm1") && !old_style.contains("[feedback"));
+    let old = parse(old_style);
+    assert_eq!(old.output.cm1, shipped.output.cm1);
+    assert_eq!(old.passenger_count, shipped.passenger_count);
+    assert_eq!(old.feedback, shipped.feedback);
+    assert_eq!(old, shipped);
+    // And the new keys are checked, naming the key.
+    for (from, to, key) in [
+        (
+            "period_ms = 1000\n# J1939",
+            "period_ms = 0\n# J1939",
+            "output.cm1.period_ms",
+        ),
+        (
+            "source_address = 0x27",
+            "source_address = 0xFE",
+            "output.cm1.source_address",
+        ),
+        ("max_drift = 10.0", "max_drift = -1.0", "passenger_count.max_drift"),
+        ("\nafter_s = 900.0", "\nafter_s = nan", "feedback.after_s"),
+        (
+            "door_counts = \"increments\"",
+            "door_counts = \"sometimes\"",
+            "door_counts",
+        ),
+    ] {
+        let e = DaemonConfig::from_toml_str(&edited(from, to), Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains("d.toml"), "{key}: {e}");
+    }
+}
+
+#[test]
+fn zenoh_limits_are_required_positive_and_default_when_absent() {
+    let c = parse(BUNDLED);
+    assert_eq!(
+        (c.zenoh.accept_timeout_ms, c.zenoh.accept_pending, c.zenoh.max_sessions),
+        (2000, 16, 32)
+    );
+    let e = DaemonConfig::from_toml_str(
+        &edited("accept_pending = 16", "accept_pending = 0"),
+        Path::new("d.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("zenoh.accept_pending"), "{e}");
+    let old_style = edited("accept_pending = 16\n", "");
+    assert_eq!(parse(&old_style).zenoh.accept_pending, 16);
+}
+
+#[test]
+fn bundled_config_loads() {
+    let c = DaemonConfig::from_toml_str(BUNDLED, Path::new("daemon.toml")).unwrap();
+    assert_eq!(c.key(&c.output.key), "bus/bus-4201/hvac/setpoint");
+    assert_eq!(c.fallback.setpoints(Some(-30.0)), (18.0, 26.0));
+    assert_eq!(c.fallback.setpoints(Some(7.5)), (19.5, 26.0));
+    assert_eq!(c.fallback.setpoints(None), (19.0, 26.0));
+}
+
+#[test]
+fn errors_name_the_key_and_file() {
+    let bad = edited("stale_after_s = 10.0\nmin = -40.0", "stale_after_s = -1.0\nmin = -40.0");
+    let e = DaemonConfig::from_toml_str(&bad, Path::new("x/daemon.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("inputs.ambient.stale_after_s") && e.contains("x/daemon.toml"),
+        "{e}"
+    );
+    let bad = edited("often …\nperiod_ms = 1000", "often …\nperiod_ms = 1000\nperiod = 3");
+    let e = DaemonConfig::from_toml_str(&bad, Path::new("daemon.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("period"), "{e}");
+}
+
+fn refused(text: &str) -> String {
+    DaemonConfig::from_toml_str(text, Path::new("daemon.toml"))
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn the_output_keys_are_the_wire_contracts_or_refused() {
+    let c = parse(BUNDLED);
+    for (name, t) in crate::wire::Template::DAEMON_OUTPUTS {
+        let configured = [&c.output.key, &c.output.status_key, &c.output.liveliness_key]
+            [crate::wire::Template::DAEMON_OUTPUTS
+                .iter()
+                .position(|(n, _)| *n == name)
+                .unwrap()];
+        assert_eq!(configured, t.as_str(), "{name}");
+    }
+    // Left out: the contract's.
+    let none = parse(
+        &edited("key = \"bus/{vehicle}/hvac/setpoint\"\n", "")
+            .edit("status_key = \"bus/{vehicle}/hvac/status\"\n", "")
+            .edit("liveliness_key = \"bus/{vehicle}/hvac/alive\"\n", ""),
+    );
+    assert_eq!(none.output, c.output);
+    // Anything the fleet would not read is refused, naming the key.
+    for (from, to, name) in [
+        (
+            "key = \"bus/{vehicle}/hvac/setpoint\"",
+            "key = \"fleet/{vehicle}/setpoint\"",
+            "output.key",
+        ),
+        (
+            "status_key = \"bus/{vehicle}/hvac/status\"",
+            "status_key = \"bus/{vehicle}/status\"",
+            "output.status_key",
+        ),
+        (
+            "liveliness_key = \"bus/{vehicle}/hvac/alive\"",
+            "liveliness_key = \"bus/x/hvac/alive\"",
+            "output.liveliness_key",
+        ),
+    ] {
+        let e = refused(&edited(from, to));
+        assert!(
+            e.contains("daemon.toml") && e.contains(name) && e.contains("bus/{vehicle}/hvac/"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn vehicle_ids_the_fleet_cannot_carry_are_refused_at_load() {
+    for bad in ["@42", "bus\\\\", "a/b", "", "tab\\there"] {
+        let e = refused(&edited("vehicle = \"bus-4201\"", &format!("vehicle = \"{bad}\"")));
+        assert!(e.contains("daemon.toml") && e.contains("vehicle ="), "{bad}: {e}");
+    }
+}

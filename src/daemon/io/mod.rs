@@ -1,0 +1,16 @@
+//! The daemon's I/O, each part behind a small interface the pipeline does
+//! not see: the CAN readers and the frame writer ([`can_socket`] on
+//! SocketCAN, [`stdin_source`] for candump lines on standard input), the
+//! Zenoh session with its input subscribers and status queryable
+//! ([`zenoh_io`]), the guard in front of Zenoh's TLS listeners
+//! ([`guard`]), systemd notifications from a thread that may block
+//! ([`notify`]), the descriptors the connection limits need ([`fd_limit`])
+//! and large blocks returned to the system after a reload ([`memory`]).
+
+pub mod can_socket;
+pub mod fd_limit;
+pub mod guard;
+pub mod memory;
+pub mod notify;
+pub mod stdin_source;
+pub mod zenoh_io;

@@ -1,0 +1,279 @@
+//! The daemon's Zenoh side: the session's configuration (the keys of
+//! `[zenoh]` on top of an optional Zenoh config file, with the connection
+//! limits that keep the network from holding the daemon's descriptors),
+//! the input subscribers (the model inputs, the cabin feedback, and an
+//! automatic passenger counting system's per-door counters; they never
+//! block Zenoh's threads: a full queue drops the sample and counts it), the
+//! payload parsers, and the status queryable task. Every sample it sends
+//! is `application/json` with a source timestamp from the session's clock.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use tokio::sync::mpsc;
+use tokio_util::sync::CancellationToken;
+use tracing::{info, warn};
+
+use crate::daemon::clock::Clock;
+use crate::daemon::config::{DaemonConfig, Source, ZenohConfig};
+use crate::daemon::counters::Counters;
+use crate::daemon::error::DaemonError;
+use crate::daemon::event::{Event, InputId, PassengerCount, Reading};
+use crate::daemon::status::{EnergyTally, StatusReply};
+use crate::wire::SCHEMA;
+use crate::wire::setpoint::SetpointMessage;
+
+/// The latest published setpoint and the energy tally, shared with the
+/// status queryable.
+pub type Latest = Arc<Mutex<(Option<SetpointMessage>, EnergyTally)>>;
+
+/// Parse a Zenoh input payload: a plain number, or JSON (a number or an
+/// object with a numeric "value").
+pub fn parse_payload(bytes: &[u8]) -> Option<f64> {
+    let text = std::str::from_utf8(bytes).ok()?.trim();
+    if let Ok(v) = text.parse::<f64>() {
+        return Some(v);
+    }
+    match serde_json::from_str::<serde_json::Value>(text).ok()? {
+        serde_json::Value::Number(n) => n.as_f64(),
+        serde_json::Value::Object(o) => o.get("value")?.as_f64(),
+        _ => None,
+    }
+}
+
+/// The Zenoh configuration of a daemon config, listening on `listen`
+/// (the configured endpoints, with guarded TLS ones moved behind the
+/// guard; see `daemon::io::guard`).
+pub fn zenoh_config(cfg: &DaemonConfig, listen: &[String]) -> Result<zenoh::Config, DaemonError> {
+    let z = &cfg.zenoh;
+    let mut c = match &z.config_file {
+        Some(f) => zenoh::Config::from_file(f).map_err(|e| DaemonError::ZenohConfig {
+            key: format!("zenoh.config_file {}", f.display()),
+            message: e.to_string(),
+        })?,
+        None => zenoh::Config::default(),
+    };
+    let json = |v: &[String]| serde_json::to_string(v).unwrap_or_else(|_| "[]".into());
+    for (key, value) in [
+        ("mode", format!("\"{}\"", z.mode)),
+        ("listen/endpoints", json(listen)),
+        ("connect/endpoints", json(&z.connect)),
+        ("scouting/multicast/enabled", z.multicast_scouting.to_string()),
+        ("transport/unicast/accept_timeout", z.accept_timeout_ms.to_string()),
+        ("transport/unicast/accept_pending", z.accept_pending.to_string()),
+        ("transport/unicast/max_sessions", z.max_sessions.to_string()),
+        ("transport/unicast/max_links", z.max_links.to_string()),
+        // The session's hybrid logical clock: every sample the daemon
+        // publishes carries a source timestamp from it (measurement time
+        // for a stored series, not a router's arrival time).
+        ("timestamping/enabled", "true".into()),
+    ] {
+        c.insert_json5(key, &value).map_err(|e| DaemonError::ZenohConfig {
+            key: format!("{key} = {value}"),
+            message: e.to_string(),
+        })?;
+    }
+    Ok(c)
+}
+
+/// The setpoint publisher: zenoh-ext's advanced publisher on `key`, JSON,
+/// express (no batching delay: setpoints are small and latency counts),
+/// with a sequence number on every sample, a cache of the last
+/// `zenoh.cache_max_samples` for late joiners and recovery, a heartbeat
+/// every `zenoh.heartbeat_ms`, and its own liveliness token so that
+/// advanced subscribers find it and ask for its history.
+pub async fn declare_setpoint_publisher(
+    session: &zenoh::Session,
+    z: &ZenohConfig,
+    key: String,
+) -> zenoh::Result<zenoh_ext::AdvancedPublisher<'static>> {
+    use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
+    session
+        .declare_publisher(key)
+        .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+        .express(true)
+        .cache(CacheConfig::default().max_samples(usize::try_from(z.cache_max_samples).unwrap_or(usize::MAX)))
+        .sample_miss_detection(MissDetectionConfig::default().heartbeat(Duration::from_millis(z.heartbeat_ms)))
+        .publisher_detection()
+        .await
+}
+
+/// A door's in/out counts of an automatic passenger counting system:
+/// JSON `{"in": n, "out": m}` (either may be left out) on a key whose last
+/// chunk is the door's number (1..=255). None when it is neither.
+pub fn parse_door_counts(key: &str, bytes: &[u8]) -> Option<(u8, Option<f64>, Option<f64>)> {
+    let door: u8 = key.rsplit('/').next()?.parse().ok().filter(|&d| d > 0)?;
+    let v: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let o = v.as_object()?;
+    let get = |k: &str| o.get(k).map(|x| x.as_f64());
+    match (get("in"), get("out")) {
+        // A key present but not a number: the whole sample is bad.
+        (Some(None), _) | (_, Some(None)) | (None, None) => None,
+        (i, out) => Some((door, i.flatten(), out.flatten())),
+    }
+}
+
+/// What a subscription's samples are.
+#[derive(Clone, Copy)]
+enum Payload {
+    /// A number for this input.
+    Number(InputId),
+    /// A door's in/out counts (`passenger_count.door_counts_key`).
+    DoorCounts,
+}
+
+/// Subscribe to every Zenoh input of `cfg` (the model inputs, the cabin
+/// feedback, the door counters); each sample becomes an event or two.
+pub async fn subscribe_inputs(
+    session: &zenoh::Session,
+    cfg: &DaemonConfig,
+    tx: &mpsc::Sender<Event>,
+    counters: &Arc<Counters>,
+    clock: Clock,
+) -> Result<Vec<zenoh::pubsub::Subscriber<()>>, DaemonError> {
+    let mut wanted: Vec<(String, String, Payload)> = Vec::new();
+    for (name, spec) in cfg.inputs.all() {
+        if spec.source == Source::Zenoh {
+            let key = spec.key.as_deref().unwrap_or_default();
+            wanted.push((
+                format!("inputs.{name}"),
+                cfg.key(key),
+                Payload::Number(InputId::of(name)),
+            ));
+        }
+    }
+    for ((name, spec), input) in cfg
+        .feedback
+        .all()
+        .into_iter()
+        .zip([InputId::CabTemperature, InputId::CabHumidity])
+    {
+        if spec.enabled && spec.source == Source::Zenoh {
+            let key = spec.key.as_deref().unwrap_or_default();
+            wanted.push((format!("feedback.{name}"), cfg.key(key), Payload::Number(input)));
+        }
+    }
+    if !cfg.passenger_count.door_counts_key.is_empty() {
+        let key = cfg.key(&cfg.passenger_count.door_counts_key);
+        wanted.push(("passenger_count.door_counts_key".into(), key, Payload::DoorCounts));
+    }
+    let mut subscribers = Vec::new();
+    for (name, key, payload) in wanted {
+        let (tx, c) = (tx.clone(), counters.clone());
+        let sub = session
+            .declare_subscriber(key.clone())
+            .callback(move |sample| {
+                Counters::inc(&c.zenoh_samples);
+                let bytes = sample.payload().to_bytes();
+                let mut ev = Event::at(clock.now_s());
+                match payload {
+                    Payload::Number(input) => {
+                        if let Some(v) = parse_payload(&bytes) {
+                            ev.push(input, Reading::Value(v));
+                        }
+                    }
+                    Payload::DoorCounts => {
+                        if let Some((door, i, o)) = parse_door_counts(sample.key_expr().as_str(), &bytes) {
+                            if let Some(v) = i {
+                                ev.push(InputId::Passengers(PassengerCount::DoorIn(door)), Reading::Value(v));
+                            }
+                            if let Some(v) = o {
+                                ev.push(InputId::Passengers(PassengerCount::DoorOut(door)), Reading::Value(v));
+                            }
+                        }
+                    }
+                }
+                if ev.is_empty() {
+                    Counters::inc(&c.zenoh_bad_payload);
+                    return;
+                }
+                // Never block Zenoh's thread: a full queue drops and counts.
+                if tx.try_send(ev).is_err() {
+                    Counters::inc(&c.zenoh_queue_full);
+                }
+            })
+            .await
+            .map_err(|e| DaemonError::Zenoh {
+                what: format!("cannot subscribe to {key}"),
+                message: e.to_string(),
+            })?;
+        info!(%key, input = %name, "zenoh input");
+        subscribers.push(sub);
+    }
+    Ok(subscribers)
+}
+
+/// Answer the status queryable (latest setpoint and counters) until
+/// `cancel` fires or the session closes.
+pub async fn run_status_queryable(
+    session: zenoh::Session,
+    key: String,
+    latest: Latest,
+    counters: Arc<Counters>,
+    clock: Clock,
+    config: String,
+    cancel: CancellationToken,
+) -> Result<(), DaemonError> {
+    let zenoh = |what: String| {
+        move |e: zenoh::Error| DaemonError::Zenoh {
+            what,
+            message: e.to_string(),
+        }
+    };
+    let queryable = session
+        .declare_queryable(key.clone())
+        .await
+        .map_err(zenoh(format!("cannot declare the queryable on {key}")))?;
+    loop {
+        let query = tokio::select! {
+            _ = cancel.cancelled() => return Ok(()),
+            q = queryable.recv_async() => q.map_err(zenoh(format!("status queryable {key} closed")))?,
+        };
+        let body = {
+            let guard = latest.lock().unwrap_or_else(|p| p.into_inner());
+            serde_json::to_string(&StatusReply {
+                schema: SCHEMA,
+                latest: guard.0.as_ref(),
+                energy: guard.1,
+                counters: counters.snapshot(),
+                uptime_s: clock.now_s(),
+                config: config.clone(),
+            })
+            .unwrap_or_default()
+        };
+        let reply = query
+            .reply(query.key_expr().clone(), body)
+            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+            .timestamp(session.new_timestamp());
+        if let Err(e) = reply.await {
+            warn!(error = %e, "status reply failed");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn door_counts_name_their_door_by_the_key() {
+        let k = "bus/b/apc/door/2";
+        assert_eq!(
+            parse_door_counts(k, br#"{"in": 3, "out": 1}"#),
+            Some((2, Some(3.0), Some(1.0)))
+        );
+        assert_eq!(parse_door_counts(k, br#"{"out": 4}"#), Some((2, None, Some(4.0))));
+        for bad in [
+            &br#"{}"#[..],
+            br#"{"in": "3"}"#,
+            b"3",
+            br#"{"in": 1, "out": null}"#,
+            b"\xff",
+        ] {
+            assert_eq!(parse_door_counts(k, bad), None, "{}", String::from_utf8_lossy(bad));
+        }
+        for key in ["bus/b/apc/door/front", "bus/b/apc/door/0", "bus/b/apc/door/300"] {
+            assert_eq!(parse_door_counts(key, br#"{"in": 1}"#), None, "{key}");
+        }
+    }
+}

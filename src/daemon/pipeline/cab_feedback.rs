@@ -1,0 +1,170 @@
+//! Cabin feedback: the cabin's measured air temperature (J1939 SPN 170,
+//! AMB bytes 2–3) and relative humidity (SPN 354), conditioned like an
+//! input (plausibility, clamping, low-pass, staleness; see `condition`),
+//! reported with each setpoint with the tracking error against the
+//! controller's target, and watched: a cabin more than `margin_k` off its
+//! target for longer than `after_s` is a status reason (the HVAC unit is
+//! not reaching it: undersized, faulty, or a door stuck open). Neither
+//! feeds the table: the table was built for the comfort model's humidity.
+//! Pure, on an injected clock.
+
+use crate::daemon::condition::{SampleOutcome, ScalarInput};
+use crate::daemon::config::FeedbackConfig;
+use crate::table::Table;
+
+/// The relative humidity (%) the table's comfort model was built at: the
+/// bus file's `comfort.phi_cab_pct`, kept in the table's header.
+pub fn table_rh_pct(table: &Table) -> Option<f64> {
+    let bus: toml::Table = table.header.bus_toml.parse().ok()?;
+    let v = bus.get("comfort")?.get("phi_cab_pct")?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// What the feedback says at one evaluation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CabAssessment {
+    pub t_cab_measured_c: Option<f64>,
+    pub rh_measured_pct: Option<f64>,
+    /// Measured minus target (K).
+    pub t_cab_error_k: Option<f64>,
+    /// How long it has been more than the margin off (s).
+    pub t_cab_off_target_s: Option<f64>,
+    /// Set when it has been off for longer than `after_s`.
+    pub reason: Option<String>,
+}
+
+/// The feedback's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CabFeedback {
+    pub temperature: ScalarInput,
+    pub humidity: ScalarInput,
+    temperature_on: bool,
+    humidity_on: bool,
+    margin_k: f64,
+    after_s: f64,
+    /// Since when the cabin has been more than the margin off.
+    off_since_s: Option<f64>,
+}
+
+impl CabFeedback {
+    pub fn new(cfg: &FeedbackConfig) -> Self {
+        let mut f = CabFeedback {
+            temperature: ScalarInput::new(cfg.cabin_temperature.scalar_spec()),
+            humidity: ScalarInput::new(cfg.cabin_humidity.scalar_spec()),
+            temperature_on: false,
+            humidity_on: false,
+            margin_k: 0.0,
+            after_s: 0.0,
+            off_since_s: None,
+        };
+        f.reconfigure(cfg);
+        f
+    }
+
+    /// A reload: new limits, the measurements kept.
+    pub fn reconfigure(&mut self, cfg: &FeedbackConfig) {
+        self.temperature.spec = cfg.cabin_temperature.scalar_spec();
+        self.humidity.spec = cfg.cabin_humidity.scalar_spec();
+        self.temperature_on = cfg.cabin_temperature.enabled;
+        self.humidity_on = cfg.cabin_humidity.enabled;
+        self.margin_k = cfg.margin_k;
+        self.after_s = cfg.after_s;
+    }
+
+    pub fn sample_temperature(&mut self, t_s: f64, v: f64) -> SampleOutcome {
+        self.temperature.sample(t_s, v)
+    }
+
+    pub fn sample_humidity(&mut self, t_s: f64, v: f64) -> SampleOutcome {
+        self.humidity.sample(t_s, v)
+    }
+
+    /// The feedback at `now_s` against the target `target_c`; keeps the
+    /// off-target timer (call it at every evaluation).
+    pub fn assess(&mut self, now_s: f64, target_c: f64) -> CabAssessment {
+        let fresh = |on: bool, s: &ScalarInput| if on && !s.is_stale(now_s) { s.value() } else { None };
+        let measured = fresh(self.temperature_on, &self.temperature);
+        let rh = fresh(self.humidity_on, &self.humidity);
+        let error = measured.map(|m| m - target_c).filter(|e| e.is_finite());
+        let off = error.filter(|e| e.abs() > self.margin_k);
+        self.off_since_s = off.map(|_| self.off_since_s.unwrap_or(now_s));
+        let off_s = self.off_since_s.map(|since| (now_s - since).max(0.0));
+        let reason = match (error, off_s) {
+            (Some(e), Some(s)) if s > self.after_s => Some(format!(
+                "cabin {:.1} K {} its target {target_c:.1} °C for {s:.0} s (margin {} K): the HVAC unit is not \
+                 reaching it (undersized, faulty, or a door stuck open)",
+                e.abs(),
+                if e > 0.0 { "above" } else { "below" },
+                self.margin_k,
+            )),
+            _ => None,
+        };
+        CabAssessment {
+            t_cab_measured_c: measured,
+            rh_measured_pct: rh,
+            t_cab_error_k: error,
+            t_cab_off_target_s: off_s,
+            reason,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn feedback() -> CabFeedback {
+        let mut cfg = FeedbackConfig::default();
+        cfg.cabin_temperature.tau_s = Some(0.0);
+        cfg.margin_k = 2.0;
+        cfg.after_s = 60.0;
+        CabFeedback::new(&cfg)
+    }
+
+    #[test]
+    fn error_and_the_not_reaching_reason_after_the_configured_time() {
+        let mut f = feedback();
+        // Nothing measured: nothing reported, no reason.
+        assert_eq!(f.assess(0.0, 20.0).t_cab_measured_c, None);
+        f.sample_temperature(0.0, 17.5);
+        f.sample_humidity(0.0, 44.0);
+        let a = f.assess(0.0, 20.0);
+        assert_eq!((a.t_cab_measured_c, a.rh_measured_pct), (Some(17.5), Some(44.0)));
+        assert_eq!(a.t_cab_error_k, Some(-2.5));
+        assert_eq!((a.t_cab_off_target_s, a.reason.as_ref()), (Some(0.0), None));
+        // 2.5 K below for 60 s: not yet longer than after_s …
+        for t in 1..=60 {
+            f.sample_temperature(f64::from(t), 17.5);
+        }
+        assert_eq!(f.assess(60.0, 20.0).reason, None);
+        // … 61 s is.
+        f.sample_temperature(61.0, 17.5);
+        let a = f.assess(61.0, 20.0);
+        let r = a.reason.expect("a reason after 61 s off");
+        assert!(r.starts_with("cabin 2.5 K below its target 20.0 °C for 61 s"), "{r}");
+        assert!(r.contains("not reaching"), "{r}");
+        // Back within the margin: the timer restarts.
+        f.sample_temperature(62.0, 18.5);
+        let a = f.assess(62.0, 20.0);
+        assert_eq!((a.t_cab_off_target_s, a.reason), (None, None));
+        f.sample_temperature(63.0, 17.0);
+        assert_eq!(f.assess(63.0, 20.0).t_cab_off_target_s, Some(0.0));
+    }
+
+    #[test]
+    fn a_stale_sensor_reports_nothing_and_stops_the_timer() {
+        let mut f = feedback();
+        f.sample_temperature(0.0, 30.0);
+        assert_eq!(f.assess(0.0, 25.0).t_cab_off_target_s, Some(0.0));
+        // stale_after_s = 10.
+        let a = f.assess(11.0, 25.0);
+        assert_eq!(
+            (a.t_cab_measured_c, a.t_cab_error_k, a.t_cab_off_target_s),
+            (None, None, None)
+        );
+        // An implausible jump is rejected: the last value stays.
+        f.sample_temperature(12.0, 30.0);
+        assert_eq!(f.sample_temperature(12.5, 60.0), SampleOutcome::Rejected);
+        assert_eq!(f.assess(12.5, 25.0).t_cab_measured_c, Some(30.0));
+    }
+}
