@@ -27,6 +27,7 @@ use std::io::{BufRead, BufWriter, Read, Write};
 use thiserror::Error;
 
 use super::batch_blocks::{Block, Trailer, split_pieces};
+pub use super::batch_parse::{INPUT_FIELDS, LineProblem};
 use super::batch_parse::{parse_row, plain_row};
 #[cfg(test)]
 use super::pmv::pmv_ppd;
@@ -44,9 +45,6 @@ pub const BLOCK_BYTES: usize = 1 << 20;
 /// few enough that spawning them costs nothing measurable.
 pub const PIECE_BYTES: usize = 1 << 16;
 
-/// The input fields, in order.
-pub const INPUT_FIELDS: [&str; 6] = ["ta", "tr", "vel", "rh", "met", "clo"];
-
 /// What a batch run did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BatchSummary {
@@ -57,43 +55,6 @@ pub struct BatchSummary {
     pub outside_iso_ranges: usize,
     /// Whether a header line was present.
     pub had_header: bool,
-}
-
-/// What is wrong with one input line.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum LineProblem {
-    #[error(
-        "expected 6 comma-separated fields ta,tr,vel,rh,met,clo but found {found}; \
-         write one row of six numbers per line"
-    )]
-    FieldCount { found: usize },
-    #[error(
-        "field {field} is {text:?}, which is not a number; write a decimal number \
-         such as 22.5 (a header line is only allowed first, as ta,tr,vel,rh,met,clo)"
-    )]
-    NotANumber { field: &'static str, text: String },
-    #[error("field {field} is {text:?}, which is not a finite number; give a finite value")]
-    NotFinite { field: &'static str, text: String },
-    #[error("field {field} = {value} is negative; {field} must be ≥ 0")]
-    Negative { field: &'static str, value: f64 },
-    #[error("field rh = {value} is outside 0…100; give the relative humidity in percent")]
-    Humidity { value: f64 },
-    #[error("field {field} = {value} °C is below absolute zero; give the temperature in °C")]
-    BelowAbsoluteZero { field: &'static str, value: f64 },
-    #[error(
-        "the header {text:?} does not name the fields ta,tr,vel,rh,met,clo in that order; \
-         use exactly that header or none"
-    )]
-    BadHeader { text: String },
-    #[error("the line is not valid UTF-8 text; save the file as plain UTF-8/ASCII CSV")]
-    NotUtf8,
-    #[error("the line is {len} bytes long, more than a row of six numbers can be ({max} at most)")]
-    TooLong { len: u64, max: usize },
-    #[error(
-        "the PMV model gives no finite result for these inputs ({detail}); check units \
-         (°C, °C, m/s, %, met, clo)"
-    )]
-    NoFiniteResult { detail: String },
 }
 
 /// Errors of [`run_pmv_batch`].

@@ -5,7 +5,47 @@
 //! declines (then `parse_row` decides). Parsing was a fifth of the batch
 //! run's time before these (issue 15).
 
-use super::batch::{INPUT_FIELDS, LineProblem};
+use thiserror::Error;
+
+/// The input fields, in order.
+pub const INPUT_FIELDS: [&str; 6] = ["ta", "tr", "vel", "rh", "met", "clo"];
+
+/// What is wrong with one input line.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LineProblem {
+    #[error(
+        "expected 6 comma-separated fields ta,tr,vel,rh,met,clo but found {found}; \
+         write one row of six numbers per line"
+    )]
+    FieldCount { found: usize },
+    #[error(
+        "field {field} is {text:?}, which is not a number; write a decimal number \
+         such as 22.5 (a header line is only allowed first, as ta,tr,vel,rh,met,clo)"
+    )]
+    NotANumber { field: &'static str, text: String },
+    #[error("field {field} is {text:?}, which is not a finite number; give a finite value")]
+    NotFinite { field: &'static str, text: String },
+    #[error("field {field} = {value} is negative; {field} must be ≥ 0")]
+    Negative { field: &'static str, value: f64 },
+    #[error("field rh = {value} is outside 0…100; give the relative humidity in percent")]
+    Humidity { value: f64 },
+    #[error("field {field} = {value} °C is below absolute zero; give the temperature in °C")]
+    BelowAbsoluteZero { field: &'static str, value: f64 },
+    #[error(
+        "the header {text:?} does not name the fields ta,tr,vel,rh,met,clo in that order; \
+         use exactly that header or none"
+    )]
+    BadHeader { text: String },
+    #[error("the line is not valid UTF-8 text; save the file as plain UTF-8/ASCII CSV")]
+    NotUtf8,
+    #[error("the line is {len} bytes long, more than a row of six numbers can be ({max} at most)")]
+    TooLong { len: u64, max: usize },
+    #[error(
+        "the PMV model gives no finite result for these inputs ({detail}); check units \
+         (°C, °C, m/s, %, met, clo)"
+    )]
+    NoFiniteResult { detail: String },
+}
 
 /// Exact powers of ten (every one up to 1e22 is a double).
 const POW10: [f64; 16] = [

@@ -2,7 +2,9 @@
 //! daemon's path: [`service_day`] generates the deterministic service day
 //! on the CAN bus that `data/service-day.log` holds (frames of the default
 //! database, with the setpoints the model expects for them), from the
-//! plan of stops, doors and passengers in `stops`.
+//! plan of stops, doors and passengers in `stops`, for the blocks of
+//! [`block`].
 
+pub mod block;
 pub mod service_day;
 mod stops;

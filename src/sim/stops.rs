@@ -7,7 +7,7 @@
 use rand::{Rng, RngCore};
 use rand_chacha::ChaCha8Rng;
 
-use super::service_day::BlockSpec;
+use super::block::BlockSpec;
 
 /// A uniform number in [a, b).
 pub(super) fn uniform(rng: &mut ChaCha8Rng, a: f64, b: f64) -> f64 {
