@@ -1,4 +1,4 @@
-//! Instruction counts of the hot kernels (issue 15): each kernel of
+//! Instruction counts of the hot kernels: each kernel of
 //! `hvac-setpoint bench` is run under `valgrind --tool=callgrind`, counting
 //! only inside its loop (`--toggle-collect`), for n and for 2n iterations;
 //! the difference over n is the instructions per call, free of the one-off
@@ -13,7 +13,9 @@
 //! The counts belong to the release build of this toolchain on this
 //! platform (glibc picks its `exp`/`pow` by the CPU's features): a new
 //! toolchain or machine kind is a reason to re-measure, and the file says
-//! which the counts are of.
+//! which the counts are of. In a debug build the test is ignored (it
+//! would measure the wrong code): run it with `cargo test --release`, as
+//! `tests/run.sh` does.
 
 mod common;
 
@@ -62,11 +64,11 @@ fn per_call(kernel: &str, n: u64) -> u64 {
 }
 
 #[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "instruction counts are of the release build: run cargo test --release"
+)]
 fn the_kernels_run_no_more_instructions_than_their_reference() {
-    if cfg!(debug_assertions) {
-        eprintln!("instructions: counts are of the release build; run `cargo test --release`");
-        return;
-    }
     let text = std::fs::read_to_string(REFERENCE).expect("benches/instructions.toml");
     let reference: toml::Table = text.parse().expect("benches/instructions.toml is TOML");
     let mut measured = Vec::new();

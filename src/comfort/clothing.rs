@@ -12,6 +12,18 @@
 /// (°C), floored at `floor_clo`.
 ///
 /// Havenith et al. (2012), cubic fit; floor as in Sec. 2.2 of the paper.
+///
+/// At 0 °C the fit's intercept, 1.372 clo; at 10 °C 1.1276 clo; at 30 °C
+/// the fit gives less than the 0.3 clo floor:
+///
+/// ```
+/// use hvac_setpoint::comfort::clothing::clothing_insulation_clo;
+///
+/// assert_eq!(clothing_insulation_clo(0.0, 0.3), 1.372);
+/// assert!((clothing_insulation_clo(10.0, 0.3) - 1.127_577).abs() < 1e-9);
+/// assert!((clothing_insulation_clo(-25.0, 0.3) - 1.681_265_625).abs() < 1e-9);
+/// assert_eq!(clothing_insulation_clo(30.0, 0.3), 0.3);
+/// ```
 pub fn clothing_insulation_clo(t_ambient_c: f64, floor_clo: f64) -> f64 {
     let t = t_ambient_c;
     let i_cl = 1.372 - 0.01866 * t - 0.0004849 * t * t - 0.000009333 * t * t * t;
@@ -20,6 +32,19 @@ pub fn clothing_insulation_clo(t_ambient_c: f64, floor_clo: f64) -> f64 {
 
 /// Derivative of [`clothing_insulation_clo`] with respect to the ambient
 /// temperature (clo/K); zero where the floor is active.
+///
+/// ```
+/// use hvac_setpoint::comfort::clothing::{clothing_insulation_clo, clothing_insulation_slope_clo_per_k};
+///
+/// // At 0 °C the slope is the linear coefficient of the fit.
+/// assert_eq!(clothing_insulation_slope_clo_per_k(0.0, 0.3), -0.01866);
+/// // It matches a central difference of the fit at 10 °C …
+/// let h = 1e-4;
+/// let fd = (clothing_insulation_clo(10.0 + h, 0.3) - clothing_insulation_clo(10.0 - h, 0.3)) / (2.0 * h);
+/// assert!((clothing_insulation_slope_clo_per_k(10.0, 0.3) - fd).abs() < 1e-9);
+/// // … and is zero on the floor.
+/// assert_eq!(clothing_insulation_slope_clo_per_k(30.0, 0.3), 0.0);
+/// ```
 pub fn clothing_insulation_slope_clo_per_k(t_ambient_c: f64, floor_clo: f64) -> f64 {
     let t = t_ambient_c;
     if clothing_insulation_clo(t, floor_clo) <= floor_clo {

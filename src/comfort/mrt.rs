@@ -21,6 +21,20 @@ pub const KELVIN_OFFSET_K: f64 = 273.15;
 /// Mean radiant temperature (°C) of a passenger who sees the radiant heaters
 /// at `t_rh_c` with the area-weighted view fraction `rh_view_fraction`
 /// (clamped to 0…1) and the inner shell at `t_si_c` with the rest; eq. (18).
+///
+/// The mean is of the fourth powers in kelvin, so a panel at 70 °C that
+/// fills a tenth of the view lifts a shell at 20 °C by more than a tenth of
+/// the difference:
+///
+/// ```
+/// use hvac_setpoint::comfort::mrt::mean_radiant_temperature_c;
+///
+/// assert!((mean_radiant_temperature_c(20.0, 70.0, 0.0) - 20.0).abs() < 1e-12);
+/// let t_mr = mean_radiant_temperature_c(20.0, 70.0, 0.1);
+/// let by_hand = (0.9 * 293.15f64.powi(4) + 0.1 * 343.15f64.powi(4)).powf(0.25) - 273.15;
+/// assert!((t_mr - by_hand).abs() < 1e-9);
+/// assert!((t_mr - 26.23).abs() < 0.01, "{t_mr}");
+/// ```
 pub fn mean_radiant_temperature_c(t_si_c: f64, t_rh_c: f64, rh_view_fraction: f64) -> f64 {
     mean_radiant_temperature_from_fourth_powers_c(fourth_power_k4(t_si_c), fourth_power_k4(t_rh_c), rh_view_fraction)
 }
@@ -92,6 +106,21 @@ pub struct PassengerComfort {
 /// (one per passenger), in the cabin air described by `ctx`, with the inner
 /// shell at `t_si_c` and the heaters at `t_rh_c`. `None` when there are no
 /// passengers (the caller decides what an empty bus's comfort means).
+///
+/// Two passengers, one out of sight of the panels and one seeing them with
+/// a fifth of its view: the mean of their two PMVs.
+///
+/// ```
+/// use hvac_setpoint::comfort::mrt::{mean_radiant_temperature_c, passengers_mean_pmv};
+/// use hvac_setpoint::comfort::pmv::PmvContext;
+///
+/// let cabin = PmvContext::new(22.0, 0.1, 40.0, 1.2, 1.0, 0.0);
+/// let c = passengers_mean_pmv(&cabin, 20.0, 70.0, &[0.0, 0.2]).unwrap();
+/// let (cold, warm) = (cabin.pmv(20.0), cabin.pmv(mean_radiant_temperature_c(20.0, 70.0, 0.2)));
+/// assert!(warm > cold);
+/// assert!((c.mean_pmv - 0.5 * (cold + warm)).abs() < 1e-12);
+/// assert!(passengers_mean_pmv(&cabin, 20.0, 70.0, &[]).is_none());
+/// ```
 pub fn passengers_mean_pmv(
     ctx: &PmvContext,
     t_si_c: f64,

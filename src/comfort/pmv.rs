@@ -43,6 +43,22 @@ impl PmvInputs {
     /// A person doing no mechanical work (W = 0, as a passenger), the six
     /// inputs in the column order of a `pmv` batch row: t_a and t_r (°C),
     /// v_ar (m/s), RH (%), met, clo.
+    ///
+    /// EN ISO 7730:2005 Annex D, Table D.1, rows 6 and 12 (PMV −0.60, PPD
+    /// 13 %; PMV 1.17, PPD 34 %), to the table's rounding:
+    ///
+    /// ```
+    /// use hvac_setpoint::comfort::pmv::{PmvInputs, pmv_ppd};
+    ///
+    /// let row6 = pmv_ppd(&PmvInputs::without_work(19.0, 19.0, 0.1, 40.0, 1.2, 1.0))?;
+    /// assert!((row6.pmv - -0.60).abs() < 0.01, "{}", row6.pmv);
+    /// assert!((row6.ppd_pct - 13.0).abs() < 0.5, "{}", row6.ppd_pct);
+    ///
+    /// let row12 = pmv_ppd(&PmvInputs::without_work(27.0, 27.0, 0.1, 60.0, 1.6, 0.5))?;
+    /// assert!((row12.pmv - 1.17).abs() < 0.01, "{}", row12.pmv);
+    /// assert!((row12.ppd_pct - 34.0).abs() < 0.5, "{}", row12.ppd_pct);
+    /// # Ok::<(), hvac_setpoint::comfort::pmv::PmvError>(())
+    /// ```
     pub fn without_work(ta_c: f64, tr_c: f64, vel_m_s: f64, rh_pct: f64, met: f64, clo: f64) -> Self {
         PmvInputs {
             ta_c,
@@ -79,11 +95,31 @@ pub enum PmvError {
 /// Water vapour partial pressure (Pa) at air temperature `ta_c` and relative
 /// humidity `rh_pct`, as in ISO 7730 Annex D: p_a = RH·10·exp(16.6536 −
 /// 4030.183/(t_a + 235)).
+///
+/// At 20 °C the saturation pressure is 2 337 Pa, so half of it at 50 %:
+///
+/// ```
+/// use hvac_setpoint::comfort::pmv::vapour_pressure_pa;
+///
+/// let pa = vapour_pressure_pa(20.0, 50.0);
+/// assert!((pa - 1168.6).abs() < 0.1, "{pa}");
+/// ```
 pub fn vapour_pressure_pa(ta_c: f64, rh_pct: f64) -> f64 {
     rh_pct * 10.0 * (16.6536 - 4030.183 / (ta_c + 235.0)).exp()
 }
 
 /// PPD (%) from PMV, ISO 7730 Clause 5, eq. (5).
+///
+/// Even at a neutral vote 5 % are dissatisfied; the limits of category B
+/// (PMV ±0.5) give the 10 % of Annex A, Table A.1:
+///
+/// ```
+/// use hvac_setpoint::comfort::pmv::ppd_from_pmv;
+///
+/// assert_eq!(ppd_from_pmv(0.0), 5.0);
+/// assert!((ppd_from_pmv(0.5) - 10.2).abs() < 0.05);
+/// assert_eq!(ppd_from_pmv(-0.5), ppd_from_pmv(0.5));
+/// ```
 pub fn ppd_from_pmv(pmv: f64) -> f64 {
     let p2 = pmv * pmv;
     100.0 - 95.0 * (-0.03353 * p2 * p2 - 0.2179 * p2).exp()
@@ -159,6 +195,22 @@ pub fn pmv_ppd_pa(inp: &PmvInputs) -> Result<(PmvResult, f64), PmvError> {
 
 /// True when every input lies inside the ranges of ISO 7730 Clause 4 and the
 /// PMV inside −2…+2 (where the standard recommends its use).
+///
+/// A seated passenger in winter clothing at 19 °C (Annex D, Table D.1,
+/// row 6) is inside; the same passenger in a cabin at 5 °C is not, although
+/// the PMV is still computed there:
+///
+/// ```
+/// use hvac_setpoint::comfort::pmv::{PmvInputs, pmv_ppd, within_iso_ranges};
+///
+/// let row6 = PmvInputs::without_work(19.0, 19.0, 0.1, 40.0, 1.2, 1.0);
+/// assert!(within_iso_ranges(&row6, pmv_ppd(&row6)?.pmv));
+/// let cold = PmvInputs { ta_c: 5.0, tr_c: 5.0, ..row6 };
+/// let pmv = pmv_ppd(&cold)?.pmv;
+/// assert!(pmv < -2.0, "{pmv}");
+/// assert!(!within_iso_ranges(&cold, pmv));
+/// # Ok::<(), hvac_setpoint::comfort::pmv::PmvError>(())
+/// ```
 pub fn within_iso_ranges(inp: &PmvInputs, pmv: f64) -> bool {
     within_iso_ranges_pa(inp, vapour_pressure_pa(inp.ta_c, inp.rh_pct), pmv)
 }
@@ -205,6 +257,26 @@ pub struct PmvContext {
 }
 
 impl PmvContext {
+    /// The context of one cabin air state and one kind of passenger:
+    /// air temperature (°C), relative air velocity (m/s), relative humidity
+    /// (%), metabolic rate (met), clothing (clo), mechanical work (met).
+    ///
+    /// One context, many mean radiant temperatures: Annex D, Table D.1,
+    /// rows 4 and 9 (t_r 25.5 °C in air at 23.5 °C: PMV −0.01; t_r 21 °C in
+    /// air at 23 °C: PMV 0.05), each the same as [`pmv_ppd`]:
+    ///
+    /// ```
+    /// use hvac_setpoint::comfort::pmv::{PmvContext, PmvInputs, pmv_ppd};
+    ///
+    /// let row4 = PmvContext::new(23.5, 0.1, 60.0, 1.2, 0.5, 0.0);
+    /// assert!((row4.pmv(25.5) - -0.01).abs() < 0.01, "{}", row4.pmv(25.5));
+    /// let row9 = PmvContext::new(23.0, 0.1, 40.0, 1.2, 1.0, 0.0);
+    /// assert!((row9.pmv(21.0) - 0.05).abs() < 0.01, "{}", row9.pmv(21.0));
+    ///
+    /// let direct = pmv_ppd(&PmvInputs::without_work(23.0, 21.0, 0.1, 40.0, 1.2, 1.0))?;
+    /// assert!((row9.pmv(21.0) - direct.pmv).abs() < 1e-12);
+    /// # Ok::<(), hvac_setpoint::comfort::pmv::PmvError>(())
+    /// ```
     pub fn new(ta_c: f64, vel_m_s: f64, rh_pct: f64, met: f64, clo: f64, wme_met: f64) -> Self {
         let m = met * 58.15;
         let w = wme_met * 58.15;

@@ -184,6 +184,17 @@ impl From<&HorizontalRect> for AlignedRect {
 
 /// Howell C-11: view factor between two directly opposed, parallel, equal
 /// rectangles `a_m` × `b_m` a distance `c_m` apart.
+///
+/// Two unit squares one unit apart see each other with F = 0.19982 (the
+/// catalogue's tabulated value); a small gap gives nearly 1:
+///
+/// ```
+/// use hvac_setpoint::comfort::view_factor::parallel_opposed;
+///
+/// assert!((parallel_opposed(1.0, 1.0, 1.0) - 0.199_825).abs() < 1e-6);
+/// assert!(parallel_opposed(10.0, 10.0, 0.01) > 0.99);
+/// assert_eq!(parallel_opposed(1.0, 1.0, 0.0), 0.0);
+/// ```
 pub fn parallel_opposed(a_m: f64, b_m: f64, c_m: f64) -> f64 {
     if !(a_m > 0.0 && b_m > 0.0 && c_m > 0.0) {
         return 0.0;
@@ -202,6 +213,17 @@ pub fn parallel_opposed(a_m: f64, b_m: f64, c_m: f64) -> f64 {
 /// Howell C-14: view factor from a rectangle `emitter_width_m` ×
 /// `common_edge_m` to a perpendicular rectangle `receiver_height_m` ×
 /// `common_edge_m` sharing the edge of length `common_edge_m`.
+///
+/// Two unit squares at a right angle along a common edge: F = 0.20004. By
+/// reciprocity A₁F₁₂ = A₂F₂₁, a receiver twice as tall takes more:
+///
+/// ```
+/// use hvac_setpoint::comfort::view_factor::perpendicular_common_edge;
+///
+/// assert!((perpendicular_common_edge(1.0, 1.0, 1.0) - 0.200_044).abs() < 1e-6);
+/// let (f12, f21) = (perpendicular_common_edge(1.0, 1.0, 2.0), perpendicular_common_edge(1.0, 2.0, 1.0));
+/// assert!((1.0 * f12 - 2.0 * f21).abs() < 1e-12);
+/// ```
 pub fn perpendicular_common_edge(common_edge_m: f64, emitter_width_m: f64, receiver_height_m: f64) -> f64 {
     if !(common_edge_m > 0.0 && emitter_width_m > 0.0 && receiver_height_m > 0.0) {
         return 0.0;
@@ -337,6 +359,21 @@ pub fn view_factor(from: &AlignedRect, to: &AlignedRect) -> f64 {
 /// `a`); x/y offsets arbitrary. Gross et al. (1981) corner summation; reduces
 /// to C-11 for directly opposed rectangles. 0 for `separation_m` ≤ 0 or a
 /// zero-area rectangle.
+///
+/// ```
+/// use hvac_setpoint::comfort::view_factor::{Rect2, parallel_opposed, parallel_rectangles};
+///
+/// let square = |x0: f64, y0: f64| Rect2 { x0_m: x0, x1_m: x0 + 1.0, y0_m: y0, y1_m: y0 + 1.0 };
+/// // Directly opposed: Howell C-11.
+/// let opposed = parallel_rectangles(&square(0.0, 0.0), &square(0.0, 0.0), 1.0);
+/// assert!((opposed - parallel_opposed(1.0, 1.0, 1.0)).abs() < 1e-12);
+/// // Shifted by one side: less, and the same either way (equal areas).
+/// let (ab, ba) = (
+///     parallel_rectangles(&square(0.0, 0.0), &square(1.0, 0.0), 1.0),
+///     parallel_rectangles(&square(1.0, 0.0), &square(0.0, 0.0), 1.0),
+/// );
+/// assert!(ab < opposed && (ab - ba).abs() < 1e-12);
+/// ```
 pub fn parallel_rectangles(a: &Rect2, b: &Rect2, separation_m: f64) -> f64 {
     view_factor(
         &AlignedRect {
@@ -452,6 +489,24 @@ pub fn cuboid_face_view_factors(body: &Cuboid, rect: &CeilingRect, ceiling_z_m: 
 /// five faces to a ceiling rectangle at `ceiling_z_m`: the weight of that
 /// rectangle's T⁴ in eq. (18) of the paper. 0 for a zero-area body or
 /// rectangle.
+///
+/// Under a ceiling that extends far beyond the passenger, the top face
+/// sees only ceiling (F = 1) and each side face half of it (F = ½), so the
+/// fraction tends to (A_top + ½ A_sides) / (A_top + A_sides). (The sides
+/// miss the ceiling's last fraction of a degree above the horizon: the
+/// fraction is 1.6·10⁻³ short of the limit under a ceiling 1 km wide, less
+/// than 10⁻⁴ under one 40 km wide.)
+///
+/// ```
+/// use hvac_setpoint::comfort::view_factor::{CeilingRect, Cuboid, cuboid_view_fraction};
+///
+/// let passenger = Cuboid { x_m: 0.0, y_m: 0.0, width_x_m: 0.25, depth_y_m: 0.25, height_m: 1.7 };
+/// let (top, sides) = (0.25 * 0.25, 4.0 * 0.25 * 1.7);
+/// let limit = (top + 0.5 * sides) / (top + sides);
+/// let huge = CeilingRect { x0_m: -20e3, x1_m: 20e3, y0_m: -20e3, y1_m: 20e3 };
+/// let w = cuboid_view_fraction(&passenger, &huge, 2.3);
+/// assert!((w - limit).abs() < 1e-4, "{w} vs {limit}");
+/// ```
 pub fn cuboid_view_fraction(body: &Cuboid, rect: &CeilingRect, ceiling_z_m: f64) -> f64 {
     let faces = body.faces();
     let total_m2: f64 = faces.iter().map(AlignedRect::area_m2).sum();

@@ -94,6 +94,26 @@ impl Capacity {
 
     /// The most heat (W) the unit can move at `t_amb_c`: ∞ when unlimited,
     /// 0 outside its operating range.
+    ///
+    /// A 20 kW heat pump that gives 60 % of it at −20 °C and all of it from
+    /// +7 °C, and cuts out below −25 °C:
+    ///
+    /// ```
+    /// use hvac_setpoint::hvac::Capacity;
+    ///
+    /// let hp = Capacity {
+    ///     q_rated_w: Some(20_000.0),
+    ///     fraction_by_t_amb_c: vec![[-20.0, 0.6], [7.0, 1.0]],
+    ///     t_amb_min_c: Some(-25.0),
+    ///     t_amb_max_c: None,
+    /// };
+    /// assert_eq!(hp.validate(), Ok(()));
+    /// assert_eq!(hp.max_w(10.0), 20_000.0);
+    /// assert!((hp.max_w(-6.5) - 16_000.0).abs() < 1e-9); // halfway: 80 %
+    /// assert_eq!(hp.max_w(-22.0), 12_000.0); // held at the end value
+    /// assert_eq!(hp.max_w(-30.0), 0.0); // cut out
+    /// assert_eq!(Capacity::UNLIMITED.max_w(-30.0), f64::INFINITY);
+    /// ```
     pub fn max_w(&self, t_amb_c: f64) -> f64 {
         if !self.runs_at(t_amb_c) {
             return 0.0;

@@ -132,6 +132,27 @@ impl HvacSystem {
 
     /// The power for HVAC heat `q_hvac_w` (positive heats) at lift
     /// `dt_k` = T_cab − T∞ and ambient `t_amb_c`, or the shortfall.
+    ///
+    /// The bundled bus's heat pump limited to 10 kW with a 5 kW PTC backup:
+    /// 12 kW of heat is 10 kW at the heat pump's COP and 2 kW at COP 1;
+    /// 16 kW cannot be delivered.
+    ///
+    /// ```
+    /// use hvac_setpoint::hvac::{Capacity, Delivery, HvacSystem};
+    /// use hvac_setpoint::physics::config::{BusConfig, Heating};
+    ///
+    /// let rated = |w: f64| Capacity { q_rated_w: Some(w), ..Capacity::UNLIMITED };
+    /// let system = HvacSystem {
+    ///     heat: rated(10_000.0),
+    ///     backup: Some(rated(5_000.0)),
+    ///     ..HvacSystem::from_bus(&BusConfig::bundled(), Heating::Hp)
+    /// };
+    /// let cop = system.cop.heating_cop(25.0);
+    /// let Delivery::Held(p) = system.price(12_000.0, 25.0, -5.0) else { panic!() };
+    /// assert_eq!((p.q_main_w, p.q_backup_w), (10_000.0, 2_000.0));
+    /// assert!((p.p_hvac_w - (10_000.0 / cop + 2_000.0)).abs() < 1e-9);
+    /// assert_eq!(system.price(16_000.0, 25.0, -5.0), Delivery::Short { q_max_w: 15_000.0 });
+    /// ```
     pub fn price(&self, q_hvac_w: f64, dt_k: f64, t_amb_c: f64) -> Delivery {
         if q_hvac_w >= 0.0 {
             let main_max = self.heat.max_w(t_amb_c);

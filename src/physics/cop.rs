@@ -20,6 +20,21 @@ pub struct CopModel {
 
 impl CopModel {
     /// Heating COP γ_hp at cabin-minus-ambient difference `dt_k` (K).
+    ///
+    /// The bundled bus's heat pump, 0.40 · 308.15 K / (ΔT + 30 K): 2.68 at
+    /// a 16 K lift, 1.64 at 45 K; PTC heating is 1 whatever the lift.
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::config::Heating;
+    /// use hvac_setpoint::physics::model::BusModel;
+    ///
+    /// let mut cop = BusModel::bundled().cop;
+    /// assert_eq!(cop.heating, Heating::Hp);
+    /// assert!((cop.heating_cop(16.0) - 0.40 * 308.15 / 46.0).abs() < 1e-12);
+    /// assert!((cop.heating_cop(45.0) - 1.64).abs() < 0.005);
+    /// cop.heating = Heating::Ptc;
+    /// assert_eq!(cop.heating_cop(16.0), 1.0);
+    /// ```
     #[inline]
     pub fn heating_cop(&self, dt_k: f64) -> f64 {
         match self.heating {
@@ -34,6 +49,17 @@ impl CopModel {
 
     /// Cooling COP γ_ac at cabin-minus-ambient difference `dt_k` (K); the
     /// lift is T∞ − T_cab.
+    ///
+    /// 35 °C outside and 25 °C inside (ΔT = −10 K): 0.35 · 283.15 K / 40 K
+    /// = 2.48 for the bundled bus; the COP falls as the lift grows.
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::model::BusModel;
+    ///
+    /// let cop = BusModel::bundled().cop;
+    /// assert!((cop.cooling_cop(-10.0) - 2.4776).abs() < 1e-4);
+    /// assert!(cop.cooling_cop(-20.0) < cop.cooling_cop(-10.0));
+    /// ```
     #[inline]
     pub fn cooling_cop(&self, dt_k: f64) -> f64 {
         let c = &self.air_conditioner;
@@ -44,6 +70,16 @@ impl CopModel {
     /// Electric power (W) for HVAC heat `q_hvac_w` (positive heats), eq. (15)
     /// with γ chosen by the sign of the heat, i.e. eq. (22) with one of
     /// Q_hp, Q_ac zero.
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::model::BusModel;
+    ///
+    /// let cop = BusModel::bundled().cop;
+    /// // 5 kW of heat at a 16 K lift, 5 kW of cooling at −10 K.
+    /// assert!((cop.electric_power_w(5000.0, 16.0) - 5000.0 / cop.heating_cop(16.0)).abs() < 1e-9);
+    /// assert!((cop.electric_power_w(-5000.0, -10.0) - 2018.1).abs() < 0.1);
+    /// assert_eq!(cop.electric_power_w(0.0, 16.0), 0.0);
+    /// ```
     #[inline]
     pub fn electric_power_w(&self, q_hvac_w: f64, dt_k: f64) -> f64 {
         if q_hvac_w >= 0.0 {

@@ -29,6 +29,18 @@ pub struct Irradiance {
 }
 
 /// Erbs et al. (1982) diffuse fraction of GHI for clearness index `kt`.
+///
+/// Overcast skies (k_t ≤ 0.22) are almost all diffuse, clear skies
+/// (k_t > 0.8) 16.5 %; the three pieces join continuously:
+///
+/// ```
+/// use hvac_setpoint::physics::ghi::erbs_diffuse_fraction;
+///
+/// assert!((erbs_diffuse_fraction(0.1) - 0.991).abs() < 1e-12);
+/// assert_eq!(erbs_diffuse_fraction(0.9), 0.165);
+/// let join = |kt: f64| (erbs_diffuse_fraction(kt - 1e-9) - erbs_diffuse_fraction(kt + 1e-9)).abs();
+/// assert!(join(0.22) < 2e-3 && join(0.80) < 2e-3);
+/// ```
 pub fn erbs_diffuse_fraction(kt: f64) -> f64 {
     if kt <= 0.22 {
         1.0 - 0.09 * kt
@@ -81,6 +93,24 @@ impl GhiDecomposition {
 
     /// Split GHI into DNI and DHI at the representative altitude, or at
     /// `altitude_deg` when given.
+    ///
+    /// The parts add up to the GHI again (eq. 7 on a horizontal surface):
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::ghi::GhiDecomposition;
+    ///
+    /// let d = GhiDecomposition {
+    ///     sun_altitude_by_ghi: vec![[0.0, 5.0], [1000.0, 65.0]],
+    ///     solar_constant_w_m2: 1361.0,
+    /// };
+    /// let irr = d.decompose(600.0, None);
+    /// assert_eq!(irr.sun_altitude_deg, 41.0);
+    /// let ghi = irr.dni_w_m2 * irr.sun_altitude_deg.to_radians().sin() + irr.dhi_w_m2;
+    /// assert!((ghi - 600.0).abs() < 1e-9);
+    /// assert!(irr.dhi_w_m2 > 0.0 && irr.dhi_w_m2 < 600.0);
+    /// // The sun on the horizon: all of it is diffuse.
+    /// assert_eq!(d.decompose(50.0, Some(0.0)).dhi_w_m2, 50.0);
+    /// ```
     pub fn decompose(&self, ghi_w_m2: f64, altitude_deg: Option<f64>) -> Irradiance {
         let beta = altitude_deg.unwrap_or_else(|| self.sun_altitude_deg(ghi_w_m2));
         let sin_beta = beta.to_radians().sin();

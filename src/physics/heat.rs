@@ -134,6 +134,36 @@ impl BalanceTerms {
 
 /// The four rows of eq. (16) (W): cabin air, radiant panels, inner shell,
 /// outer shell. Zero at a steady state.
+///
+/// A solved state balances: its heat flows, put back into eq. (16), leave
+/// residuals of micro-watts, and the cabin row is the sum of the flows
+/// into the cabin air.
+///
+/// ```
+/// use hvac_setpoint::physics::heat::balance_residuals_w;
+/// use hvac_setpoint::physics::model::{BusModel, Scenario};
+/// use hvac_setpoint::solver::{PmvWindow, SolveOptions, solve};
+///
+/// let bus = BusModel::bundled();
+/// let sc = Scenario {
+///     t_amb_c: 28.0,
+///     dni_w_m2: 600.0,
+///     dhi_w_m2: 120.0,
+///     sun_altitude_deg: 50.0,
+///     passengers: 50.0,
+///     door_open_frac: 0.15,
+///     zeta_sh: 0.3,
+/// };
+/// let s = solve(&bus, &sc, PmvWindow::DEFAULT, SolveOptions::default())?.best;
+/// let r = balance_residuals_w(&s.flows, s.q_hvac_w, s.p_rh_w);
+/// assert!(r.iter().all(|x| x.abs() < 1e-3), "{r:?}");
+/// let f = &s.flows;
+/// let into_cabin = f.q_pass_w + f.q_h_rh_w + f.q_sol_cab_w + s.q_hvac_w;
+/// assert!((into_cabin - (f.q_h_si_w + f.q_door_w)).abs() < 1e-3);
+/// // Hot and sunny with a full bus: the unit cools.
+/// assert!(s.q_hvac_w < 0.0);
+/// # Ok::<(), hvac_setpoint::solver::SolveError>(())
+/// ```
 pub fn balance_residuals_w(f: &HeatFlows, q_hvac_w: f64, p_rh_w: f64) -> [f64; 4] {
     [
         f.q_pass_w + f.q_h_rh_w - f.q_h_si_w - f.q_door_w + f.q_sol_cab_w + q_hvac_w,

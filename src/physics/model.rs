@@ -161,6 +161,15 @@ impl BusModel {
     }
 
     /// Shading fraction ζ_sh for a calendar month (1–12), or the default.
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::model::BusModel;
+    ///
+    /// let bus = BusModel::bundled();
+    /// assert_eq!(bus.zeta_sh(None), bus.config.shading.zeta_sh_default);
+    /// assert_eq!(bus.zeta_sh(Some(7)), bus.config.shading.zeta_sh_by_month[6]);
+    /// assert_eq!(bus.zeta_sh(Some(13)), bus.zeta_sh(None));
+    /// ```
     pub fn zeta_sh(&self, month: Option<u32>) -> f64 {
         match month {
             Some(m @ 1..=12) => self.config.shading.zeta_sh_by_month[m as usize - 1],
@@ -202,6 +211,29 @@ pub struct Scenario {
 
 impl Scenario {
     /// Check every input for the model; `capacity` bounds the passengers.
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::model::{BusModel, Scenario, ScenarioError};
+    ///
+    /// let bus = BusModel::bundled();
+    /// let sc = Scenario {
+    ///     t_amb_c: 5.0,
+    ///     dni_w_m2: 0.0,
+    ///     dhi_w_m2: 50.0,
+    ///     sun_altitude_deg: 10.0,
+    ///     passengers: 30.0,
+    ///     door_open_frac: 0.1,
+    ///     zeta_sh: 0.4,
+    /// };
+    /// assert_eq!(sc.validate(bus.capacity()), Ok(()));
+    /// let doors = Scenario { door_open_frac: 1.5, ..sc };
+    /// assert!(matches!(
+    ///     doors.validate(bus.capacity()),
+    ///     Err(ScenarioError::OutOfRange { name: "door_open_frac", .. })
+    /// ));
+    /// let crowd = Scenario { passengers: bus.capacity() as f64 + 1.0, ..sc };
+    /// assert!(crowd.validate(bus.capacity()).is_err());
+    /// ```
     pub fn validate(&self, capacity: usize) -> Result<(), ScenarioError> {
         let fields = [
             ("ambient (t_amb_c)", self.t_amb_c),

@@ -33,6 +33,20 @@ pub struct SunPosition {
 
 /// The sun's position at `time` seen from `lat_deg`, `lon_deg` (east
 /// positive) at sea level, by NREL SPA.
+///
+/// Zürich at solar noon of the June solstice: the sun stands in the south
+/// at 90° − 47.37° + 23.44° (the declination) = 66.07°.
+///
+/// ```
+/// use chrono::{TimeZone, Utc};
+/// use hvac_setpoint::physics::solar::sun_position;
+///
+/// let noon = Utc.with_ymd_and_hms(2024, 6, 20, 11, 27, 0).unwrap();
+/// let sun = sun_position(&noon, 47.37, 8.54)?;
+/// assert!((sun.altitude_deg - 66.07).abs() < 0.1, "{sun:?}");
+/// assert!((sun.azimuth_deg - 180.0).abs() < 1.0, "{sun:?}");
+/// # Ok::<(), hvac_setpoint::physics::solar::SolarError>(())
+/// ```
 pub fn sun_position(time: &DateTime<Utc>, lat_deg: f64, lon_deg: f64) -> Result<SunPosition, SolarError> {
     if !(-90.0..=90.0).contains(&lat_deg) {
         return Err(SolarError::Latitude(lat_deg));
@@ -70,6 +84,14 @@ pub fn month_of(time: &DateTime<Utc>) -> u32 {
 
 /// Irradiance on the roof, eq. (7): I_roof = cos(π/2 − β)·I_dni + I_dhi.
 /// The direct part is zero with the sun below the horizon.
+///
+/// ```
+/// use hvac_setpoint::physics::solar::roof_irradiance_w_m2;
+///
+/// // The sun at 30°: half the direct beam falls on the roof.
+/// assert!((roof_irradiance_w_m2(800.0, 100.0, 30.0) - 500.0).abs() < 1e-9);
+/// assert_eq!(roof_irradiance_w_m2(800.0, 10.0, -5.0), 10.0);
+/// ```
 pub fn roof_irradiance_w_m2(dni_w_m2: f64, dhi_w_m2: f64, altitude_deg: f64) -> f64 {
     let sin_beta = altitude_deg.to_radians().sin().max(0.0);
     sin_beta * dni_w_m2 + dhi_w_m2
@@ -77,6 +99,14 @@ pub fn roof_irradiance_w_m2(dni_w_m2: f64, dhi_w_m2: f64, altitude_deg: f64) -> 
 
 /// Mean irradiance on the walls of a bus driving in all directions with
 /// equal probability, eq. (9): Ī_wall = cos β/π · I_dni + I_dhi/2.
+///
+/// ```
+/// use hvac_setpoint::physics::solar::mean_wall_irradiance_w_m2;
+///
+/// // The sun at 60°: cos 60° / π of the beam, half the diffuse light.
+/// let w = mean_wall_irradiance_w_m2(800.0, 100.0, 60.0);
+/// assert!((w - (0.5 / std::f64::consts::PI * 800.0 + 50.0)).abs() < 1e-9);
+/// ```
 pub fn mean_wall_irradiance_w_m2(dni_w_m2: f64, dhi_w_m2: f64, altitude_deg: f64) -> f64 {
     let direct = if altitude_deg > 0.0 {
         altitude_deg.to_radians().cos() / std::f64::consts::PI * dni_w_m2
@@ -100,6 +130,21 @@ pub struct SolarGains {
 }
 
 /// Solar gains for a shading fraction `zeta_sh` (eqs. 10–12).
+///
+/// Shading scales all three gains; a bus always in the shade gains nothing:
+///
+/// ```
+/// use hvac_setpoint::physics::config::BusConfig;
+/// use hvac_setpoint::physics::solar::solar_gains;
+///
+/// let shell = BusConfig::bundled().shell;
+/// let sun = solar_gains(&shell, 600.0, 150.0, 45.0, 0.0);
+/// let half = solar_gains(&shell, 600.0, 150.0, 45.0, 0.5);
+/// assert!((half.q_sol_so_w - 0.5 * sun.q_sol_so_w).abs() < 1e-9);
+/// assert!((half.q_sol_cab_w - 0.5 * sun.q_sol_cab_w).abs() < 1e-9);
+/// let shade = solar_gains(&shell, 600.0, 150.0, 45.0, 1.0);
+/// assert_eq!(shade.q_sol_so_w + shade.q_sol_cab_w + shade.q_sol_si_w, 0.0);
+/// ```
 pub fn solar_gains(shell: &Shell, dni_w_m2: f64, dhi_w_m2: f64, altitude_deg: f64, zeta_sh: f64) -> SolarGains {
     let i_roof = roof_irradiance_w_m2(dni_w_m2, dhi_w_m2, altitude_deg);
     let i_wall = mean_wall_irradiance_w_m2(dni_w_m2, dhi_w_m2, altitude_deg);

@@ -70,6 +70,17 @@ impl PmvWindow {
     /// (window "B" of `config/grid.toml`).
     pub const DEFAULT: PmvWindow = PmvWindow { min: -0.5, max: 0.5 };
 
+    /// The window from `min` to `max`: both finite, in order, and on the
+    /// PMV scale's −3…+3.
+    ///
+    /// ```
+    /// use hvac_setpoint::solver::{PmvWindow, SolveError};
+    ///
+    /// assert_eq!(PmvWindow::new(-0.5, 0.5), Ok(PmvWindow::DEFAULT));
+    /// assert_eq!(PmvWindow::new(0.5, -0.5), Err(SolveError::Window { min: 0.5, max: -0.5 }));
+    /// assert!(PmvWindow::new(-1.0, f64::NAN).is_err());
+    /// assert!(PmvWindow::new(-4.0, 0.0).is_err());
+    /// ```
     pub fn new(min: f64, max: f64) -> Result<Self, SolveError> {
         if !min.is_finite() || !max.is_finite() || min > max || min < -3.0 || max > 3.0 {
             return Err(SolveError::Window { min, max });
@@ -253,6 +264,36 @@ fn branches(model: &BusModel, radiant: RadiantChoice) -> Result<(bool, bool), So
 /// The state at a fixed mean PMV `target` with the panels on or off, by
 /// root finding: the cabin temperature a controller must hold for that
 /// comfort (the heating or cooling setpoint), whatever the power.
+///
+/// The heating and cooling setpoints of category B on a mild day: the
+/// cabin is warmer at PMV +0.5 than at −0.5, and holding the cabin air at
+/// the heating setpoint gives back the same state:
+///
+/// ```
+/// use hvac_setpoint::physics::model::{BusModel, Scenario};
+/// use hvac_setpoint::solver::{state_at_pmv, state_at_t_cab};
+///
+/// let bus = BusModel::bundled();
+/// let sc = Scenario {
+///     t_amb_c: 12.0,
+///     dni_w_m2: 0.0,
+///     dhi_w_m2: 80.0,
+///     sun_altitude_deg: 20.0,
+///     passengers: 25.0,
+///     door_open_frac: 0.1,
+///     zeta_sh: 0.4,
+/// };
+/// let heat = state_at_pmv(&bus, &sc, -0.5, false)?;
+/// let cool = state_at_pmv(&bus, &sc, 0.5, false)?;
+/// assert!((heat.pmv - -0.5).abs() < 1e-6 && (cool.pmv - 0.5).abs() < 1e-6);
+/// assert!(heat.t_cab_c < cool.t_cab_c);
+/// assert!(heat.q_hvac_w < cool.q_hvac_w);
+///
+/// let held = state_at_t_cab(&bus, &sc, heat.t_cab_c, false)?;
+/// assert!((held.pmv - heat.pmv).abs() < 1e-6);
+/// assert!((held.q_hvac_w - heat.q_hvac_w).abs() < 1e-3 * heat.q_hvac_w.abs().max(1.0));
+/// # Ok::<(), hvac_setpoint::solver::SolveError>(())
+/// ```
 pub fn state_at_pmv(model: &BusModel, sc: &Scenario, target: f64, rh_on: bool) -> Result<State, SolveError> {
     ScenarioSolver::new(model, sc)?.at_pmv(target, rh_on)
 }
@@ -265,6 +306,33 @@ pub fn state_at_t_cab(model: &BusModel, sc: &Scenario, t_cab_c: f64, rh_on: bool
 }
 
 /// The passive state (Q_hvac = 0) with the panels on or off.
+///
+/// With the HVAC idle, 40 passengers' heat keeps the cabin warmer than a
+/// cold night outside, and the heat they give off leaves through the doors
+/// and the shell:
+///
+/// ```
+/// use hvac_setpoint::physics::model::{BusModel, Scenario};
+/// use hvac_setpoint::solver::{Mode, passive_state};
+///
+/// let bus = BusModel::bundled();
+/// let night = Scenario {
+///     t_amb_c: 0.0,
+///     dni_w_m2: 0.0,
+///     dhi_w_m2: 0.0,
+///     sun_altitude_deg: -20.0,
+///     passengers: 40.0,
+///     door_open_frac: 0.1,
+///     zeta_sh: 0.5,
+/// };
+/// let s = passive_state(&bus, &night, false)?;
+/// assert_eq!(s.mode, Mode::Passive);
+/// assert_eq!((s.q_hvac_w, s.p_tot_w), (0.0, 0.0));
+/// assert!(s.t_cab_c > night.t_amb_c && s.t_si_c < s.t_cab_c);
+/// let f = &s.flows;
+/// assert!((f.q_pass_w - (f.q_door_w + f.q_h_si_w)).abs() < 1e-3);
+/// # Ok::<(), hvac_setpoint::solver::SolveError>(())
+/// ```
 pub fn passive_state(model: &BusModel, sc: &Scenario, rh_on: bool) -> Result<State, SolveError> {
     ScenarioSolver::new(model, sc)?.passive(rh_on)
 }
@@ -338,7 +406,7 @@ impl<'a> ScenarioSolver<'a> {
 
     /// Minimum power within `window` (Sec. 3.2). With `prune`, the panels'
     /// branch is skipped where it cannot be the cheaper one, so the result
-    /// is the same:
+    /// is the same (the example below checks it on a cold and a hot day):
     /// - the branch without them is passive: it costs 0 W there and the
     ///   panels always draw power;
     /// - the branch without them cools: with the panels on, the passive
@@ -348,6 +416,40 @@ impl<'a> ScenarioSolver<'a> {
     ///   Q_hvac,off(T_cab,off) < 0 (Q_hvac rises with T_cab): more heat to
     ///   remove, at a cooling COP no higher (eq. 15's COP falls with the
     ///   lift T∞ − T_cab), plus P_rh > 0.
+    ///
+    /// One solver answers several windows of one scenario, each the same as
+    /// [`solve`] with that window:
+    ///
+    /// ```
+    /// use hvac_setpoint::physics::model::{BusModel, Scenario};
+    /// use hvac_setpoint::solver::{PmvWindow, RadiantChoice, ScenarioSolver, SolveOptions, solve};
+    ///
+    /// let bus = BusModel::bundled();
+    /// for t_amb_c in [-8.0, 33.0] {
+    ///     let sc = Scenario {
+    ///         t_amb_c,
+    ///         dni_w_m2: if t_amb_c > 0.0 { 650.0 } else { 0.0 },
+    ///         dhi_w_m2: 100.0,
+    ///         sun_altitude_deg: 45.0,
+    ///         passengers: 35.0,
+    ///         door_open_frac: 0.1,
+    ///         zeta_sh: 0.3,
+    ///     };
+    ///     let solver = ScenarioSolver::new(&bus, &sc)?;
+    ///     for window in [PmvWindow::DEFAULT, PmvWindow::new(-1.0, 1.0)?] {
+    ///         let pruned = solver.min_power(window, RadiantChoice::Auto, true)?.best;
+    ///         let full = solver.min_power(window, RadiantChoice::Auto, false)?.best;
+    ///         let direct = solve(&bus, &sc, window, SolveOptions::default())?.best;
+    ///         let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+    ///         assert!(close(pruned.p_tot_w, full.p_tot_w) && close(full.p_tot_w, direct.p_tot_w));
+    ///     }
+    ///     // The wider window never costs more.
+    ///     let b = solver.min_power(PmvWindow::DEFAULT, RadiantChoice::Auto, true)?.best;
+    ///     let wide = solver.min_power(PmvWindow::new(-1.0, 1.0)?, RadiantChoice::Auto, true)?.best;
+    ///     assert!(wide.p_tot_w < b.p_tot_w, "{t_amb_c} °C: {} vs {} W", wide.p_tot_w, b.p_tot_w);
+    /// }
+    /// # Ok::<(), hvac_setpoint::solver::SolveError>(())
+    /// ```
     pub fn min_power(&self, window: PmvWindow, radiant: RadiantChoice, prune: bool) -> Result<Solution, SolveError> {
         let (try_off, try_on) = branches(self.model, radiant)?;
         let off = try_off.then(|| self.min_power_off(window));

@@ -119,6 +119,23 @@ pub struct Tolerance {
 /// error of the best point, so the last evaluation Brent spends to close
 /// the bracket around it (a step of `xtol` to the root's other side) is
 /// saved.
+///
+/// √2 as the root of x² − 2 on [0, 2], in a handful of evaluations:
+///
+/// ```
+/// use hvac_setpoint::solver::numeric::{RootError, Tolerance, brent};
+///
+/// let f = |x: f64| x * x - 2.0;
+/// let tol = Tolerance { x: 1e-12, step: 0.0 };
+/// let r = brent(f, 0.0, f(0.0), 2.0, f(2.0), tol, 100).unwrap();
+/// assert!((r.x - 2f64.sqrt()).abs() < 1e-11);
+/// assert!(r.evaluations < 15, "{}", r.evaluations);
+/// // No sign change, no root.
+/// assert!(matches!(
+///     brent(f, 2.0, f(2.0), 3.0, f(3.0), tol, 100),
+///     Err(RootError::NoSignChange { .. })
+/// ));
+/// ```
 pub fn brent<F: FnMut(f64) -> f64>(
     mut f: F,
     a: f64,
@@ -231,6 +248,18 @@ pub fn brent<F: FnMut(f64) -> f64>(
 /// Find [a, b] with a sign change of an increasing function `f`, starting
 /// from [lo, hi] and widening by `step` (doubling each time) on the side
 /// that lacks it, never beyond [min, max]. Returns (a, f(a), b, f(b), evals).
+///
+/// The root of x − 10 from a first guess of [0, 1], by steps of 1, 2, 4, …:
+///
+/// ```
+/// use hvac_setpoint::solver::numeric::bracket_increasing;
+///
+/// let (a, fa, b, fb, evals) = bracket_increasing(|x| x - 10.0, 0.0, 1.0, 1.0, -100.0, 100.0).unwrap();
+/// assert!(a <= 10.0 && 10.0 <= b && fa <= 0.0 && fb >= 0.0);
+/// assert_eq!((b, evals), (16.0, 6));
+/// // Not within the limits: an error, not a loop.
+/// assert!(bracket_increasing(|x| x - 1000.0, 0.0, 1.0, 1.0, -100.0, 100.0).is_err());
+/// ```
 pub fn bracket_increasing<F: FnMut(f64) -> f64>(
     mut f: F,
     lo: f64,

@@ -108,6 +108,32 @@ impl RectGrid {
     /// Interpolate the fields `ranges` (start, len) of each grid point's
     /// record of `record_len` values in `data` at `loc`, writing them one
     /// after the other into `out` (at most [`MAX_FIELDS`] values).
+    ///
+    /// Multilinear interpolation reproduces a bilinear function exactly:
+    /// f(x, y) = 1 + 2x − y + x·y on a 3 × 2 grid, one field per point.
+    ///
+    /// ```
+    /// use hvac_setpoint::table::interp::RectGrid;
+    ///
+    /// let grid = RectGrid::new(vec![vec![0.0, 1.0, 3.0], vec![-1.0, 2.0]]);
+    /// let f = |p: &[f64]| 1.0 + 2.0 * p[0] - p[1] + p[0] * p[1];
+    /// let mut p = [0.0; 2];
+    /// let data: Vec<f32> = (0..grid.points())
+    ///     .map(|i| {
+    ///         grid.point(i, &mut p);
+    ///         f(&p) as f32
+    ///     })
+    ///     .collect();
+    /// let mut out = [0.0];
+    /// let loc = grid.locate(&[2.2, 0.5]);
+    /// grid.interpolate(&data, 1, &loc, &[(0, 1)], &mut out);
+    /// assert!((out[0] - f(&[2.2, 0.5])).abs() < 1e-5, "{out:?}");
+    /// // Outside the grid the input is clamped to it, and flagged.
+    /// let loc = grid.locate(&[5.0, 0.5]);
+    /// assert!(loc.outside[0] && !loc.outside[1]);
+    /// grid.interpolate(&data, 1, &loc, &[(0, 1)], &mut out);
+    /// assert!((out[0] - f(&[3.0, 0.5])).abs() < 1e-5);
+    /// ```
     pub fn interpolate(
         &self,
         data: &[f32],
