@@ -5,10 +5,11 @@
 //!
 //! Each daemon publishes on `bus/{vehicle}/hvac/setpoint` one JSON object
 //! of schema `hvac-setpoint/setpoint/1` (fields named as in `hvac-setpoint
-//! solve --json`). This reader keeps only the fields it prints and ignores
-//! the rest, so that a field added to the schema does not break it; it
-//! skips messages of another schema family or major version, as
-//! `hvac-setpoint fleet watch` does.
+//! solve --json`). It reads them through the library's wire contract
+//! (`hvac_setpoint::wire`), as `hvac-setpoint fleet record` does: the key
+//! template, and a view that keeps the fields it needs and ignores the
+//! rest, so that a field added to the schema does not break it, while a
+//! message of another schema family or major version is skipped.
 //!
 //! The session is a Zenoh client that connects to the one endpoint given
 //! (default `tcp/127.0.0.1:7447`: a daemon or a `hvac-setpoint fleet
@@ -23,32 +24,9 @@
 //! Options: `--connect ENDPOINT`, `--vehicle ID` (default: every bus),
 //! `--count N` (stop after N messages; default: run until interrupted).
 
-use serde::Deserialize;
+use hvac_setpoint::wire::Template;
+use hvac_setpoint::wire::views::{StoredView, View};
 use zenoh::Wait;
-
-/// The schema family, and the major version of it this reader understands.
-const SCHEMA_FAMILY: &str = "hvac-setpoint/setpoint/";
-const SCHEMA_MAJOR: u32 = 1;
-
-/// Every message names its schema.
-#[derive(Debug, Deserialize)]
-struct Schema {
-    schema: String,
-}
-
-/// The part of a setpoint message printed here.
-#[derive(Debug, Deserialize)]
-struct Setpoint {
-    vehicle: String,
-    seq: u64,
-    status: String,
-    heating_setpoint_c: f64,
-    cooling_setpoint_c: f64,
-    /// `null` while the daemon runs its fallback curve.
-    mode: Option<String>,
-    p_tot_w: Option<f64>,
-    pmv: Option<f64>,
-}
 
 fn main() -> zenoh::Result<()> {
     let (mut connect, mut vehicle, mut count) = ("tcp/127.0.0.1:7447".to_owned(), "*".to_owned(), None);
@@ -70,27 +48,19 @@ fn main() -> zenoh::Result<()> {
     config.insert_json5("scouting/multicast/enabled", "false")?;
     let session = zenoh::open(config).wait()?;
 
-    let key = format!("bus/{vehicle}/hvac/setpoint");
+    let key = Template::SETPOINT.key(&vehicle);
     let subscriber = session.declare_subscriber(&key).wait()?;
     eprintln!("listening on {key} via {connect}");
     let mut printed = 0;
     while count.is_none_or(|n| printed < n) {
         let sample = subscriber.recv()?;
         let payload = sample.payload().to_bytes();
-        // The schema first: another major version may not have these fields.
-        let schema = serde_json::from_slice::<Schema>(&payload).map_or_else(|_| "none".to_owned(), |h| h.schema);
-        let major = schema.strip_prefix(SCHEMA_FAMILY).and_then(|v| v.parse::<u32>().ok());
-        if major != Some(SCHEMA_MAJOR) {
-            eprintln!(
-                "{}: skipped, schema {schema} is not {SCHEMA_FAMILY}{SCHEMA_MAJOR}",
-                sample.key_expr()
-            );
-            continue;
-        }
-        let m: Setpoint = match serde_json::from_slice(&payload) {
+        // The wire contract's reader: the schema checked first, unknown
+        // fields ignored.
+        let m = match StoredView::parse(&payload) {
             Ok(m) => m,
             Err(e) => {
-                eprintln!("{}: skipped, not a setpoint message ({e})", sample.key_expr());
+                eprintln!("{}: skipped, {e}", sample.key_expr());
                 continue;
             }
         };

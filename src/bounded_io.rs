@@ -3,7 +3,7 @@
 //! stream it parses (candump logs and stdin) goes through here, so that
 //! no input, however large or broken, can make a process grow without
 //! limit (`pmv` rows are cut into lines in blocks by
-//! `comfort::batch_blocks`, for speed, under the same cap
+//! `comfort::batch::blocks`, for speed, under the same cap
 //! [`caps::CSV_LINE_BYTES`]):
 //!
 //! - [`read_capped`] and [`read_text_capped`] read a whole file only up to

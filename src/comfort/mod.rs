@@ -9,8 +9,6 @@
 //! kept as an independent oracle in the tests.
 
 pub mod batch;
-mod batch_blocks;
-mod batch_parse;
 pub mod clothing;
 pub mod mrt;
 pub mod pmv;

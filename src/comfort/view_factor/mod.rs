@@ -532,5 +532,4 @@ pub fn cuboid_view_fraction_to_panels(body: &Cuboid, panels: &[CeilingRect], cei
 }
 
 #[cfg(test)]
-#[path = "view_factor_tests.rs"]
 mod tests;

@@ -1,7 +1,7 @@
 //! Tests of the batch PMV kernel and its CSV path (`batch.rs`).
 
+use super::parse::plain_decimal;
 use super::*;
-use crate::comfort::batch_parse::plain_decimal;
 
 fn run(input: &str) -> (Result<BatchSummary, BatchError>, String) {
     let mut out = Vec::new();

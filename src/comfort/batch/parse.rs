@@ -1,9 +1,9 @@
-//! Reading one `pmv` input row (`batch.rs`) into its six numbers: the
+//! Reading one `pmv` input row (the batch of `mod.rs`) into its six numbers: the
 //! general reader [`parse_row`], which names what is wrong with a line,
 //! and in front of it [`plain_row`], one pass over the bytes for the
 //! usual row of plain decimals, which gives the same six doubles or
 //! declines (then `parse_row` decides). Parsing was a fifth of the batch
-//! run's time before these (issue 15).
+//! run's time before these.
 
 use thiserror::Error;
 

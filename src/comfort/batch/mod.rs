@@ -13,7 +13,7 @@
 //! number; the rows before it have been written and flushed.
 //!
 //! Speed (issue 15): the input is read in blocks of [`BLOCK_BYTES`] of
-//! whole lines (`batch_blocks`: one `read` into a reused buffer, no copy
+//! whole lines (`blocks`: one `read` into a reused buffer, no copy
 //! per line); each block is cut at line ends into pieces of about
 //! [`PIECE_BYTES`] that the `rayon` workers parse (a fast path for plain
 //! decimals, else `fast-float2`), compute and format (`ryu`) into reused
@@ -22,17 +22,20 @@
 //! line still stops the run with every row before it written. Memory stays
 //! at two blocks and their output whatever the input's length.
 
+mod blocks;
+mod parse;
+
 use std::io::{BufRead, BufWriter, Read, Write};
 
 use thiserror::Error;
 
-use super::batch_blocks::{Block, Trailer, split_pieces};
-pub use super::batch_parse::{INPUT_FIELDS, LineProblem};
-use super::batch_parse::{parse_row, plain_row};
-#[cfg(test)]
-use super::pmv::pmv_ppd;
-use super::pmv::{PmvInputs, pmv_ppd_pa, within_iso_ranges_pa};
 use crate::bounded_io::caps;
+#[cfg(test)]
+use crate::comfort::pmv::pmv_ppd;
+use crate::comfort::pmv::{PmvInputs, pmv_ppd_pa, within_iso_ranges_pa};
+use blocks::{Block, Trailer, split_pieces};
+pub use parse::{INPUT_FIELDS, LineProblem};
+use parse::{parse_row, plain_row};
 
 /// Bytes read before a block is computed: 1 MiB, about 33 000 rows of
 /// the usual 30 bytes, so that the fixed cost per block (a scope on the
@@ -338,5 +341,4 @@ fn run_blocks<R: Read, W: Write>(
 }
 
 #[cfg(test)]
-#[path = "batch_tests.rs"]
 mod tests;

@@ -446,5 +446,4 @@ impl<R: BufRead> Iterator for CandumpReader<R> {
 }
 
 #[cfg(test)]
-#[path = "candump_tests.rs"]
 mod tests;

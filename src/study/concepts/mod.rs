@@ -419,5 +419,4 @@ pub fn evaluate(
 }
 
 #[cfg(test)]
-#[path = "concepts_tests.rs"]
 mod tests;

@@ -459,5 +459,4 @@ struct Branch {
 }
 
 #[cfg(test)]
-#[path = "query_tests.rs"]
 mod tests;

@@ -548,5 +548,4 @@ impl PmvContext {
 }
 
 #[cfg(test)]
-#[path = "pmv_tests.rs"]
 mod tests;
