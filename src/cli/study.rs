@@ -58,7 +58,7 @@ Outputs in --out DIR:
                          heating_to_cooling_heat_ratio, sensitivity, baselines,
                          comparison, runtime_s, …)
 
-Climate study (--climates, or --weather more than once; issue 14):
+Climate study (--climates, or --weather more than once):
   every climate of config/climates.toml × every concept: PTC-AC, today's
   heat pump, R744, R134a and R1234yf heat pumps (config/hvac/), each heat
   pump with and without its PTC backup, each with and without radiant
@@ -100,7 +100,7 @@ pub struct StudyArgs {
     /// these years, the main study on the study file's.
     #[arg(long)]
     pub weather: Vec<PathBuf>,
-    /// Also run the climate study (issue 14): every climate of
+    /// Also run the climate study: every climate of
     /// --climates-file (or every --weather file) × every concept of its
     /// systems, the tipping points and the heat pumps' sizing sweep.
     #[arg(long)]
