@@ -58,12 +58,23 @@ fn crossover_anchor_t_amb_c(unit: &HvacUnit, other: &HvacUnit) -> Option<f64> {
     Some(t_cab - lift)
 }
 
-/// The "Climates" and "Sizing" sections of `summary.md`.
+/// The "Climates" and "Sizing" sections of `summary.md`, one function per
+/// part, in this order.
 pub fn summary_md(s: &ClimateStudy) -> String {
-    let units = &s.units;
     let mut m = String::new();
-    let hw = s.half_widths[0];
-    let _ = writeln!(m, "## Climates: which concept wins where (issue 14)\n");
+    climates_intro(&mut m, s);
+    tipping_points(&mut m, s);
+    r744_against_r134a(&mut m, s);
+    radiant_panels(&mut m, s);
+    every_concept(&mut m, s);
+    sizing(&mut m, s);
+    m
+}
+
+/// The "Climates" heading: what was run, the units' capacities, and the
+/// climates whose sun had to be shifted to match their irradiances.
+fn climates_intro(m: &mut String, s: &ClimateStudy) {
+    let _ = writeln!(m, "## Climates: which concept wins where\n");
     let _ = writeln!(
         m,
         "The same bus, service and passengers in {} climates (`{}`{}), every hour solved for {} concepts: \
@@ -122,6 +133,12 @@ pub fn summary_md(s: &ClimateStudy) -> String {
             c.spec.name, c.sun_shift_min
         );
     }
+}
+
+/// The tipping-point table at the first window: the winner per climate
+/// and by how much.
+fn tipping_points(m: &mut String, s: &ClimateStudy) {
+    let hw = s.half_widths[0];
     let _ = writeln!(m, "### Tipping points at PMV ±{hw}\n");
     let _ = writeln!(
         m,
@@ -174,7 +191,11 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         );
     }
     let _ = writeln!(m);
-    // R744 against R134a.
+}
+
+/// R744 against R134a: where each wins, and why the numbers say so.
+fn r744_against_r134a(m: &mut String, s: &ClimateStudy) {
+    let units = &s.units;
     let tips = tipping(s, 0);
     let (mut r744_wins, mut r134a_wins) = (Vec::new(), Vec::new());
     for t in &tips {
@@ -256,7 +277,10 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         }
     }
     let _ = writeln!(m);
-    // Panels.
+}
+
+/// The largest saving the radiant panels bring to any concept, per climate.
+fn radiant_panels(m: &mut String, s: &ClimateStudy) {
     let mut rh_lines = Vec::new();
     for c in &s.climates {
         let best_gain = c
@@ -279,7 +303,12 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         "**Radiant panels**: the largest saving they bring to any concept, per climate: {}.\n",
         rh_lines.join("; ")
     );
-    // Every concept in every climate.
+}
+
+/// Every concept in every climate at the first window, the winners at the
+/// other windows, and figure 11.
+fn every_concept(m: &mut String, s: &ClimateStudy) {
+    let hw = s.half_widths[0];
     let _ = writeln!(
         m,
         "### Every concept, MWh per bus and year at PMV ±{hw} (unmet hours in brackets)\n"
@@ -312,10 +341,14 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         }
     }
     let _ = writeln!(m, "![Energy per climate and concept]({})\n", files::FIG11);
+}
 
-    // Sizing.
+/// The "Sizing" heading: the sweep, the peak heat per climate, the
+/// smallest capacities, figure 12 and the files.
+fn sizing(m: &mut String, s: &ClimateStudy) {
+    let units = &s.units;
     let shw = s.config.sizing.half_width;
-    let _ = writeln!(m, "## Sizing: the heat pump's heating capacity (issue 14)\n");
+    let _ = writeln!(m, "## Sizing: the heat pump's heating capacity\n");
     let _ = writeln!(
         m,
         "Each heat pump of `[sizing]` with its rated heating capacity swept over {} … {} kW (its capacity curve \
@@ -397,5 +430,4 @@ pub fn summary_md(s: &ClimateStudy) -> String {
         files::SIZING,
         files::REQUIRED
     );
-    m
 }

@@ -1,6 +1,8 @@
 //! `summary.md`: the headline numbers beside the paper's claims (quoted
 //! from `headline::paper`, the same numbers `summary.json` carries), the
-//! reasons for each difference, and the run's provenance.
+//! reasons for each difference, and the run's provenance. One function
+//! per section, called in the order the file reads; the baselines' and the
+//! climates' sections are appended by their own modules.
 
 use std::fmt::Write as _;
 
@@ -24,8 +26,39 @@ fn rh_desc(s: &crate::study::headline::Saving) -> String {
     }
 }
 
+/// The study's own sections of `summary.md`, in order.
 pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResult) -> String {
     let mut s = String::new();
+    provenance(&mut s, r, h);
+    headline_table(&mut s, h, sens);
+    annual_means(&mut s, h);
+    why_the_numbers_differ(&mut s, r, h, sens);
+    sensitivity_table(&mut s, h, sens);
+    checks(&mut s, h);
+    files_list(&mut s);
+    s
+}
+
+/// Why the numbers differ from the paper's: one bullet per headline
+/// figure.
+fn why_the_numbers_differ(s: &mut String, r: &StudyResults, h: &Headline, sens: &SensitivityResult) {
+    let _ = writeln!(s, "## Why the numbers differ from the paper's\n");
+    let _ = writeln!(
+        s,
+        "The assumptions stay as chosen from their sources (config/bus.toml, config/study.toml); none was tuned to match the paper.\n"
+    );
+    why_hp_over_ptc(s, r, h);
+    why_rh_with_ptc(s, r, h);
+    why_rh_with_hp(s, r, h);
+    why_heating_cooling_ratio(s, h);
+    why_scenarios(s, h);
+    why_sensitivities(s, sens);
+    let _ = writeln!(s);
+}
+
+/// The title, how the run was made (files, place, runtime) and how the
+/// annual figures are averaged.
+fn provenance(s: &mut String, r: &StudyResults, h: &Headline) {
     let w = h.half_width;
     let _ = writeln!(s, "# Year-round study: summary\n");
     let _ = writeln!(
@@ -66,6 +99,11 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
          months; comfort is averaged as PPD. Concepts are compared at the same PMV window \
          [−{w}, {w}] unless said otherwise.\n"
     );
+}
+
+/// The headline numbers beside the paper's claims.
+fn headline_table(s: &mut String, h: &Headline, sens: &SensitivityResult) {
+    let w = h.half_width;
     let _ = writeln!(s, "## Headline numbers beside the paper's claims\n");
     let _ = writeln!(s, "| quantity | this study | paper |");
     let _ = writeln!(s, "| --- | --- | --- |");
@@ -137,7 +175,12 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         top.join("; ")
     );
     let _ = writeln!(s);
+}
 
+/// Annual mean power and PPD per concept at the headline window, and the
+/// shares of heating, cooling and passive hours.
+fn annual_means(s: &mut String, h: &Headline) {
+    let w = h.half_width;
     let _ = writeln!(s, "## Annual means at PMV ±{w}\n");
     let _ = writeln!(s, "| concept | mean power | mean PPD |");
     let _ = writeln!(s, "| --- | --- | --- |");
@@ -167,13 +210,10 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         h.hp_seasonal_heating_cop,
         h.ac_seasonal_cooling_cop
     );
+}
 
-    let _ = writeln!(s, "## Why the numbers differ from the paper's\n");
-    let _ = writeln!(
-        s,
-        "The assumptions stay as chosen from their sources (config/bus.toml, config/study.toml); none was tuned to match the paper.\n"
-    );
-    // HP vs PTC.
+/// Why the heat pump's saving over PTC is what it is.
+fn why_hp_over_ptc(s: &mut String, r: &StudyResults, h: &Headline) {
     let cop = h.hp_seasonal_heating_cop;
     let heat_share_ptc = {
         let eval = r.evaluation.as_ref().expect("evaluated");
@@ -198,17 +238,14 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         cop,
         implied
     );
+}
+
+/// Why the radiant panels save what they do with PTC heating.
+fn why_rh_with_ptc(s: &mut String, r: &StudyResults, h: &Headline) {
+    let w = h.half_width;
     let eval = r.evaluation.as_ref().expect("evaluated");
     let wi = headline_index(r);
     let rh_share = |ci: usize, k: usize| eval.stats[ci][k].rh_on.annual();
-    let hp_rh_max_share = r
-        .concepts
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.family == crate::study::concepts::Family::HpAcRh)
-        .flat_map(|(ci, _)| (0..r.half_widths.len()).map(move |k| (ci, k)))
-        .map(|(ci, k)| rh_share(ci, k))
-        .fold(0.0f64, f64::max);
     let ptc_best_share = r
         .concepts
         .iter()
@@ -280,6 +317,22 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
          has fewer heating hours, so a heating saving is a smaller share of the total.",
     );
     let _ = writeln!(s, "{rh_text}");
+}
+
+/// Why the radiant panels never pay with the heat pump.
+fn why_rh_with_hp(s: &mut String, r: &StudyResults, h: &Headline) {
+    let w = h.half_width;
+    let cop = h.hp_seasonal_heating_cop;
+    let eval = r.evaluation.as_ref().expect("evaluated");
+    let rh_share = |ci: usize, k: usize| eval.stats[ci][k].rh_on.annual();
+    let hp_rh_max_share = r
+        .concepts
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.family == crate::study::concepts::Family::HpAcRh)
+        .flat_map(|(ci, _)| (0..r.half_widths.len()).map(move |k| (ci, k)))
+        .map(|(ci, k)| rh_share(ci, k))
+        .fold(0.0f64, f64::max);
     let _ = writeln!(
         s,
         "- **Radiant heaters with HP ({} vs {}).** A watt of panel power saves at most {:.2} W \
@@ -299,6 +352,10 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         pct(100.0 * hp_rh_max_share),
         paper::RH_WITH_HP_SAVING_PCT
     );
+}
+
+/// Why the heating-to-cooling ratio differs: mostly the climate.
+fn why_heating_cooling_ratio(s: &mut String, h: &Headline) {
     let _ = writeln!(
         s,
         "- **Heating/cooling ratio ({:.1} vs {}).** Mostly the climate: our weather is a typical \
@@ -314,6 +371,10 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         100.0 * h.cooling_share,
         h.heating_to_cooling_electric_ratio
     );
+}
+
+/// Why the scenarios differ from the paper's recorded hours.
+fn why_scenarios(s: &mut String, h: &Headline) {
     let _ = writeln!(
         s,
         "- **Scenarios ({} vs {}).** Ours are every service hour (05:00–24:00 local) of one typical \
@@ -328,6 +389,10 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         h.mean_passengers,
         h.mean_door_open_frac
     );
+}
+
+/// The sensitivities against the paper's ranking.
+fn why_sensitivities(s: &mut String, sens: &SensitivityResult) {
     let rank = |name: &str| {
         sens.rows
             .iter()
@@ -380,8 +445,11 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         up("gamma_ac"),
         solar
     );
-    let _ = writeln!(s);
+}
 
+/// The one-at-a-time sensitivity of the annual mean power.
+fn sensitivity_table(s: &mut String, h: &Headline, sens: &SensitivityResult) {
+    let w = h.half_width;
     let _ = writeln!(s, "## Sensitivity of the annual mean power (HP-AC, PMV ±{w})\n");
     let _ = writeln!(
         s,
@@ -410,12 +478,20 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
         );
     }
     let _ = writeln!(s);
+}
+
+/// The solver checks over every solve of the run.
+fn checks(s: &mut String, h: &Headline) {
     let _ = writeln!(s, "## Checks\n");
     let _ = writeln!(
         s,
         "{} solves, {} failed; largest |residual| of eq. (16) over every returned state {:.2e} W.\n",
         h.solves, h.failed_solves, h.max_abs_residual_w
     );
+}
+
+/// The output files and what each holds.
+fn files_list(s: &mut String) {
     let _ = writeln!(s, "## Files\n");
     for (f, what) in [
         (files::SCENARIOS, "the scenario set (inputs of every solve)"),
@@ -436,5 +512,4 @@ pub(super) fn summary_md(r: &StudyResults, h: &Headline, sens: &SensitivityResul
     ] {
         let _ = writeln!(s, "- `{f}`: {what}");
     }
-    s
 }
