@@ -193,6 +193,21 @@ fn scan(place: &str, text: &str) -> Vec<String> {
     out
 }
 
+/// Findings left on purpose, each with its reason: (file, text found).
+/// `config/grid.toml` is embedded verbatim in `lookup/default.table`, and
+/// the table's SHA-256 is the `table.identity` every published setpoint
+/// carries: editing the comment means rebuilding the table, which changes
+/// that field in every message of `replay` and of the daemon; edit it when
+/// the table is rebuilt for another reason. Each entry must still be found
+/// (a stale one fails), so the list only shrinks.
+const LEFT_ON_PURPOSE: &[(&str, &str)] = &[("config/grid.toml", "issue 4")];
+
+fn is_left_on_purpose(finding: &str) -> bool {
+    LEFT_ON_PURPOSE
+        .iter()
+        .any(|(file, text)| finding.starts_with(&format!("{file}:")) && finding.contains(&format!("`{text}`")))
+}
+
 fn assert_clean(what: &str, found: Vec<String>) {
     assert!(
         found.is_empty(),
@@ -280,6 +295,15 @@ fn documents_have_no_process_words() {
         found.extend(scan(&rel(p), &text));
     }
     assert!(read >= 20, "only {read} files read");
+    for (file, text) in LEFT_ON_PURPOSE {
+        assert!(
+            found
+                .iter()
+                .any(|f| f.starts_with(&format!("{file}:")) && f.contains(&format!("`{text}`"))),
+            "{file} no longer has {text:?}: remove it from LEFT_ON_PURPOSE"
+        );
+    }
+    found.retain(|f| !is_left_on_purpose(f));
     assert_clean("the documents and config/", found);
 }
 
