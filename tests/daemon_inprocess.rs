@@ -4,6 +4,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::time::Duration;
 
 use common::{TempDir, edit, free_port, shipped_config, zenoh_inputs};
@@ -29,7 +30,7 @@ async fn serve_runs_in_process_and_stops_on_its_shutdown_future() {
         }
     };
     let sub = session
-        .declare_subscriber("bus/inproc-bus/hvac/setpoint")
+        .declare_subscriber(Template::SETPOINT.key("inproc-bus"))
         .await
         .unwrap();
     // Inputs until a setpoint from them arrives.
@@ -58,7 +59,7 @@ async fn serve_runs_in_process_and_stops_on_its_shutdown_future() {
     // And the energy since start on the status queryable, once a few
     // messages went out.
     tokio::time::sleep(Duration::from_millis(1500)).await;
-    let replies = session.get("bus/inproc-bus/hvac/status").await.unwrap();
+    let replies = session.get(Template::STATUS.key("inproc-bus")).await.unwrap();
     let reply = replies.recv_async().await.unwrap();
     let st: serde_json::Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
     let e = &st["energy"];

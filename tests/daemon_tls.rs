@@ -10,6 +10,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::net::TcpStream;
 use std::os::unix::process::CommandExt;
 use std::path::Path;
@@ -147,7 +148,7 @@ fn idle_tcp_connections_do_not_lock_out_mtls_clients() {
         .wait()
         .unwrap_or_else(|e| panic!("no mTLS session before the attack: {e}\n{}", d.log()));
     before.close().wait().unwrap();
-    let sub = s.declare_subscriber("bus/tls-bus/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("tls-bus")).wait().unwrap();
 
     // The attack: 300 TCP connections that never say a word, held 6 s.
     let mut idle = Vec::new();
@@ -211,7 +212,10 @@ fn idle_tcp_connections_do_not_lock_out_mtls_clients() {
         }
     };
     let took = stop.elapsed();
-    let csub = client.declare_subscriber("bus/tls-bus/hvac/setpoint").wait().unwrap();
+    let csub = client
+        .declare_subscriber(Template::SETPOINT.key("tls-bus"))
+        .wait()
+        .unwrap();
     assert!(
         csub.recv_timeout(Duration::from_secs(5)).ok().flatten().is_some(),
         "no setpoint over the mTLS session"

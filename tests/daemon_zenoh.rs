@@ -5,6 +5,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -128,7 +129,7 @@ fn daemon_serves_checks_recovers_and_stops() {
         while drain.recv(&mut buf).is_ok() {}
     });
     let s = d.session();
-    let sub = s.declare_subscriber("bus/test-bus/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("test-bus")).wait().unwrap();
 
     // 1. Steady inputs: the daemon's setpoint is the table's.
     let t0 = Instant::now();
@@ -173,7 +174,7 @@ fn daemon_serves_checks_recovers_and_stops() {
         "source timestamp {t_src} vs time_unix_s {t_msg}"
     );
     let reply = s
-        .get("bus/test-bus/hvac/status")
+        .get(Template::STATUS.key("test-bus"))
         .timeout(Duration::from_secs(5))
         .wait()
         .unwrap()
@@ -255,7 +256,7 @@ fn daemon_serves_checks_recovers_and_stops() {
     // 5. SIGTERM: a final "stopped" message, the liveliness token withdrawn.
     let alive = s
         .liveliness()
-        .get("bus/test-bus/hvac/alive")
+        .get(Template::ALIVE.key("test-bus"))
         .timeout(Duration::from_secs(2))
         .wait()
         .unwrap();
@@ -268,7 +269,7 @@ fn daemon_serves_checks_recovers_and_stops() {
     let (tx, order) = std::sync::mpsc::channel::<String>();
     let tx2 = tx.clone();
     let _stop_sub = s
-        .declare_subscriber("bus/test-bus/hvac/setpoint")
+        .declare_subscriber(Template::SETPOINT.key("test-bus"))
         .callback(move |x| {
             let v: Value = serde_json::from_slice(&x.payload().to_bytes()).unwrap_or_default();
             let _ = tx.send(format!("setpoint {}", v["status"].as_str().unwrap_or("?")));
@@ -277,7 +278,7 @@ fn daemon_serves_checks_recovers_and_stops() {
         .unwrap();
     let _alive_sub = s
         .liveliness()
-        .declare_subscriber("bus/test-bus/hvac/alive")
+        .declare_subscriber(Template::ALIVE.key("test-bus"))
         .callback(move |x| {
             let _ = tx2.send(format!("token {:?}", x.kind()));
         })
@@ -309,7 +310,7 @@ fn daemon_serves_checks_recovers_and_stops() {
     std::thread::sleep(Duration::from_millis(300));
     let alive = s
         .liveliness()
-        .get("bus/test-bus/hvac/alive")
+        .get(Template::ALIVE.key("test-bus"))
         .timeout(Duration::from_secs(1))
         .wait()
         .unwrap();
@@ -327,7 +328,7 @@ fn a_notify_socket_nobody_reads_does_not_stall_the_daemon() {
     // Never read.
     let (mut d, _notify) = start("100000");
     let s = d.session();
-    let sub = s.declare_subscriber("bus/test-bus/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("test-bus")).wait().unwrap();
     // 3 s: some 60 watchdog pings, far more than the socket queues.
     std::thread::sleep(Duration::from_secs(3));
     d.assert_running();

@@ -12,6 +12,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::time::{Duration, Instant};
 
 use common::fleet::{Router, Watch, bus_daemon, client};
@@ -83,7 +84,7 @@ fn a_bus_publishes_its_own_keys_only() {
         bus.put("bus/bus-4201/acl/probe", format!("own-{i}")).wait().unwrap();
         // Not refused by the bus's session: the router drops them.
         bus.put("bus/bus-4202/acl/probe", format!("other-{i}")).wait().unwrap();
-        bus.put("bus/bus-4202/hvac/setpoint", format!("forged-{i}"))
+        bus.put(Template::SETPOINT.key("bus-4202"), format!("forged-{i}"))
             .wait()
             .unwrap();
         // The back end publishes nothing, not even a bus's input.
@@ -153,7 +154,7 @@ fn a_bus_publishes_its_own_keys_only() {
 fn heard_at_back_end(ep: &str, vehicle: &str, for_: Duration) -> (usize, usize, u64) {
     let backend = client(ep, Some(BACKEND)).expect("the back end's credentials");
     let plain = backend
-        .declare_subscriber(format!("bus/{vehicle}/hvac/setpoint"))
+        .declare_subscriber(Template::SETPOINT.key(vehicle))
         .wait()
         .unwrap();
     let mut w = Watch::start(&["--connect", ep, "--config", BACKEND]);

@@ -9,6 +9,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::collections::{BTreeMap, HashMap};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -119,7 +120,7 @@ fn setpoints_of_two_buses_land_once_with_their_source_times_across_a_router_rest
     let reference = client(&ep, None).unwrap();
     let h = heard.clone();
     let _ref_sub = reference
-        .declare_subscriber("bus/*/hvac/setpoint")
+        .declare_subscriber(Template::SETPOINT.all())
         .callback(move |s| {
             let v: Value = serde_json::from_slice(&s.payload().to_bytes()).unwrap_or_default();
             if let (Some(vehicle), Some(seq), Some(t)) = (v["vehicle"].as_str(), v["seq"].as_u64(), s.timestamp()) {

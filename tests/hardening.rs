@@ -9,6 +9,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::io::{Read, Write};
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
@@ -144,7 +145,7 @@ fn feed_until(
 fn reloads_are_all_or_nothing() {
     let mut d = zenoh_daemon("reload", &[edit("output.period_ms", 1000)]);
     let s = d.session();
-    let sub = s.declare_subscriber("bus/hard-bus/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("hard-bus")).wait().unwrap();
     let st = feed_until(&mut d, &s, "5.0", "an ok setpoint", |v| v["latest"]["status"] == "ok");
     let identity = st["latest"]["table"]["identity"].clone();
     let good_config = std::fs::read_to_string(&d.config).unwrap();
@@ -216,7 +217,7 @@ fn the_publish_period_is_kept() {
         ],
     );
     let s = d.session();
-    let sub = s.declare_subscriber("bus/hard-bus/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("hard-bus")).wait().unwrap();
     feed_until(&mut d, &s, "0.0", "an ok setpoint", |v| v["latest"]["status"] == "ok");
     while sub.try_recv().ok().flatten().is_some() {}
     // An ambient step every 1.3 s: an on-change message, then the next

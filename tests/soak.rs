@@ -18,6 +18,7 @@
 
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -123,7 +124,7 @@ fn the_daemon_survives_a_fault_soak() {
     let t0 = Instant::now();
     let a = arrivals.clone();
     let _sub = s
-        .declare_subscriber(format!("bus/{VEHICLE}/hvac/setpoint"))
+        .declare_subscriber(Template::SETPOINT.key(VEHICLE))
         .callback(move |_| a.lock().unwrap().push(t0.elapsed().as_secs_f64()))
         .wait()
         .unwrap();

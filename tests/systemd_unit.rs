@@ -10,6 +10,7 @@
 //!
 //! Outside that VM it fails at once (`IN_SYSTEMD_VM` unset).
 
+use hvac_setpoint::wire::Template;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -104,7 +105,7 @@ fn zenoh_session() -> zenoh::Session {
 fn status(s: &zenoh::Session) -> Value {
     for _ in 0..50 {
         let replies = s
-            .get("bus/bus-4201/hvac/status")
+            .get(Template::STATUS.key("bus-4201"))
             .timeout(Duration::from_secs(5))
             .wait()
             .unwrap();
@@ -211,7 +212,7 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
 
     // Frames played with canplayer move the setpoints and the status.
     let s = zenoh_session();
-    let sub = s.declare_subscriber("bus/bus-4201/hvac/setpoint").wait().unwrap();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("bus-4201")).wait().unwrap();
     let log = std::env::temp_dir().join("first-stop.log");
     let day = std::fs::read_to_string(format!("{ROOT}/data/service-day.log")).unwrap();
     let t0: f64 = day[1..day.find(')').unwrap()].parse().unwrap();

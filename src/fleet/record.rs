@@ -258,19 +258,26 @@ mod tests {
         let m = r#"{"schema":"hvac-setpoint/setpoint/1","vehicle":"b1","seq":4,"time_unix_s":2.5,"status":"ok",
             "heating_setpoint_c":20.0,"cooling_setpoint_c":26.0,"t_cab_target_c":20.0,"t_cab_c":21.0,"mode":"heating",
             "t_cab_measured_c":null,"rh_measured_pct":null,"p_tot_w":3000.0,"p_baseline_w":4000.0,"pmv":0.0}"#;
-        let (v, seq, line) = to_point("bus/b1/hvac/setpoint", m.as_bytes(), Some(7)).unwrap();
+        let (v, seq, line) = to_point(&Template::SETPOINT.key("b1"), m.as_bytes(), Some(7)).unwrap();
         assert_eq!((v.as_str(), seq), ("b1", 4));
         assert!(line.ends_with(" 7\n"), "{line}");
-        let (_, _, line) = to_point("bus/b1/hvac/setpoint", m.as_bytes(), None).unwrap();
+        let (_, _, line) = to_point(&Template::SETPOINT.key("b1"), m.as_bytes(), None).unwrap();
         assert!(
             line.ends_with(" 2500000000\n"),
             "the message's time without a sample timestamp: {line}"
         );
         assert!(
-            to_point("bus/b2/hvac/setpoint", m.as_bytes(), None).is_none(),
+            to_point(&Template::SETPOINT.key("b2"), m.as_bytes(), None).is_none(),
             "another bus's key"
         );
-        assert!(to_point("bus/b1/hvac/setpoint", &m.replace("/1\"", "/2\"").into_bytes(), None).is_none());
-        assert!(to_point("bus/b1/hvac/setpoint", b"{", None).is_none());
+        assert!(
+            to_point(
+                &Template::SETPOINT.key("b1"),
+                &m.replace("/1\"", "/2\"").into_bytes(),
+                None
+            )
+            .is_none()
+        );
+        assert!(to_point(&Template::SETPOINT.key("b1"), b"{", None).is_none());
     }
 }

@@ -204,6 +204,7 @@ pub fn json_line(event: Change, row: &Row, now_unix_s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wire::Template;
 
     fn msg(seq: u64, t: f64, status: &str) -> Vec<u8> {
         format!(
@@ -217,7 +218,7 @@ mod tests {
     #[test]
     fn a_row_follows_the_newest_message_and_its_token() {
         let mut f = Fleet::default();
-        let k = "bus/b1/hvac/setpoint";
+        let k = &Template::SETPOINT.key("b1");
         let r = f.on_setpoint(k, &msg(5, 100.0, "ok"), Some(100.5)).unwrap().clone();
         assert_eq!(
             (r.seq, r.time_unix_s, r.status.as_deref()),
@@ -234,9 +235,9 @@ mod tests {
         let r = f.on_setpoint(k, &msg(6, 101.0, "stopped"), None).unwrap().clone();
         assert_eq!((r.seq, r.time_unix_s), (Some(6), Some(101.0)));
         assert_eq!(r.age_s(103.5), Some(2.5));
-        let (c, r) = f.on_alive("bus/b1/hvac/alive", true).unwrap();
+        let (c, r) = f.on_alive(&Template::ALIVE.key("b1"), true).unwrap();
         assert_eq!((c, r.alive, r.gone), (Change::Alive, true, false));
-        let (c, r) = f.on_alive("bus/b1/hvac/alive", false).unwrap();
+        let (c, r) = f.on_alive(&Template::ALIVE.key("b1"), false).unwrap();
         assert_eq!((c, r.alive, r.gone), (Change::Gone, false, true));
         assert_eq!(r.status.as_deref(), Some("stopped"));
         let line: serde_json::Value = serde_json::from_str(&json_line(Change::Gone, r, 103.5)).unwrap();
@@ -252,7 +253,7 @@ mod tests {
     #[test]
     fn bad_payloads_and_other_schemas_are_refused() {
         let mut f = Fleet::default();
-        let k = "bus/b1/hvac/setpoint";
+        let k = &Template::SETPOINT.key("b1");
         assert!(matches!(
             f.on_setpoint(k, b"{", None),
             Err(RowError::View {

@@ -52,6 +52,7 @@ impl Series {
 mod tests {
     use super::*;
     use crate::fleet::row::Fleet;
+    use crate::wire::Template;
 
     #[test]
     fn an_hour_per_bus_in_time_order() {
@@ -62,7 +63,7 @@ mod tests {
                 r#"{{"schema":"hvac-setpoint/setpoint/1","seq":{i},"time_unix_s":{t},"status":"ok",
                 "heating_setpoint_c":20.0,"cooling_setpoint_c":26.0,"mode":null,"t_cab_measured_c":21.5,"p_tot_w":null,"p_baseline_w":null}}"#
             );
-            s.push(f.on_setpoint("bus/b/hvac/setpoint", m.as_bytes(), None).unwrap());
+            s.push(f.on_setpoint(&Template::SETPOINT.key("b"), m.as_bytes(), None).unwrap());
         }
         let times: Vec<f64> = s.of("b").unwrap().iter().map(|p| p.0).collect();
         assert_eq!(

@@ -32,6 +32,7 @@ mod cm1;
 mod feedback;
 mod passengers;
 
+use hvac_setpoint::wire::Template;
 use std::io::Write;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -63,7 +64,7 @@ fn start_with(tag: &str, more: &[Edit]) -> Daemon {
 fn subscribe(s: &zenoh::Session) -> (zenoh::pubsub::Subscriber<()>, mpsc::Receiver<(f64, Value)>) {
     let (tx, rx) = mpsc::channel();
     let sub = s
-        .declare_subscriber(format!("bus/{VEHICLE}/hvac/setpoint"))
+        .declare_subscriber(Template::SETPOINT.key(VEHICLE))
         .callback(move |sample| {
             let v: Value = serde_json::from_slice(&sample.payload().to_bytes()).expect("JSON setpoint");
             let _ = tx.send((unix_now(), v));

@@ -1,6 +1,7 @@
 //! canplayer end to end: daemon vs offline replay, Rust vs Python.
 
 use super::*;
+use hvac_setpoint::wire::Template;
 
 /// Log seconds of data/service-day.log replayed: the first stop (doors open
 /// 64.5–88.7 s, closed at 91.2 s, passenger count at 92.1 s) and 4 s after.
@@ -52,7 +53,7 @@ fn canplayer_replay_matches_offline_replay() {
 
     // The Python subscriber (an independent Zenoh client).
     let endpoint = format!("tcp/127.0.0.1:{}", d.port);
-    let key = format!("bus/{VEHICLE}/hvac/setpoint");
+    let key = Template::SETPOINT.key(VEHICLE);
     let mut py = Collected::spawn(
         Command::new(&python)
             .arg(format!("{ROOT}/tests/python/subscribe_setpoints.py"))

@@ -40,6 +40,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+use hvac_setpoint::wire::Template;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -103,7 +104,7 @@ struct Msg {
 fn subscribe(s: &zenoh::Session) -> (zenoh::pubsub::Subscriber<()>, mpsc::Receiver<Msg>) {
     let (tx, rx) = mpsc::channel();
     let sub = s
-        .declare_subscriber(format!("bus/{VEHICLE}/hvac/setpoint"))
+        .declare_subscriber(Template::SETPOINT.key(VEHICLE))
         .callback(move |sample| {
             let text = String::from_utf8(sample.payload().to_bytes().into_owned()).expect("UTF-8 payload");
             let v: Value = serde_json::from_str(&text).expect("setpoint payload is JSON");
