@@ -12,6 +12,7 @@ pub mod can;
 pub mod cli;
 pub mod comfort;
 pub mod daemon;
+pub mod defaults;
 pub mod fleet;
 pub mod hvac;
 pub mod logging;

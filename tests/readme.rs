@@ -49,7 +49,7 @@ fn every_file_the_steps_install_exists() {
         let words: Vec<&str> = line.split_whitespace().collect();
         // install -m MODE SRC... DEST
         for src in &words[3..words.len() - 1] {
-            if src.starts_with("target/") {
+            if src.starts_with("target/") || src.starts_with("\"${CARGO_TARGET_DIR:-target}\"/") {
                 continue; // the build's
             }
             for iface in ["can0", "vcan0"] {

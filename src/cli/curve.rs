@@ -9,6 +9,7 @@ use std::io::Write;
 
 use clap::Args;
 
+use super::outputs::Outputs;
 use crate::daemon::config::FallbackConfig;
 use crate::physics::config::{BusConfig, Heating};
 use crate::physics::model::BusModel;
@@ -52,33 +53,51 @@ Outputs:
                 setpoints rounded up, cooling down)
   --toml FILE   a complete [fallback] table for the daemon's config (this
                 curve; grace_s and unknown_ambient kept from
-                --daemon-config); default: --out with the extension .toml
+                --daemon-config); default: --out with its extension
+                replaced by .toml (curve.csv → curve.toml, curve →
+                curve.toml)
+
+Both paths are checked before the year is solved: refused are a folder, a
+folder that does not exist or cannot be written, the two outputs being
+one file (also under another name or through a link), an --out ending in
+.toml without --toml (its TOML would be itself), and an --out that is a
+device or FIFO without --toml (no name is derived from /dev/null). Then
+both are written or neither: each to a temporary file in its target's
+folder, renamed into place once both are complete. A device or FIFO
+(/dev/null, /dev/stdout) is written directly, before the renames: with
+`--toml /dev/full` the CSV is not written either. A link is followed (the
+file it points to is replaced, the link stays).
 
 Examples:
   hvac-setpoint curve --window B --out curve.csv
   hvac-setpoint curve --window operator --concept ptc --out ptc.csv --toml ptc-fallback.toml
+  hvac-setpoint curve --window B --out /dev/null --toml fallback.toml
   hvac-setpoint curve --window B --weather zurich_tmy.csv --lat 47.37 --lon 8.54 --out zurich.csv")]
 pub struct CurveArgs {
     /// Comfort window of the table, by name (see `hvac-setpoint table
     /// inspect`), e.g. B for PMV ±0.5.
     #[arg(long)]
     pub window: String,
-    /// Output CSV file.
+    /// Output CSV file (see "Outputs" in --help).
     #[arg(long)]
     pub out: PathBuf,
-    /// Output [fallback] TOML file (default: --out with extension .toml).
+    /// Output [fallback] TOML file (default: --out with its extension
+    /// replaced by .toml).
     #[arg(long)]
     pub toml: Option<PathBuf>,
     /// Heating concept the energy is reported for (the curve is the same).
     #[arg(long, value_enum, default_value_t = ConceptArg::Hp)]
     pub concept: ConceptArg,
-    /// Setpoint table whose window and ambient breakpoints are used.
-    #[arg(long, default_value = "lookup/default.table")]
-    pub table: PathBuf,
+    /// Setpoint table whose window and ambient breakpoints are used
+    /// (default: the first of lookup/default.table,
+    /// /usr/local/share/hvac-setpoint/default.table).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
     /// Daemon config whose [fallback] grace_s and unknown_ambient the TOML
-    /// keeps.
-    #[arg(long, default_value = "config/daemon.toml")]
-    pub daemon_config: PathBuf,
+    /// keeps (default: the first of config/daemon.toml,
+    /// /etc/hvac-setpoint/daemon.toml, the built-in copy).
+    #[arg(long)]
+    pub daemon_config: Option<PathBuf>,
     /// Weather file: PVGIS CSV, NREL TMY3 CSV, TMY2 or EnergyPlus EPW (the
     /// format is recognised from the content); default: the study file's.
     #[arg(long)]
@@ -97,7 +116,7 @@ pub enum ConceptArg {
 
 /// `grace_s` and `unknown_ambient` of a daemon config's [fallback].
 fn daemon_fallback(path: &Path) -> anyhow::Result<FallbackConfig> {
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let text = crate::physics::config::read_file(path, "pass an existing file with --daemon-config")?;
     let value: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let fallback = value
         .get("fallback")
@@ -108,14 +127,56 @@ fn daemon_fallback(path: &Path) -> anyhow::Result<FallbackConfig> {
         .map_err(|e| anyhow::anyhow!("{}: [fallback]: {e}", path.display()))
 }
 
+/// The CSV's and the TOML's paths, checked (see "Outputs" in --help).
+fn outputs(a: &CurveArgs) -> anyhow::Result<(PathBuf, Outputs)> {
+    let toml = match &a.toml {
+        Some(t) => t.clone(),
+        None => {
+            let special = std::fs::metadata(&a.out).is_ok_and(|m| !m.is_file() && !m.is_dir());
+            if special {
+                anyhow::bail!(
+                    "--out {} is not a regular file, so no TOML name is derived from it: pass --toml FILE \
+                     (/dev/null too, to drop the TOML)",
+                    a.out.display()
+                );
+            }
+            let derived = a.out.with_extension("toml");
+            if derived == a.out {
+                anyhow::bail!(
+                    "--out {}: the TOML's default name (--out with the extension .toml) is that file itself; \
+                     give the CSV another name (e.g. {}) or pass --toml FILE",
+                    a.out.display(),
+                    a.out.with_extension("csv").display()
+                );
+            }
+            derived
+        }
+    };
+    let flag = if a.toml.is_some() { "--toml" } else { "the TOML" };
+    let planned = Outputs::plan(vec![(Some("--out"), a.out.clone()), (Some(flag), toml.clone())])?;
+    Ok((toml, planned))
+}
+
 pub fn run(a: CurveArgs) -> anyhow::Result<()> {
     a.year.check()?;
+    let (toml_path, outputs) = outputs(&a)?;
+    let table_file = crate::defaults::find_table(a.table.as_deref(), "--table").map_err(|m| anyhow::anyhow!(m))?;
+    let daemon_file = crate::defaults::find("daemon.toml", a.daemon_config.as_deref(), "--daemon-config");
+    let (study_file, bus_file) = (a.year.study_file(), a.year.bus_file());
+    for (role, f) in [
+        ("table", &table_file),
+        ("daemon config", &daemon_file),
+        ("study file", &study_file),
+        ("bus file", &bus_file),
+    ] {
+        super::defaults::using(role, f);
+    }
     let mut out = super::stdout();
     let (heating, family) = match a.concept {
         ConceptArg::Hp => (Heating::Hp, Family::HpAc),
         ConceptArg::Ptc => (Heating::Ptc, Family::PtcAc),
     };
-    let table = Table::load(&a.table)?;
+    let table = Table::load(&table_file.path)?;
     let wi = table
         .window_index(&a.window)
         .map_err(|e| anyhow::anyhow!("--window: {e}"))?;
@@ -127,13 +188,14 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
         .iter()
         .find(|x| x.name == AxisName::TAmbC)
         .map(|x| x.breakpoints.clone())
-        .ok_or_else(|| anyhow::anyhow!("{}: the table has no t_amb_c axis", a.table.display()))?;
-    let fallback = daemon_fallback(&a.daemon_config)?;
-    let study_cfg = StudyConfig::load(&a.year.study)?;
-    let bus = BusConfig::load(&a.year.bus)?;
+        .ok_or_else(|| anyhow::anyhow!("{}: the table has no t_amb_c axis", table_file.path.display()))?;
+    let fallback = daemon_fallback(&daemon_file.path)?;
+    let study_cfg = StudyConfig::load(&study_file.path)?;
+    super::year::check_weather_file(&study_cfg, &study_file, a.weather.as_deref())?;
+    let bus = BusConfig::load(&bus_file.path)?;
     let model = BusModel::new(bus)
         .and_then(|m| m.with_radiant_heaters(0.0, m.t_rh_target_c))
-        .map_err(|e| anyhow::anyhow!("{}: {e}", a.year.bus.display()))?
+        .map_err(|e| anyhow::anyhow!("{}: {e}", bus_file.path.display()))?
         .with_heating(heating);
     let opts = a.year.options(a.weather.clone());
     let (set, _, hours_by_month) = study::scenarios(&opts, &study_cfg, &model)?;
@@ -176,11 +238,6 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
         }
     }
 
-    let write = |path: &Path, text: &str| {
-        std::fs::write(path, text).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
-    };
-    write(&a.out, &derived.to_csv())?;
-    let toml_path = a.toml.clone().unwrap_or_else(|| a.out.with_extension("toml"));
     let service_hours: u64 = hours_by_month.iter().sum();
     let provenance = vec![
         format!(
@@ -196,24 +253,23 @@ pub fn run(a: CurveArgs) -> anyhow::Result<()> {
             "weather {}, {} service hours ({}), bus {}, window {} (PMV {} … {}) of {}.",
             set.place.weather_file.display(),
             service_hours,
-            a.year.study.display(),
-            a.year.bus.display(),
+            study_file.path.display(),
+            bus_file.path.display(),
             spec.name,
             spec.pmv_min,
             spec.pmv_max,
-            a.table.display()
+            table_file.path.display()
         ),
         "Per ambient bin: the least-energy heating and cooling setpoints that keep the window's".into(),
         "PMV limits on average over the hours that need heating or cooling.".into(),
         format!(
             "grace_s and unknown_ambient are kept from {}.",
-            a.daemon_config.display()
+            daemon_file.path.display()
         ),
     ];
-    write(
-        &toml_path,
-        &derived.to_fallback_toml(&provenance, fallback.grace_s, fallback.unknown_ambient),
-    )?;
+    let csv = derived.to_csv();
+    let toml = derived.to_fallback_toml(&provenance, fallback.grace_s, fallback.unknown_ambient);
+    outputs.write(&[csv.as_bytes(), toml.as_bytes()])?;
     writeln!(
         out,
         "derived curve, window {} (PMV {} … {}), {} of {} service hours, {} ambient breakpoints {} … {} °C{}",

@@ -11,8 +11,10 @@
 
 pub mod bench;
 mod curve;
+mod defaults;
 mod fleet;
 mod generate;
+mod outputs;
 mod pmv;
 mod replay;
 mod serve;
@@ -89,6 +91,11 @@ pub enum Command {
     /// on, a table query, a PMV) run N times and timed: what this machine
     /// does, and under callgrind the instructions per call.
     Bench(bench::BenchArgs),
+    /// The default config files built into the binary: where the commands
+    /// look their files up (the flag, ./config, /etc/hvac-setpoint, the
+    /// built-in copy), and a copy of the built-in files to edit.
+    #[command(subcommand)]
+    Defaults(defaults::DefaultsCommand),
 }
 
 /// The command ran to its end but skipped or doubted some of its input:
@@ -150,5 +157,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Generate(cmd) => generate::run(cmd),
         Command::Fleet(cmd) => fleet::run(cmd),
         Command::Bench(args) => bench::run(args),
+        Command::Defaults(cmd) => defaults::run(cmd),
     }
 }

@@ -41,9 +41,10 @@ Examples:
 pub struct ReplayArgs {
     /// The candump log.
     pub log: PathBuf,
-    /// Daemon config (DBC, inputs, conditioning, table, outputs).
-    #[arg(long, default_value = "config/daemon.toml")]
-    pub config: PathBuf,
+    /// Daemon config: DBC, inputs, conditioning, table, outputs (default:
+    /// the first of config/daemon.toml, /etc/hvac-setpoint/daemon.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Pace: a factor of log speed (1 = real time) or `max`.
     #[arg(long, default_value = "max")]
     pub speed: Speed,
@@ -67,6 +68,8 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     if !(a.max_gap_s.is_finite() && a.max_gap_s > 0.0) {
         anyhow::bail!("--max-gap-s {} must be a positive number of seconds", a.max_gap_s);
     }
+    let config = super::defaults::daemon_config(a.config.as_deref())?;
+    super::defaults::using("daemon config", &config);
     let file = std::fs::File::open(&a.log).with_context(|| format!("cannot open {}", a.log.display()))?;
     let name = a.log.display().to_string();
     let mut out = super::stdout();
@@ -80,7 +83,7 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     };
     let summary = replay(
         BufReader::new(file),
-        &a.config,
+        &config.path,
         opts,
         |m| {
             digest.add(m);

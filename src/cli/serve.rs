@@ -26,12 +26,15 @@ the daemon reports READY, WATCHDOG and STATUS.
 Exit status: 0 after a clean stop; 2 if it cannot start (the error names
 the file or key).")]
 pub struct ServeArgs {
-    /// Daemon config: inputs, conditioning, table, outputs.
-    #[arg(long, default_value = "config/daemon.toml")]
-    pub config: PathBuf,
+    /// Daemon config: inputs, conditioning, table, outputs (default: the
+    /// first of config/daemon.toml, /etc/hvac-setpoint/daemon.toml; its
+    /// path is in the "starting" log line).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
 }
 
 pub fn run(a: ServeArgs) -> anyhow::Result<()> {
+    let config = super::defaults::daemon_config(a.config.as_deref())?.path;
     crate::daemon::memory::fix_mmap_threshold();
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -41,7 +44,7 @@ pub fn run(a: ServeArgs) -> anyhow::Result<()> {
     rt.block_on(async {
         crate::logging::init();
         let stop = shutdown::on_signals().context("cannot install the SIGTERM/SIGINT handlers")?;
-        server::run(a.config, stop).await?;
+        server::run(config, stop).await?;
         Ok(())
     })
 }

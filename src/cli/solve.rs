@@ -56,9 +56,11 @@ pub struct SolveArgs {
     /// decomposition of --grid, as the setpoint table does.
     #[arg(long, conflicts_with_all = ["dni", "dhi", "sun_altitude", "time"])]
     pub ghi: Option<f64>,
-    /// Grid config whose [ghi] decomposition --ghi uses.
-    #[arg(long, default_value = "config/grid.toml")]
-    pub grid: PathBuf,
+    /// Grid config whose [ghi] decomposition --ghi uses (default: the
+    /// first of config/grid.toml, /etc/hvac-setpoint/grid.toml, the
+    /// built-in copy).
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
     /// Passengers on board (may be fractional, e.g. an hourly mean).
     #[arg(long, default_value_t = 30.0)]
     pub passengers: f64,
@@ -92,9 +94,11 @@ pub struct SolveArgs {
     /// then not used). The panels are off unless --radiant on.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "method")]
     pub t_cab: Option<f64>,
-    /// Bus parameter file.
-    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
-    pub bus: PathBuf,
+    /// Bus parameter file (default: the first of config/bus.toml,
+    /// /etc/hvac-setpoint/bus.toml, the built-in copy; see `hvac-setpoint
+    /// defaults`).
+    #[arg(long)]
+    pub bus: Option<PathBuf>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -123,11 +127,21 @@ struct Report<'a> {
     held_t_cab_c: Option<f64>,
     rh_off_p_tot_w: Option<f64>,
     rh_on_p_tot_w: Option<f64>,
+    /// The bus file read (`embedded:/bus.toml` for the built-in copy).
+    bus_file: String,
+    /// The grid config read for --ghi.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    grid_file: Option<String>,
 }
 
 pub fn run(a: SolveArgs) -> anyhow::Result<()> {
-    let cfg = BusConfig::load(&a.bus)?;
-    let mut model = BusModel::new(cfg).with_context(|| a.bus.display().to_string())?;
+    let bus = crate::defaults::find("bus.toml", a.bus.as_deref(), "--bus");
+    if !a.json {
+        super::defaults::using("bus file", &bus);
+    }
+    let cfg = BusConfig::load(&bus.path)?;
+    let mut model = BusModel::new(cfg).with_context(|| bus.path.display().to_string())?;
+    let mut grid_file = None;
     if let Some(h) = a.hvac {
         model = model.with_heating(match h {
             HvacArg::Hp => Heating::Hp,
@@ -141,7 +155,12 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
             if !ghi.is_finite() || ghi < 0.0 {
                 bail!("--ghi {ghi} must be a finite irradiance ≥ 0 W/m²");
             }
-            let grid = crate::table::grid::GridConfig::load(&a.grid)?;
+            let found = crate::defaults::find("grid.toml", a.grid.as_deref(), "--grid");
+            if !a.json {
+                super::defaults::using("grid config", &found);
+            }
+            let grid = crate::table::grid::GridConfig::load(&found.path)?;
+            grid_file = Some(found.path.display().to_string());
             let irr = grid.grid.ghi.decompose(ghi, None);
             (dni, dhi) = (irr.dni_w_m2, irr.dhi_w_m2);
             (irr.sun_altitude_deg, None)
@@ -205,6 +224,8 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
             held_t_cab_c: a.t_cab,
             rh_off_p_tot_w: sol.rh_off.map(|s| s.p_tot_w),
             rh_on_p_tot_w: sol.rh_on.map(|s| s.p_tot_w),
+            bus_file: bus.path.display().to_string(),
+            grid_file,
         };
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;

@@ -7,6 +7,7 @@ use std::io::Write;
 
 use clap::Args;
 
+use crate::defaults;
 use crate::study::report::files;
 use crate::study::{self, StudyOptions};
 
@@ -106,15 +107,19 @@ pub struct StudyArgs {
     #[arg(long)]
     pub climates: bool,
     /// The climate study's configuration: climates, HVAC systems (unit
-    /// files of config/hvac/), variants, windows, sizing sweep.
-    #[arg(long, default_value = crate::study::climates::config::DEFAULT_CLIMATES_FILE)]
-    pub climates_file: PathBuf,
+    /// files of config/hvac/), variants, windows, sizing sweep (default:
+    /// the first of config/climates.toml, /etc/hvac-setpoint/climates.toml,
+    /// the built-in copy).
+    #[arg(long)]
+    pub climates_file: Option<PathBuf>,
     #[command(flatten)]
     pub year: super::year::YearArgs,
-    /// Baseline setpoint curves to measure the savings against (format:
-    /// config/baselines.toml).
-    #[arg(long, default_value = crate::study::baselines::DEFAULT_BASELINES_FILE)]
-    pub baselines: PathBuf,
+    /// Baseline setpoint curves to measure the savings against, in the
+    /// format of config/baselines.toml (default: the first of
+    /// config/baselines.toml, /etc/hvac-setpoint/baselines.toml, the
+    /// built-in copy).
+    #[arg(long)]
+    pub baselines: Option<PathBuf>,
     /// Leave the savings against the baselines out.
     #[arg(long, conflicts_with = "baselines")]
     pub no_baselines: bool,
@@ -141,12 +146,31 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
              climate's place and clock from its file and config/climates.toml"
         );
     }
+    let (study_file, bus_file) = (a.year.study_file(), a.year.bus_file());
+    let baselines = (!a.no_baselines).then(|| defaults::find("baselines.toml", a.baselines.as_deref(), "--baselines"));
+    let climates =
+        climate_study.then(|| defaults::find("climates.toml", a.climates_file.as_deref(), "--climates-file"));
+    let named = [
+        ("study file", Some(&study_file)),
+        ("bus file", Some(&bus_file)),
+        ("baselines file", baselines.as_ref()),
+        ("climates file", climates.as_ref()),
+    ];
+    for (role, f) in named {
+        if let Some(f) = f {
+            super::defaults::using(role, f);
+        }
+    }
+    if main_weather.is_none() {
+        let study = crate::study::config::StudyConfig::load(&study_file.path)?;
+        super::year::check_weather_file(&study, &study_file, None)?;
+    }
     let opts = StudyOptions {
         quick: a.quick,
         scenarios_only: a.scenarios_only,
-        baselines_file: (!a.no_baselines).then_some(a.baselines),
-        climates: climate_study.then(|| crate::study::climates::ClimateOptions {
-            climates_file: a.climates_file.clone(),
+        baselines_file: baselines.map(|f| f.path),
+        climates: climates.map(|f| crate::study::climates::ClimateOptions {
+            climates_file: f.path,
             weather_files: climate_weather,
             quick: a.quick,
         }),

@@ -21,6 +21,13 @@ pub enum TableCommand {
     /// Uses all cores; shows a progress bar on a terminal. The same configs
     /// give the same bytes on every run and machine.
     ///
+    /// Before it starts, the build prints its estimate: the grid points,
+    /// the file's size to the byte, the memory, and the time, from 64
+    /// points of the grid solved on one thread (their mean time per point
+    /// × the points ÷ the worker threads). It refuses a table over 256 MiB
+    /// (the largest table the daemon, `table query` and `curve` read) and,
+    /// unless --force, a build estimated at over 10 minutes.
+    ///
     /// For a bus in another climate, `--weather FILE` (PVGIS, TMY3, TMY2 or
     /// EPW) takes the GHI decomposition's sun altitudes from that year
     /// (median altitude of its daylight hours per GHI bin) and extends the
@@ -36,17 +43,23 @@ pub enum TableCommand {
     Query(QueryArgs),
     /// Describe a table file: axes, fields, windows, provenance, size.
     Inspect {
-        /// The table file.
-        #[arg(default_value = DEFAULT_TABLE)]
-        file: PathBuf,
+        /// The table file (default: the first of lookup/default.table,
+        /// /usr/local/share/hvac-setpoint/default.table).
+        file: Option<PathBuf>,
     },
 }
 
 #[derive(Debug, Args)]
 pub struct BuildArgs {
-    /// Grid config (axes, windows, the bus file).
-    #[arg(long, default_value = "config/grid.toml")]
-    pub grid: PathBuf,
+    /// Grid config: axes, windows, the bus file (default: the first of
+    /// config/grid.toml, /etc/hvac-setpoint/grid.toml, the built-in copy;
+    /// see `hvac-setpoint defaults`).
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
+    /// Build even if the estimate says it takes over 10 minutes. (A table
+    /// over 256 MiB is refused anyway: nothing reads one.)
+    #[arg(long)]
+    pub force: bool,
     /// Output table file. Its folder must exist; an existing file there is
     /// replaced atomically (a reader sees the old or the new table, never
     /// half of one). Anything but a regular file is refused.
@@ -74,9 +87,10 @@ pub struct BuildArgs {
 
 #[derive(Debug, Args)]
 pub struct QueryArgs {
-    /// The table file.
-    #[arg(long, default_value = DEFAULT_TABLE)]
-    pub table: PathBuf,
+    /// The table file (default: the first of lookup/default.table,
+    /// /usr/local/share/hvac-setpoint/default.table).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
     /// Ambient air temperature (°C).
     #[arg(long, allow_hyphen_values = true)]
     pub ambient: f64,
@@ -118,6 +132,8 @@ pub struct QueryReport<'a> {
     /// Axis names whose input was outside the grid (clamped).
     pub outside_grid: Vec<&'static str>,
     pub table_identity: &'a str,
+    /// The table file read.
+    pub table_file: String,
 }
 
 /// Axis names flagged outside in a setpoint.
@@ -134,7 +150,8 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
     match cmd {
         TableCommand::Build(a) => {
             let t0 = Instant::now();
-            let loaded = GridConfig::load(&a.grid)?;
+            let grid = crate::defaults::find("grid.toml", a.grid.as_deref(), "--grid");
+            let loaded = super::defaults::load_grid(&grid)?;
             let mut opts = build::BuildOptions::default();
             if let Some(w) = &a.weather {
                 opts.climate = Some(
@@ -157,6 +174,15 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
                     backup_toml,
                 });
             }
+            let estimate = crate::table::estimate::estimate(&loaded, &opts, rayon::current_num_threads())?;
+            eprintln!("hvac-setpoint: estimate: {}", estimate.line());
+            if let Some(why) = estimate.refusal(a.force) {
+                bail!(
+                    "refusing to build the table of {}: {why}. Use fewer breakpoints (or windows) in the grid \
+                     config: the file takes 4 bytes per value, points × windows × radiant branches × 9 values",
+                    grid.path.display()
+                );
+            }
             let table = build::build_with(&loaded, &opts, true)?;
             let bytes = file::encode(&table);
             // Never write a table the daemon would refuse.
@@ -173,7 +199,10 @@ pub fn run(cmd: TableCommand) -> anyhow::Result<()> {
             Ok(())
         }
         TableCommand::Query(a) => query(a),
-        TableCommand::Inspect { file } => inspect(&file),
+        TableCommand::Inspect { file } => {
+            let found = crate::defaults::find_table(file.as_deref(), "FILE").map_err(|m| anyhow!(m))?;
+            inspect(&found.path)
+        }
     }
 }
 
@@ -196,18 +225,28 @@ pub fn write_atomically(out: &Path, bytes: &[u8]) -> anyhow::Result<()> {
             dir.display()
         );
     }
-    match std::fs::symlink_metadata(out) {
+    let existing = match std::fs::symlink_metadata(out) {
         Ok(m) if !m.file_type().is_file() => bail!(
             "--out {shown} exists and is not a regular file (a device, FIFO, folder or link); \
              refusing to replace it: choose a file path"
         ),
-        _ => {}
-    }
+        Ok(m) => Some(m.permissions()),
+        Err(_) => None,
+    };
+    // A new table gets the permissions of any new file (the umask's), a
+    // replaced one keeps its own; never the temporary file's 0600.
+    use std::os::unix::fs::PermissionsExt;
     let mut tmp = tempfile::Builder::new()
         .prefix(".hvac-table-")
         .suffix(".partial")
+        .permissions(std::fs::Permissions::from_mode(0o666))
         .tempfile_in(dir)
         .with_context(|| format!("--out {shown}: cannot create a temporary file in {}", dir.display()))?;
+    if let Some(p) = existing {
+        tmp.as_file()
+            .set_permissions(p)
+            .with_context(|| format!("--out {shown}: cannot set the permissions of {}", tmp.path().display()))?;
+    }
     tmp.write_all(bytes)
         .and_then(|()| tmp.as_file().sync_all())
         .with_context(|| format!("--out {shown}: cannot write {}", tmp.path().display()))?;
@@ -220,10 +259,14 @@ pub fn write_atomically(out: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 }
 
 fn query(a: QueryArgs) -> anyhow::Result<()> {
-    let table = Table::load(&a.table)?;
+    let found = crate::defaults::find_table(a.table.as_deref(), "--table").map_err(|m| anyhow!(m))?;
+    if !a.json {
+        super::defaults::using("table", &found);
+    }
+    let table = Table::load(&found.path)?;
     if let Some(g) = &a.grid {
         let loaded = GridConfig::load(g)?;
-        table.check_matches(&loaded, &a.table.display().to_string())?;
+        table.check_matches(&loaded, &found.path.display().to_string())?;
     }
     let window = match &a.window {
         Some(n) => table.window_index(n)?,
@@ -258,6 +301,7 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
             inputs,
             outside_grid: outside,
             table_identity: &table.identity,
+            table_file: found.path.display().to_string(),
         };
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;

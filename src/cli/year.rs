@@ -4,10 +4,11 @@
 //! weather file's header or the study file) and which study and bus files
 //! the year's scenarios are built from; checked before any file is read.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use crate::defaults::Found;
 use crate::study::StudyOptions;
-use crate::study::config::DstRule;
+use crate::study::config::{DstRule, StudyConfig};
 
 #[derive(Debug, clap::Args)]
 pub struct YearArgs {
@@ -27,12 +28,15 @@ pub struct YearArgs {
     /// weather file with its own time zone, else the study file's.
     #[arg(long, value_enum)]
     pub dst: Option<DstRule>,
-    /// Study configuration file (service hours, passengers, doors).
-    #[arg(long, default_value = crate::study::config::DEFAULT_STUDY_FILE)]
-    pub study: PathBuf,
-    /// Bus parameter file.
-    #[arg(long, default_value = crate::physics::config::DEFAULT_BUS_FILE)]
-    pub bus: PathBuf,
+    /// Study configuration file: service hours, passengers, doors (default:
+    /// the first of config/study.toml, /etc/hvac-setpoint/study.toml, the
+    /// built-in copy).
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+    /// Bus parameter file (default: the first of config/bus.toml,
+    /// /etc/hvac-setpoint/bus.toml, the built-in copy).
+    #[arg(long)]
+    pub bus: Option<PathBuf>,
 }
 
 impl YearArgs {
@@ -61,11 +65,21 @@ impl YearArgs {
         self.lat.is_some() || self.lon.is_some() || self.utc_offset.is_some() || self.dst.is_some()
     }
 
+    /// The study file by the lookup order ([`crate::defaults`]).
+    pub fn study_file(&self) -> Found {
+        crate::defaults::find("study.toml", self.study.as_deref(), "--study")
+    }
+
+    /// The bus file by the lookup order.
+    pub fn bus_file(&self) -> Found {
+        crate::defaults::find("bus.toml", self.bus.as_deref(), "--bus")
+    }
+
     /// The study options for the year of `weather_file` (the rest default).
     pub fn options(&self, weather_file: Option<PathBuf>) -> StudyOptions {
         StudyOptions {
-            study_file: self.study.clone(),
-            bus_file: self.bus.clone(),
+            study_file: self.study_file().path,
+            bus_file: self.bus_file().path,
             weather_file,
             lat_deg: self.lat,
             lon_deg: self.lon,
@@ -74,4 +88,24 @@ impl YearArgs {
             ..StudyOptions::default()
         }
     }
+}
+
+/// Without --weather, the study file's weather file must be there: it is
+/// not built in, and a relative one is relative to the working folder.
+pub fn check_weather_file(study: &StudyConfig, study_file: &Found, weather: Option<&Path>) -> anyhow::Result<()> {
+    let w = &study.location.weather_file;
+    if weather.is_none() && std::fs::symlink_metadata(w).is_err() {
+        anyhow::bail!(
+            "the study file {} names the weather file {}{}, which is not there: pass --weather FILE (PVGIS CSV, \
+             TMY3, TMY2 or EPW), or run from the folder it is relative to (the repository's, for the shipped one)",
+            study_file.path.display(),
+            w.display(),
+            if w.is_relative() {
+                " (relative to the working folder)"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
 }

@@ -185,8 +185,12 @@ pub struct BusConfig {
 }
 
 /// Read a config file; the error names it and says, by `hint`, where its
-/// path came from (e.g. "pass an existing file with --study").
+/// path came from (e.g. "pass an existing file with --study"). A built-in
+/// file (`embedded:/NAME`, see [`crate::defaults`]) is its built-in text.
 pub fn read_file(path: &Path, hint: &'static str) -> Result<String, ConfigError> {
+    if let Some(text) = crate::defaults::text(path) {
+        return Ok(text.to_owned());
+    }
     crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "config").map_err(|source| {
         ConfigError::Read {
             path: path.to_owned(),

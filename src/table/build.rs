@@ -13,6 +13,7 @@ use super::file::{AxisInfo, ClimateInfo, TableFile, TableHeader, UnitInfo, sha25
 use super::grid::{AxisName, LoadedGrid};
 use super::interp::RectGrid;
 use super::{NB, field_list};
+use crate::physics::config::Heating;
 use crate::physics::model::{BusModel, ModelError, Scenario};
 use crate::solver::{ScenarioSolver, SolveError};
 
@@ -67,7 +68,12 @@ pub fn table_model(loaded: &LoadedGrid) -> Result<BusModel, BuildError> {
 
 /// One grid point's records, window by window, each [`NB`] values per
 /// branch.
-fn record(model: &BusModel, loaded: &LoadedGrid, sc: &Scenario, branches: usize) -> Result<Vec<f32>, SolveError> {
+pub(super) fn record(
+    model: &BusModel,
+    loaded: &LoadedGrid,
+    sc: &Scenario,
+    branches: usize,
+) -> Result<Vec<f32>, SolveError> {
     let windows = &loaded.grid.windows;
     let mut rec = vec![0.0f32; windows.len() * branches * NB];
     let solver = ScenarioSolver::new(model, sc)?;
@@ -110,15 +116,20 @@ pub fn build(loaded: &LoadedGrid, progress: bool) -> Result<TableFile, BuildErro
     build_with(loaded, &BuildOptions::default(), progress)
 }
 
-/// [`build`] for a climate and a unit.
-pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> Result<TableFile, BuildError> {
-    let adjusted;
+/// What a build works on: the grid as the climate adjusts it, the heating
+/// concept the table records, the model it solves and the radiant
+/// branches. Shared with the estimate (`super::estimate`).
+pub(super) struct Plan {
+    pub loaded: LoadedGrid,
+    pub heating: Heating,
+    pub model: BusModel,
+    pub branches: Vec<String>,
+}
+
+pub(super) fn plan(loaded: &LoadedGrid, opts: &BuildOptions) -> Result<Plan, BuildError> {
     let loaded = match &opts.climate {
-        Some((info, ghi)) => {
-            adjusted = super::climate::apply(loaded, info, Some(ghi));
-            &adjusted
-        }
-        None => loaded,
+        Some((info, ghi)) => super::climate::apply(loaded, info, Some(ghi)),
+        None => loaded.clone(),
     };
     let heating = match &opts.unit {
         Some(u) => {
@@ -130,14 +141,55 @@ pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> R
         }
         None => loaded.grid.heating,
     };
-    let model = table_model(loaded)?;
-    let g = &loaded.grid;
+    let model = table_model(&loaded)?;
     let branches: Vec<String> = if model.has_radiant_heaters() {
         vec!["off".into(), "on".into()]
     } else {
         vec!["off".into()]
     };
-    let nb = branches.len();
+    Ok(Plan {
+        loaded,
+        heating,
+        model,
+        branches,
+    })
+}
+
+/// The header of the table a plan builds.
+pub(super) fn header(plan: &Plan, opts: &BuildOptions) -> TableHeader {
+    let (loaded, g) = (&plan.loaded, &plan.loaded.grid);
+    TableHeader {
+        tool_version: env!("CARGO_PKG_VERSION").to_string(),
+        axes: g
+            .axes
+            .iter()
+            .map(|a| AxisInfo {
+                name: a.name,
+                unit: a.name.unit().to_string(),
+                breakpoints: a.breakpoints.clone(),
+            })
+            .collect(),
+        fields: field_list(&plan.branches),
+        branches: plan.branches.clone(),
+        windows: g.windows.clone(),
+        heating: plan.heating,
+        defaults: g.defaults,
+        ghi: g.ghi.clone(),
+        bus_sha256: sha256_hex(loaded.bus_toml.as_bytes()),
+        bus_toml: loaded.bus_toml.clone(),
+        grid_sha256: sha256_hex(loaded.grid_toml.as_bytes()),
+        grid_toml: loaded.grid_toml.clone(),
+        climate: opts.climate.as_ref().map(|c| c.0.clone()),
+        unit: opts.unit.clone(),
+    }
+}
+
+/// [`build`] for a climate and a unit.
+pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> Result<TableFile, BuildError> {
+    let plan = plan(loaded, opts)?;
+    let (loaded, model) = (&plan.loaded, &plan.model);
+    let g = &loaded.grid;
+    let nb = plan.branches.len();
     let grid = RectGrid::new(g.axes.iter().map(|a| a.breakpoints.clone()).collect());
     let bar = if progress {
         ProgressBar::new(grid.points() as u64)
@@ -156,7 +208,7 @@ pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> R
             let mut coords = vec![0.0; grid.dims()];
             grid.point(i, &mut coords);
             let sc = scenario_at(loaded, &coords);
-            let r = record(&model, loaded, &sc, nb).map_err(|source| BuildError::Solve {
+            let r = record(model, loaded, &sc, nb).map_err(|source| BuildError::Solve {
                 point: g
                     .axes
                     .iter()
@@ -180,30 +232,7 @@ pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> R
         }
     }
     Ok(TableFile {
-        header: TableHeader {
-            tool_version: env!("CARGO_PKG_VERSION").to_string(),
-            axes: g
-                .axes
-                .iter()
-                .map(|a| AxisInfo {
-                    name: a.name,
-                    unit: a.name.unit().to_string(),
-                    breakpoints: a.breakpoints.clone(),
-                })
-                .collect(),
-            fields: field_list(&branches),
-            branches,
-            windows: g.windows.clone(),
-            heating,
-            defaults: g.defaults,
-            ghi: g.ghi.clone(),
-            bus_sha256: sha256_hex(loaded.bus_toml.as_bytes()),
-            bus_toml: loaded.bus_toml.clone(),
-            grid_sha256: sha256_hex(loaded.grid_toml.as_bytes()),
-            grid_toml: loaded.grid_toml.clone(),
-            climate: opts.climate.as_ref().map(|c| c.0.clone()),
-            unit: opts.unit.clone(),
-        },
+        header: header(&plan, opts),
         data,
     })
 }

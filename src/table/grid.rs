@@ -222,14 +222,24 @@ impl GridConfig {
         Ok(g)
     }
 
-    /// Load a grid file and the bus file it names.
+    /// Load a grid file and the bus file it names. A built-in grid
+    /// (`embedded:/grid.toml`, see [`crate::defaults`]) is its built-in text.
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedGrid, GridError> {
         let path = path.as_ref();
-        let grid_toml = crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "grid config")
-            .map_err(|source| GridError::Read {
-                path: path.to_owned(),
-                source,
-            })?;
+        let grid_toml = match crate::defaults::text(path) {
+            Some(text) => text.to_owned(),
+            None => crate::bounded_io::read_text_capped(path, crate::bounded_io::caps::CONFIG_BYTES, "grid config")
+                .map_err(|source| GridError::Read {
+                    path: path.to_owned(),
+                    source,
+                })?,
+        };
+        Self::load_text(grid_toml, path)
+    }
+
+    /// [`GridConfig::load`] of grid text that `path` names; the bus file
+    /// is read relative to `path`'s folder.
+    pub fn load_text(grid_toml: String, path: &Path) -> Result<LoadedGrid, GridError> {
         let grid = Self::from_toml_str(&grid_toml, path)?;
         let bus_path = path.parent().unwrap_or(Path::new(".")).join(&grid.bus);
         let bus_toml = crate::physics::config::read_file(&bus_path, "fix `bus` in the grid file (relative to it)")

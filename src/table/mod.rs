@@ -17,6 +17,7 @@
 mod accumulate;
 pub mod build;
 pub mod climate;
+pub mod estimate;
 pub mod file;
 pub mod grid;
 pub mod interp;

@@ -96,8 +96,7 @@ done)
 n_targets=$(wc -w <<<"$targets $bench_targets")
 [ "${#bins[@]}" = "$n_targets" ] ||
     vm_die 1 "expected $n_targets test binaries from cargo, found ${#bins[@]}: ${bins[*]:-none}"
-target_dir=$(cargo metadata --format-version 1 --no-deps 2>/dev/null |
-    sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
+target_dir=$(vm_target_dir)
 
 # --- 2. host-side preparation -----------------------------------------------
 export CAN_RIG_IFACE=$iface CAN_TEST_BINARIES="${bins[*]}"

@@ -42,3 +42,17 @@ VM_KERNEL_ROOT=$VM_CACHE_DIR/kernel          # dpkg-deb -x tree (boot/, lib/modu
 VM_VMLINUX=$VM_CACHE_DIR/vmlinux             # uncompressed ELF kernel, booted via PVH
 VM_KERNEL_ID=$VM_CACHE_DIR/kernel.id         # "package version kernel-release"
 VM_INITRAMFS=$VM_CACHE_DIR/initramfs.cpio    # busybox + modules + init (uncompressed newc)
+
+# cargo's target dir, absolute: `cargo metadata`'s target_directory (which
+# honours CARGO_TARGET_DIR and build.target-dir of a cargo config), else
+# ${CARGO_TARGET_DIR:-target} when cargo is not at hand. Relative to the
+# current folder, as cargo takes it.
+vm_target_dir() {
+    local t=
+    if command -v cargo >/dev/null 2>&1; then
+        t=$(cargo metadata --format-version 1 --no-deps --manifest-path "$PROJECT_DIR/Cargo.toml" 2>/dev/null |
+            sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
+    fi
+    [ -n "$t" ] || t=${CARGO_TARGET_DIR:-$PROJECT_DIR/target}
+    realpath -m -- "$t"
+}

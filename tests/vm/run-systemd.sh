@@ -24,9 +24,12 @@ set -uo pipefail
 binary=$(realpath -e -- "$1") || vm_die "$EX_USAGE" "no test binary '$1'"
 shift
 timeout_s=${VM_TIMEOUT_S:-300}
+# The README's steps install the host's release build, from cargo's target
+# dir (CARGO_TARGET_DIR, a cargo config's build.target-dir, or target/).
+target_dir=$(vm_target_dir)
+[ -x "$target_dir/release/hvac-setpoint" ] ||
+    vm_die "$EX_USAGE" "no $target_dir/release/hvac-setpoint (cargo's target dir): the README's steps install the release build; build it first (cargo build --release)"
 qemu=$(vm_find_qemu) || vm_die "$EX_MISSING" "qemu-system-x86_64 not found: apt-get install qemu-system-x86"
-[ -x "$PROJECT_DIR/target/release/hvac-setpoint" ] ||
-    vm_die "$EX_USAGE" "no target/release/hvac-setpoint: the README's steps install the release build (cargo build --release)"
 
 [ -s "$VM_KERNEL_ID" ] || "$VM_DIR/fetch.sh" --kernel || exit $?
 VM_INIT=init-systemd "$VM_DIR/build-initramfs.sh" || exit $?
@@ -43,10 +46,7 @@ mkdir -p "$R/vmrig/shim"
 
 # Shares: the project folder, and the target dir when it lies elsewhere.
 shares=("$PROJECT_DIR")
-if [ -n "${CARGO_TARGET_DIR:-}" ]; then
-    t=$(realpath -m -- "$CARGO_TARGET_DIR")
-    case $t/ in "$PROJECT_DIR"/*) ;; *) shares+=("$t") ;; esac
-fi
+case $target_dir/ in "$PROJECT_DIR"/*) ;; *) shares+=("$target_dir") ;; esac
 share_args=()
 : >"$R/vmrig/shares"
 for i in "${!shares[@]}"; do
@@ -63,6 +63,8 @@ done
         [ -n "${!v+set}" ] && printf 'export %s=%q\n' "$v" "${!v}"
     done
     printf 'export IN_SYSTEMD_VM=1\n'
+    # The shim's `cargo build --release` is the build in this target dir.
+    printf 'export CARGO_TARGET_DIR=%q\n' "$target_dir"
 } >"$R/vmrig/env"
 install -m 0755 "$VM_DIR/systemd/driver.sh" "$R/vmrig/driver.sh"
 install -m 0755 "$VM_DIR/systemd/cargo-shim" "$R/vmrig/shim/cargo"

@@ -100,13 +100,16 @@ fn invalid(path: &Path, key: &str, value: String, problem: &str) -> ConfigError 
 }
 
 impl ClimatesConfig {
-    /// Read, parse and validate.
+    /// Read, parse and validate. `hvac_dir` of the built-in file is the
+    /// built-in set's (see [`crate::defaults::working_dir_path`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
         let path = path.as_ref();
-        Self::from_toml_str(
+        let mut c = Self::from_toml_str(
             &crate::physics::config::read_file(path, "pass an existing file with --climates-file")?,
             path,
-        )
+        )?;
+        c.hvac_dir = crate::defaults::working_dir_path(path, &c.hvac_dir);
+        Ok(c)
     }
 
     /// Parse and validate text; `path` is used in messages.
