@@ -211,10 +211,12 @@ fn curve_checks_both_outputs_first_and_writes_both_or_neither() {
     assert!(err.contains("does not exist"), "{err}");
 
     // A device: no name is derived from it.
+    let sibling = Path::new("/dev/null.toml");
+    let there_before = sibling.exists();
     let (code, _, err, _) = curve(&[&flag("--out"), &flag("/dev/null")]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--toml"), "{err}");
-    assert!(!Path::new("/dev/null.toml").exists(), "no sibling of /dev/null");
+    assert!(there_before || !sibling.exists(), "no sibling of /dev/null");
 
     // A TOML that cannot be written: the CSV (here an older one) stays as
     // it was.
