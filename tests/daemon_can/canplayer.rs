@@ -38,24 +38,14 @@ fn write_window(dir: &Path) -> (PathBuf, Vec<f64>, Vec<RawFrame>) {
     (path, times, frames)
 }
 
-#[test]
-fn canplayer_replay_matches_offline_replay() {
-    let _serial = serial();
-    let (python, python_from) = python();
-    let dbc = Dbc::load();
-    let mut d = start("canplayer");
-    let s = d.session();
-    let (_sub, rx) = subscribe(&s);
-    wait_can_open(&mut d, &s);
-    let dir = TempDir::new("canplayer");
-    let (window, times, frames) = write_window(&dir.0);
-    let n = frames.len();
-
-    // The Python subscriber (an independent Zenoh client).
-    let endpoint = format!("tcp/127.0.0.1:{}", d.port);
+/// Start the Python subscriber (an independent Zenoh client) and wait
+/// until it has subscribed and heard a first setpoint; returns it and the
+/// seconds that took.
+fn start_python_subscriber(python: &Path, port: u16) -> (Collected, f64) {
+    let endpoint = format!("tcp/127.0.0.1:{port}");
     let key = Template::SETPOINT.key(VEHICLE);
     let mut py = Collected::spawn(
-        Command::new(&python)
+        Command::new(python)
             .arg(format!("{ROOT}/tests/python/subscribe_setpoints.py"))
             .args([endpoint.as_str(), key.as_str(), "1000000", "600"]),
     )
@@ -87,7 +77,23 @@ fn canplayer_replay_matches_offline_replay() {
         std::thread::sleep(Duration::from_millis(50));
     }
     let py_ready_s = t0.elapsed().as_secs_f64();
+    (py, py_ready_s)
+}
 
+/// canplayer's run: how long it took, the log → unix clock offset and the
+/// arrival jitter.
+struct Played {
+    play_s: f64,
+    offset: f64,
+    jitter_p99: f64,
+    jitter_max: f64,
+}
+
+/// Play the window with canplayer while our own receiver stamps each
+/// frame's arrival; check every frame arrived unchanged and in order, and
+/// measure the clock offset and canplayer's jitter.
+fn play_window(window: &Path, times: &[f64], frames: &[RawFrame]) -> Played {
+    let n = frames.len();
     // Our own receiver: when each frame arrived, for the clock offset
     // between the log and this machine, and for canplayer's jitter.
     let rx_sock = open_can(&iface());
@@ -106,7 +112,7 @@ fn canplayer_replay_matches_offline_replay() {
     let play = Instant::now();
     let player = Command::new("canplayer")
         .arg("-I")
-        .arg(&window)
+        .arg(window)
         .output()
         .unwrap_or_else(|e| panic!("cannot run canplayer: {e} (Debian package can-utils)"));
     let play_s = play.elapsed().as_secs_f64();
@@ -123,25 +129,40 @@ fn canplayer_replay_matches_offline_replay() {
         "our receiver got {} of the {n} frames replayed",
         arrivals.len()
     );
-    for (i, ((_, got), want)) in arrivals.iter().zip(&frames).enumerate() {
+    for (i, ((_, got), want)) in arrivals.iter().zip(frames).enumerate() {
         assert_eq!(got, want, "frame {i} arrived out of order or changed");
     }
     // Log time → unix time: the smallest delay is the offset; the spread
     // above it is canplayer's (and the kernel's) jitter.
-    let lag: Vec<f64> = arrivals.iter().zip(&times).map(|((w, _), t)| w - t).collect();
+    let lag: Vec<f64> = arrivals.iter().zip(times).map(|((w, _), t)| w - t).collect();
     let offset = lag.iter().copied().fold(f64::INFINITY, f64::min);
     let mut late: Vec<f64> = lag.iter().map(|l| l - offset).collect();
     late.sort_by(f64::total_cmp);
     let jitter_p99 = late[late.len() * 99 / 100];
     let jitter_max = late[late.len() - 1];
+    Played {
+        play_s,
+        offset,
+        jitter_p99,
+        jitter_max,
+    }
+}
 
+/// Wait until every frame reached the daemon and decoded; returns the
+/// status with those counters.
+fn wait_frames_counted(d: &mut Daemon, s: &zenoh::Session, n: usize) -> Value {
     // Every frame reached the daemon and decoded.
-    let st = d.wait_status(&s, &format!("frames = {n}"), Duration::from_secs(20), |st| {
+    let st = d.wait_status(s, &format!("frames = {n}"), Duration::from_secs(20), |st| {
         counter(st, "frames") >= n as u64 && counter(st, "frames_decoded") >= n as u64
     });
     assert_eq!(counter(&st, "frames"), n as u64, "{}", st["counters"]);
     assert_eq!(counter(&st, "frames_decoded"), n as u64, "{}", st["counters"]);
+    st
+}
 
+/// The daemon's timeline as the Rust subscriber got it: on until the
+/// ambient goes stale after the log's end, then SIGTERM, up to "stopped".
+fn collect_rust_to_stopped(d: &mut Daemon, rx: &mpsc::Receiver<Msg>) -> Vec<Msg> {
     // The daemon's timeline as the Rust subscriber got it: on until the
     // ambient goes stale after the log's end (so that the last inputs are
     // in a published ok setpoint: the period is 1 s, the stale time 2 s),
@@ -169,9 +190,14 @@ fn canplayer_replay_matches_offline_replay() {
             Err(_) => assert!(t0.elapsed() < SLOW, "no 'stopped' setpoint at the Rust subscriber"),
         }
     }
+    rust
+}
+
+/// The same timeline as the Python subscriber got it, up to "stopped".
+fn collect_python_to_stopped(py: &Collected) -> Vec<String> {
     // … and as the Python subscriber got it.
     let t0 = Instant::now();
-    let py_lines = loop {
+    loop {
         let lines = py.lines.lock().unwrap().clone();
         if lines.iter().any(|l| l.contains("\"status\":\"stopped\"")) {
             break lines;
@@ -183,10 +209,20 @@ fn canplayer_replay_matches_offline_replay() {
             py.stderr()
         );
         std::thread::sleep(Duration::from_millis(100));
-    };
-    drop(py);
+    }
+}
 
-    // 1. Python and Rust: the same messages, byte for byte, in order.
+/// Both subscribers' messages by seq, and the seqs both got.
+struct Agreement {
+    rust_by_seq: BTreeMap<u64, String>,
+    py_by_seq: BTreeMap<u64, String>,
+    py_first: u64,
+    overlap: Vec<u64>,
+}
+
+/// Python and Rust got the same messages, byte for byte, in order, both
+/// to the 'stopped' one, and Python was there before the first frame.
+fn subscribers_agree(rust: &[Msg], py_lines: &[String], first_frame_unix: f64) -> Agreement {
     let rust_by_seq: BTreeMap<u64, String> = rust
         .iter()
         .map(|m| (m.v["seq"].as_u64().unwrap(), m.text.clone()))
@@ -221,19 +257,27 @@ fn canplayer_replay_matches_offline_replay() {
         "both end at the 'stopped' message"
     );
     // The Python subscriber was there before canplayer started.
-    let first_frame_unix = offset + times[0];
     let py_first_t = f(&serde_json::from_str(&py_by_seq[&py_first]).unwrap(), &["time_unix_s"]);
     assert!(
         py_first_t < first_frame_unix,
         "the Python subscriber came too late: its first setpoint at {py_first_t}, the first frame at {first_frame_unix}"
     );
+    Agreement {
+        rust_by_seq,
+        py_by_seq,
+        py_first,
+        overlap,
+    }
+}
 
-    // 2. The daemon against `hvac-setpoint replay` of the same file.
+/// Run `hvac-setpoint replay` of the same file on the daemon's config;
+/// returns its setpoints.
+fn run_offline_replay(window: &Path, config: &Path) -> Vec<Value> {
     let out = Command::new(BIN)
         .arg("replay")
-        .arg(&window)
+        .arg(window)
         .args(["--json", "--config"])
-        .arg(&d.config)
+        .arg(config)
         .output()
         .unwrap();
     assert!(
@@ -241,22 +285,42 @@ fn canplayer_replay_matches_offline_replay() {
         "replay failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let replay: Vec<Value> = String::from_utf8(out.stdout)
+    String::from_utf8(out.stdout)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    let log0 = times[0];
-    // Log seconds of a message: the replay stamps the log's clock, the
-    // daemon its own (unix time, mapped through the offset).
-    let t_replay = |v: &Value| f(v, &["time_unix_s"]) - log0;
-    let t_daemon = |v: &Value| f(v, &["time_unix_s"]) - offset - log0;
-    let same_inputs = |a: &Value, b: &Value| {
-        ["t_amb_c", "ghi_w_m2", "passengers"]
-            .iter()
-            .all(|k| a["inputs"][*k]["value"] == b["inputs"][*k]["value"])
-    };
-    let daemon_ok: Vec<&Value> = rust.iter().map(|m| &m.v).filter(|v| v["status"] == "ok").collect();
+        .collect()
+}
+
+/// Log seconds of a message: the replay stamps the log's clock, the
+/// daemon its own (unix time, mapped through the offset).
+struct LogClock {
+    log0: f64,
+    offset: f64,
+}
+
+impl LogClock {
+    /// Log seconds of a replay setpoint.
+    fn t_replay(&self, v: &Value) -> f64 {
+        f(v, &["time_unix_s"]) - self.log0
+    }
+
+    /// Log seconds of a daemon setpoint.
+    fn t_daemon(&self, v: &Value) -> f64 {
+        f(v, &["time_unix_s"]) - self.offset - self.log0
+    }
+}
+
+/// The same ambient, sun and passengers in two setpoints.
+fn same_inputs(a: &Value, b: &Value) -> bool {
+    ["t_amb_c", "ghi_w_m2", "passengers"]
+        .iter()
+        .all(|k| a["inputs"][*k]["value"] == b["inputs"][*k]["value"])
+}
+
+/// The daemon's last fresh setpoint has the last frames' inputs (the
+/// passengers counted from the window's raw passenger counts).
+fn check_last_inputs(dbc: &Dbc, frames: &[RawFrame], daemon_ok: &[&Value]) {
     // The daemon's last fresh setpoint has the last frames' inputs.
     let last = *daemon_ok.last().expect("the daemon published ok setpoints");
     let last_of = |msg: &str| {
@@ -289,7 +353,56 @@ fn canplayer_replay_matches_offline_replay() {
     for (k, w) in ["t_amb_c", "ghi_w_m2", "passengers"].iter().zip(want_last) {
         assert_eq!(f(last, &["inputs", k, "value"]), w, "the daemon's last {k}");
     }
+}
 
+/// The door-open time a setpoint's door fraction implies at log time `t`.
+fn open_s(v: &Value, t: f64, t_dc1: f64) -> f64 {
+    f(v, &["inputs", "door_open_frac", "value"]) * (t - t_dc1)
+}
+
+/// The daemon's ok setpoint from the same inputs nearest in log time to a
+/// replay setpoint (within 1.5 s).
+fn nearest<'a>(clock: &LogClock, daemon_ok: &[&'a Value], r: &Value) -> Option<&'a Value> {
+    let tr = clock.t_replay(r);
+    daemon_ok
+        .iter()
+        .copied()
+        .filter(|v| same_inputs(v, r) && (clock.t_daemon(v) - tr).abs() <= 1.5)
+        .min_by(|a, b| {
+            (clock.t_daemon(a) - tr)
+                .abs()
+                .total_cmp(&(clock.t_daemon(b) - tr).abs())
+        })
+}
+
+/// The steady end's comparison, daemon vs replay, and the same over the
+/// whole timeline.
+struct Compared<'a> {
+    t_dc1: f64,
+    steady: Vec<&'a Value>,
+    compared: usize,
+    unmatched: usize,
+    d_heat: f64,
+    d_cool: f64,
+    d_open: f64,
+    d_t: f64,
+    last_pair: Option<(&'a Value, &'a Value)>,
+    all_n: usize,
+    all_heat: f64,
+    all_cool: f64,
+}
+
+/// The steady end: each replay setpoint from log `STEADY_FROM_S` on
+/// against the daemon's nearest from the same inputs (the same mode; the
+/// largest differences), then the same over the whole timeline.
+fn compare_steady_end<'a>(
+    dbc: &Dbc,
+    times: &[f64],
+    frames: &[RawFrame],
+    clock: &LogClock,
+    replay: &'a [Value],
+    daemon_ok: &[&'a Value],
+) -> Compared<'a> {
     // The steady end: each replay setpoint from log STEADY_FROM_S on,
     // against the daemon's setpoint from the same ambient, sun and
     // passengers (the same frames' values, so equal) nearest in log time.
@@ -304,35 +417,26 @@ fn canplayer_replay_matches_offline_replay() {
     // here), and the other inputs are equal, so the setpoints must agree
     // to the table's f32 resolution: allowed 1e-3 K.
     let dc1 = dbc.0.message("DC1");
-    let t_dc1 = times[frames.iter().position(|fr| dbc.0.match_frame(fr) == dc1).unwrap()] - log0;
-    let open_s = |v: &Value, t: f64| f(v, &["inputs", "door_open_frac", "value"]) * (t - t_dc1);
-    let nearest = |r: &Value| {
-        let tr = t_replay(r);
-        daemon_ok
-            .iter()
-            .copied()
-            .filter(|v| same_inputs(v, r) && (t_daemon(v) - tr).abs() <= 1.5)
-            .min_by(|a, b| (t_daemon(a) - tr).abs().total_cmp(&(t_daemon(b) - tr).abs()))
-    };
+    let t_dc1 = times[frames.iter().position(|fr| dbc.0.match_frame(fr) == dc1).unwrap()] - clock.log0;
     let mut compared = 0;
     let mut unmatched = 0;
     let (mut d_heat, mut d_cool, mut d_open, mut d_t) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut last_pair = None;
     let steady: Vec<&Value> = replay
         .iter()
-        .filter(|v| v["status"] == "ok" && t_replay(v) >= STEADY_FROM_S)
+        .filter(|v| v["status"] == "ok" && clock.t_replay(v) >= STEADY_FROM_S)
         .collect();
     for r in &steady {
-        let tr = t_replay(r);
-        let Some(dm) = nearest(r) else {
+        let tr = clock.t_replay(r);
+        let Some(dm) = nearest(clock, daemon_ok, r) else {
             unmatched += 1;
             continue;
         };
-        let td = t_daemon(dm);
+        let td = clock.t_daemon(dm);
         compared += 1;
         d_heat = d_heat.max((f(dm, &["heating_setpoint_c"]) - f(r, &["heating_setpoint_c"])).abs());
         d_cool = d_cool.max((f(dm, &["cooling_setpoint_c"]) - f(r, &["cooling_setpoint_c"])).abs());
-        d_open = d_open.max((open_s(dm, td) - open_s(r, tr)).abs());
+        d_open = d_open.max((open_s(dm, td, t_dc1) - open_s(r, tr, t_dc1)).abs());
         d_t = d_t.max((td - tr).abs());
         assert_eq!(dm["mode"], r["mode"], "mode at log {tr:.2} s");
         last_pair = Some((*r, dm));
@@ -341,19 +445,90 @@ fn canplayer_replay_matches_offline_replay() {
     // and closing: the door fraction moves fast there).
     let (mut all_n, mut all_heat, mut all_cool) = (0, 0.0f64, 0.0f64);
     for r in replay.iter().filter(|v| v["status"] == "ok") {
-        if let Some(dm) = nearest(r) {
+        if let Some(dm) = nearest(clock, daemon_ok, r) {
             all_n += 1;
             all_heat = all_heat.max((f(dm, &["heating_setpoint_c"]) - f(r, &["heating_setpoint_c"])).abs());
             all_cool = all_cool.max((f(dm, &["cooling_setpoint_c"]) - f(r, &["cooling_setpoint_c"])).abs());
         }
     }
+    Compared {
+        t_dc1,
+        steady,
+        compared,
+        unmatched,
+        d_heat,
+        d_cool,
+        d_open,
+        d_t,
+        last_pair,
+        all_n,
+        all_heat,
+        all_cool,
+    }
+}
+
+/// Everything the reports quote.
+struct Summary<'a> {
+    n: usize,
+    python: &'a Path,
+    python_from: &'a str,
+    py_ready_s: f64,
+    played: &'a Played,
+    st: &'a Value,
+    agree: &'a Agreement,
+    clock: &'a LogClock,
+    daemon_ok: usize,
+    replay: usize,
+    cmp: &'a Compared<'a>,
+}
+
+/// The three report lines: canplayer and the daemon's counters, the
+/// subscribers, daemon vs replay.
+fn report_all(s: &Summary) {
+    let Summary {
+        n,
+        python,
+        python_from,
+        py_ready_s,
+        played,
+        st,
+        agree,
+        clock,
+        ..
+    } = *s;
+    let Played {
+        play_s,
+        jitter_p99,
+        jitter_max,
+        ..
+    } = *played;
+    let Agreement {
+        ref rust_by_seq,
+        ref py_by_seq,
+        py_first,
+        ref overlap,
+    } = *agree;
+    let Compared {
+        t_dc1,
+        ref steady,
+        compared,
+        unmatched,
+        d_heat,
+        d_cool,
+        d_open,
+        d_t,
+        last_pair,
+        all_n,
+        all_heat,
+        all_cool,
+    } = *s.cmp;
     report(&format!(
         "canplayer: {n} frames, {WINDOW_S} s of log, played in {play_s:.1} s; arrival jitter p99 {:.1} ms, max {:.1} ms; \
          daemon counted {} frames, {} decoded; Python subscriber ({}, from {python_from}) ready after {py_ready_s:.1} s",
         jitter_p99 * 1e3,
         jitter_max * 1e3,
-        counter(&st, "frames"),
-        counter(&st, "frames_decoded"),
+        counter(st, "frames"),
+        counter(st, "frames_decoded"),
         python.display(),
     ));
     report(&format!(
@@ -371,24 +546,84 @@ fn canplayer_replay_matches_offline_replay() {
          max |Δheat| {d_heat:.2e} K, |Δcool| {d_cool:.2e} K, |Δ door-open time| {:.1} ms (of {:.3} s), |Δt| {d_t:.2} s; \
          last: replay (log {:.2} s) heat < {:.6} cool > {:.6}, daemon (log {:.2} s) heat < {:.6} cool > {:.6}; \
          whole timeline {all_n} matched: max |Δheat| {all_heat:.2e} K, |Δcool| {all_cool:.2e} K",
-        daemon_ok.len(),
-        replay.len(),
+        s.daemon_ok,
+        s.replay,
         steady.len(),
         d_open * 1e3,
-        open_s(r_last, t_replay(r_last)),
-        t_replay(r_last),
+        open_s(r_last, clock.t_replay(r_last), t_dc1),
+        clock.t_replay(r_last),
         f(r_last, &["heating_setpoint_c"]),
         f(r_last, &["cooling_setpoint_c"]),
-        t_daemon(d_last),
+        clock.t_daemon(d_last),
         f(d_last, &["heating_setpoint_c"]),
         f(d_last, &["cooling_setpoint_c"]),
     ));
+}
+
+/// Enough of the steady end matched, and daemon and replay agree there on
+/// the door-open time and both setpoints.
+fn assert_steady_end(cmp: &Compared) {
+    let Compared {
+        compared,
+        d_open,
+        d_heat,
+        d_cool,
+        ..
+    } = *cmp;
     assert!(
-        compared >= 2 && compared * 2 >= steady.len(),
+        compared >= 2 && compared * 2 >= cmp.steady.len(),
         "too few replay setpoints of the steady end matched: {compared} of {}",
-        steady.len()
+        cmp.steady.len()
     );
     assert!(d_open <= 0.25, "door-open time daemon vs replay: {d_open} s");
     assert!(d_heat <= 1e-3, "heating setpoint daemon vs replay: {d_heat} K");
     assert!(d_cool <= 1e-3, "cooling setpoint daemon vs replay: {d_cool} K");
+}
+
+#[test]
+fn canplayer_replay_matches_offline_replay() {
+    let _serial = serial();
+    let (python, python_from) = python();
+    let dbc = Dbc::load();
+    let mut d = start("canplayer");
+    let s = d.session();
+    let (_sub, rx) = subscribe(&s);
+    wait_can_open(&mut d, &s);
+    let dir = TempDir::new("canplayer");
+    let (window, times, frames) = write_window(&dir.0);
+    let n = frames.len();
+
+    let (py, py_ready_s) = start_python_subscriber(&python, d.port);
+    let played = play_window(&window, &times, &frames);
+    let st = wait_frames_counted(&mut d, &s, n);
+    let rust = collect_rust_to_stopped(&mut d, &rx);
+    let py_lines = collect_python_to_stopped(&py);
+    drop(py);
+
+    // 1. Python and Rust: the same messages, byte for byte, in order.
+    let agree = subscribers_agree(&rust, &py_lines, played.offset + times[0]);
+
+    // 2. The daemon against `hvac-setpoint replay` of the same file.
+    let replay = run_offline_replay(&window, &d.config);
+    let clock = LogClock {
+        log0: times[0],
+        offset: played.offset,
+    };
+    let daemon_ok: Vec<&Value> = rust.iter().map(|m| &m.v).filter(|v| v["status"] == "ok").collect();
+    check_last_inputs(&dbc, &frames, &daemon_ok);
+    let cmp = compare_steady_end(&dbc, &times, &frames, &clock, &replay, &daemon_ok);
+    report_all(&Summary {
+        n,
+        python: &python,
+        python_from,
+        py_ready_s,
+        played: &played,
+        st: &st,
+        agree: &agree,
+        clock: &clock,
+        daemon_ok: daemon_ok.len(),
+        replay: replay.len(),
+        cmp: &cmp,
+    });
+    assert_steady_end(&cmp);
 }
