@@ -118,14 +118,17 @@ fn status(s: &zenoh::Session) -> Value {
     panic!("no status reply");
 }
 
-#[test]
-fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
+/// Refuse to run outside the systemd test VM.
+fn assert_in_systemd_vm() {
     assert!(
         std::env::var_os("IN_SYSTEMD_VM").is_some(),
         "this test runs inside the systemd test VM: bash tests/vm/run-systemd.sh <this binary>"
     );
-    let boot = Instant::now();
+}
 
+/// networkd brought vcan0 up; the unit went active (READY) and, with no
+/// input yet, reports the fallback in its STATUS.
+fn wait_active_in_fallback(boot: Instant) {
     // networkd made vcan0 from the shipped .netdev and brought it up.
     wait_until("vcan0 up (systemd-networkd)", Duration::from_secs(30), || {
         sh("ip", &["-o", "link", "show", "vcan0"], false).1.contains(",UP")
@@ -143,12 +146,21 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         t_ready.as_secs_f64(),
         prop("StatusText")
     ));
+}
 
+/// The main process runs as a dynamic user, never root; returns its pid,
+/// uid and gid.
+fn check_dynamic_user() -> (u32, u32, u32) {
     // A dynamic user, never root.
     let pid = main_pid();
     let (uid, gid) = ids(pid);
     assert!((61184..=65519).contains(&uid), "uid {uid} is no DynamicUser uid");
+    (pid, uid, gid)
+}
 
+/// The hardening is in force: a low exposure level, and the service can
+/// write its own /tmp but nothing outside it.
+fn check_hardening(pid: u32, uid: u32, gid: u32) {
     // Hardening in force.
     let (_, security) = sh(
         "systemd-analyze",
@@ -196,7 +208,10 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         assert!(!try_write(path), "the service could write {path}");
     }
     report(&format!("uid {uid}, exposure {exposure}, writes outside /tmp refused"));
+}
 
+/// The sysctl took: the CAN socket got the 1 MiB receive queue it asked for.
+fn check_can_queue() {
     // The sysctl took: the socket got the 1 MiB it asked for (the kernel
     // reports twice the request).
     wait_until("the CAN socket open", Duration::from_secs(30), || {
@@ -209,10 +224,11 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         "the CAN queue:\n{}",
         tail(&j, 20)
     );
+}
 
-    // Frames played with canplayer move the setpoints and the status.
-    let s = zenoh_session();
-    let sub = s.declare_subscriber(Template::SETPOINT.key("bus-4201")).wait().unwrap();
+/// Frames of the log's first 20 s played with canplayer move the
+/// setpoints (a non-fallback one with an ambient) and the STATUS.
+fn check_frames_move_setpoints(sub: &zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>) {
     let log = std::env::temp_dir().join("first-stop.log");
     let day = std::fs::read_to_string(format!("{ROOT}/data/service-day.log")).unwrap();
     let t0: f64 = day[1..day.find(')').unwrap()].parse().unwrap();
@@ -245,7 +261,11 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         from_frames["inputs"]["t_amb_c"]["value"],
         prop("StatusText")
     ));
+}
 
+/// Reloads: a good config applies, a bad one is refused with the service
+/// still active, and the counters say so.
+fn check_reloads(s: &zenoh::Session) {
     // Reloads: a good config applies, a bad one is refused and the
     // service stays active.
     let count = |needle: &str| journal().matches(needle).count();
@@ -261,10 +281,14 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
     });
     assert_eq!(prop("ActiveState"), "active");
     std::fs::write(CONFIG, &good).unwrap();
-    let st = status(&s);
+    let st = status(s);
     assert_eq!(st["counters"]["reloads_ok"], 1, "{}", st["counters"]);
     assert_eq!(st["counters"]["reloads_failed"], 1, "{}", st["counters"]);
+}
 
+/// The watchdog is fed: no restart over more than two WatchdogSec of the
+/// instance's life.
+fn check_watchdog_fed() {
     // The watchdog is fed: no restart over more than two WatchdogSec of
     // the instance's life.
     let up_s = || {
@@ -282,7 +306,11 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         "NRestarts 0 after {:.0} s of the unit active (WatchdogSec {WATCHDOG_S})",
         up_s()
     ));
+}
 
+/// A frozen daemon (SIGSTOP): systemd kills it at the watchdog's timeout
+/// and starts it again RestartSec later.
+fn check_watchdog_restarts_frozen() {
     // A frozen daemon: systemd kills and restarts it.
     let old = main_pid();
     // (No /bin/kill in this root: the unit must not need procps.)
@@ -308,24 +336,29 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         restart_s <= WATCHDOG_S + RESTART_S + 1.0,
         "restart took {restart_s:.1} s"
     );
+}
 
-    // A clean stop.
-    drop(sub);
-    s.close().wait().unwrap();
+/// `systemctl stop` ends the service cleanly (inactive, success, exit 0).
+fn check_clean_stop() {
     sh("systemctl", &["stop", UNIT], true);
     assert_eq!(prop("ActiveState"), "inactive");
     assert_eq!(prop("Result"), "success");
     assert_eq!(prop("ExecMainStatus"), "0");
+}
 
-    // Plain text in the journal.
+/// Plain text in the journal: no ANSI colour codes.
+fn check_plain_journal() {
     let j = journal();
     assert!(
         !j.contains('\u{1b}'),
         "ANSI escape codes in the journal:\n{}",
         tail(&j, 10)
     );
+}
 
-    // The real interface's file parses and matches a link named can0.
+/// The real interface's `80-can0.network` parses cleanly and networkd
+/// matches it to a link named can0.
+fn check_can0_network() {
     sh("ip", &["link", "add", "dev", "can0", "type", "vcan"], true);
     sh(
         "install",
@@ -354,6 +387,31 @@ fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
         "80-can0.network does not parse cleanly:\n{}",
         tail(&nd, 20)
     );
+}
+
+#[test]
+fn the_unit_runs_under_systemd_as_the_readme_installs_it() {
+    assert_in_systemd_vm();
+    let boot = Instant::now();
+    wait_active_in_fallback(boot);
+    let (pid, uid, gid) = check_dynamic_user();
+    check_hardening(pid, uid, gid);
+    check_can_queue();
+
+    // Frames played with canplayer move the setpoints and the status.
+    let s = zenoh_session();
+    let sub = s.declare_subscriber(Template::SETPOINT.key("bus-4201")).wait().unwrap();
+    check_frames_move_setpoints(&sub);
+    check_reloads(&s);
+    check_watchdog_fed();
+    check_watchdog_restarts_frozen();
+
+    // A clean stop.
+    drop(sub);
+    s.close().wait().unwrap();
+    check_clean_stop();
+    check_plain_journal();
+    check_can0_network();
     report(&format!(
         "all checks passed {:.0} s after they began",
         boot.elapsed().as_secs_f64()
