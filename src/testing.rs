@@ -7,6 +7,28 @@
 //! checks the unedited file, which passes or fails for the wrong reason.
 //! [`Edit::edit`] panics instead, naming the text it did not find.
 
+/// A writer into a shared buffer, for tests that read what a tracing
+/// subscriber wrote (`with_writer(move || buf.clone())`).
+#[derive(Clone, Default)]
+pub struct Captured(pub std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl Captured {
+    /// What was written so far, as text.
+    pub fn text(&self) -> String {
+        String::from_utf8_lossy(&self.0.lock().unwrap()).into_owned()
+    }
+}
+
+impl std::io::Write for Captured {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(b);
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 /// A checked text replacement for tests.
 pub trait Edit {
     /// `self` with every `from` replaced by `to`; panics if `from` does not

@@ -132,23 +132,8 @@ impl Counters {
 
 #[cfg(test)]
 mod tests {
-    use std::io::Write;
-    use std::sync::{Arc, Mutex};
-
     use super::*;
-
-    #[derive(Clone, Default)]
-    struct Captured(Arc<Mutex<Vec<u8>>>);
-
-    impl Write for Captured {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.0.lock().unwrap().extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
+    use crate::testing::Captured;
 
     #[test]
     fn the_stop_line_logs_every_counter_as_a_field() {
@@ -163,7 +148,7 @@ mod tests {
             .with_ansi(false)
             .finish();
         tracing::subscriber::with_default(sub, || snap.log_stopped());
-        let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
+        let text = out.text();
         assert!(!text.contains("CounterSnapshot"), "a debug dump: {text}");
         let serde_json::Value::Object(fields) = serde_json::to_value(snap).unwrap() else {
             panic!()

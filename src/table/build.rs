@@ -54,6 +54,16 @@ pub fn scenario_at(loaded: &LoadedGrid, coords: &[f64]) -> Scenario {
 /// The bus model a table is built with: the grid's heating concept, and
 /// no capacity limits (the table stores the heat needed; queries flag a
 /// point beyond the bus file's limits).
+/// A grid point as an error names it (`t_amb_c = -10, ghi_w_m2 = 0, …`).
+pub(super) fn point_name(g: &super::grid::GridConfig, coords: &[f64]) -> String {
+    g.axes
+        .iter()
+        .zip(coords)
+        .map(|(a, v)| format!("{} = {v}", a.name.as_str()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 pub fn table_model(loaded: &LoadedGrid) -> Result<BusModel, BuildError> {
     let mut bus = loaded.bus.clone();
     bus.hvac.heating = loaded.grid.heating;
@@ -209,13 +219,7 @@ pub fn build_with(loaded: &LoadedGrid, opts: &BuildOptions, progress: bool) -> R
             grid.point(i, &mut coords);
             let sc = scenario_at(loaded, &coords);
             let r = record(model, loaded, &sc, nb).map_err(|source| BuildError::Solve {
-                point: g
-                    .axes
-                    .iter()
-                    .zip(&coords)
-                    .map(|(a, v)| format!("{} = {v}", a.name.as_str()))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                point: point_name(g, &coords),
                 source,
             });
             bar.inc(1);

@@ -17,7 +17,7 @@
 
 use std::time::Instant;
 
-use super::build::{BuildError, BuildOptions, header, plan, record, scenario_at};
+use super::build::{BuildError, BuildOptions, header, plan, point_name, record, scenario_at};
 use super::file::{TableFile, encode};
 use super::{NB, grid::LoadedGrid};
 
@@ -84,13 +84,7 @@ pub fn estimate(loaded: &LoadedGrid, opts: &BuildOptions, threads: usize) -> Res
         }
         let sc = scenario_at(&plan.loaded, &coords);
         record(&plan.model, &plan.loaded, &sc, branches).map_err(|source| BuildError::Solve {
-            point: g
-                .axes
-                .iter()
-                .zip(&coords)
-                .map(|(a, v)| format!("{} = {v}", a.name.as_str()))
-                .collect::<Vec<_>>()
-                .join(", "),
+            point: point_name(g, &coords),
             source,
         })?;
     }
