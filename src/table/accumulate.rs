@@ -10,7 +10,7 @@
 //! identically, and stored twice). Each lane still computes `acc + w × r`
 //! with a separate multiplication and addition, never a fused one, over
 //! the corners in the same order, so the sums are bit for bit those of the
-//! portable loop (`query_tests.rs` checks the query on either against the
+//! portable loop (`query/tests.rs` checks the query on either against the
 //! generic interpolation).
 
 /// The portable loop (not inlined: alone, it vectorises in lanes of

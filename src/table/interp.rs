@@ -72,7 +72,7 @@ impl RectGrid {
     /// Locate `x` (one value per axis), clamping to the grid.
     ///
     /// With [`Self::interpolate`], the generic form of the table query's
-    /// fast path (`query.rs`), which reproduces the two bit for bit and is
+    /// fast path (`query/mod.rs`), which reproduces the two bit for bit and is
     /// tested against them.
     pub fn locate(&self, x: &[f64]) -> Located {
         let dims = self.dims();

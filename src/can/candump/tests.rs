@@ -1,4 +1,4 @@
-//! Tests of the candump reader and writer (`candump.rs`).
+//! Tests of the candump reader and writer (`mod.rs`).
 
 use super::*;
 

@@ -1,4 +1,4 @@
-//! The input side of the `pmv` batch tool (`batch.rs`): the byte stream cut
+//! The input side of the `pmv` batch tool (`mod.rs`): the byte stream cut
 //! into blocks of whole lines, read straight into a fixed buffer with no
 //! per-line copy, and the line that follows a block's lines when it cannot
 //! be read (longer than `caps::CSV_LINE_BYTES`, or an I/O error).

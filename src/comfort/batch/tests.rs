@@ -1,4 +1,4 @@
-//! Tests of the batch PMV kernel and its CSV path (`batch.rs`).
+//! Tests of the batch PMV kernel and its CSV path (`mod.rs`).
 
 use super::parse::plain_decimal;
 use super::*;

@@ -1,4 +1,4 @@
-//! Unit tests of `pmv.rs`: the clothing temperature against Clause 4
+//! Unit tests of `mod.rs`: the clothing temperature against Clause 4
 //! eq. (2), its lockstep and air-temperature-swap variants bit for bit
 //! against the scalar code, and the refusal of bad inputs.
 

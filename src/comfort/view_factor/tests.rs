@@ -1,4 +1,4 @@
-//! Tests of the view factors (`view_factor.rs`).
+//! Tests of the view factors (`mod.rs`).
 
 use super::*;
 

@@ -1,4 +1,4 @@
-//! Tests of the CAN mapping (`can_mapping.rs`): the output frames
+//! Tests of the CAN mapping (`mod.rs`): the output frames
 //! (HVAC_SETPOINT, CM1) and the inputs read from frames.
 
 use super::*;

@@ -4,7 +4,7 @@
 //! for a degraded status or a fallback: a required input stale (and since
 //! when), an optional one on its default, an implausible sample rejected,
 //! a passenger count that may have drifted. The setpoint itself is
-//! decided in `pipeline.rs` from this.
+//! decided in `mod.rs` from this.
 
 use super::Pipeline;
 use crate::daemon::config::InputSpec;

@@ -1,4 +1,4 @@
-//! Tests of the pipeline (`pipeline.rs`): publish contract, rate limit,
+//! Tests of the pipeline (`mod.rs`): publish contract, rate limit,
 //! status, and the passenger counts and cabin feedback it takes.
 
 use super::*;

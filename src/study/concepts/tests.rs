@@ -1,4 +1,4 @@
-//! Tests of the concept study (`concepts.rs`).
+//! Tests of the concept study (`mod.rs`).
 
 use super::*;
 use crate::physics::model::Scenario;

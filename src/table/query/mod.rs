@@ -13,7 +13,7 @@
 //! [`RectGrid::locate`](super::interp::RectGrid::locate) and
 //! [`RectGrid::interpolate`](super::interp::RectGrid::interpolate) — the
 //! same weights, multiplied in the same order, summed over the corners in
-//! the same order — so results are bit-identical to them (`query_tests.rs`
+//! the same order — so results are bit-identical to them (`query/tests.rs`
 //! checks this against the generic implementation). The one difference: a
 //! cell always has all 2^N corners, an axis on a breakpoint contributing a
 //! corner of weight zero, which adds an exact zero to every sum (the data
