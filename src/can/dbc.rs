@@ -27,22 +27,24 @@
 //! extended multiplexing, `VAL_` for an unknown signal. The pseudo message
 //! `VECTOR__INDEPENDENT_SIG_MSG` is ignored.
 //!
-//! Size (about 530 lines): most of it is the compiler's checks, one per
-//! refusal listed above; they read as one list, so they stay in one file
-//! (the per-frame decoding is `decode.rs`).
+//! The compiler runs message by message: a message is skipped or checked
+//! against those before it, its signals are compiled and checked
+//! (`dbc/signals.rs`, one check per refusal about a signal), and it joins
+//! the lookup indices; the per-frame decoding is `decode.rs`.
 
 use std::path::Path;
 
 use can_dbc::{
-    AttributeDefinition, AttributeValue, AttributeValueType, ByteOrder, Dbc, MessageId, MultiplexIndicator,
-    NumericValue, SignalExtendedValueType, ValueDescription, ValueType,
+    AttributeDefinition, AttributeValue, AttributeValueType, Dbc, Message, MessageId, MultiplexIndicator,
+    ValueDescription,
 };
 use thiserror::Error;
 
-use super::decode::{Decoder, EXTENDED_KEY, MessageIndex, MessageInfo, SignalId, SignalInfo, ValueKind};
+use super::decode::{Decoder, EXTENDED_KEY, MessageIndex, MessageInfo, SignalInfo};
 use super::frame::{MAX_DATA_LEN, STANDARD_ID_MAX};
-use super::j1939::{self, MissingRule};
-use super::layout::BitLayout;
+use super::j1939;
+
+mod signals;
 
 /// A DBC file that cannot be used, with where it went wrong.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -197,6 +199,35 @@ impl LineIndex {
     }
 }
 
+/// What the compiler has built so far, message by message: the tables
+/// and lookup indices of the [`Decoder`], and the warnings.
+#[derive(Default)]
+struct Tables {
+    messages: Vec<MessageInfo>,
+    signals: Vec<SignalInfo>,
+    /// (id with the extended flag, message), in DBC order until sorted.
+    exact: Vec<(u32, u16)>,
+    /// (PGN, first J1939 message with it), in DBC order until sorted.
+    by_pgn: Vec<(u32, u16)>,
+    warnings: Vec<String>,
+}
+
+impl Tables {
+    /// The finished decoder: the lookup indices sorted for binary search.
+    fn into_decoder(mut self, source: &str) -> Decoder {
+        self.exact.sort_unstable();
+        self.by_pgn.sort_unstable();
+        Decoder {
+            source: source.to_owned(),
+            messages: self.messages,
+            signals: self.signals,
+            exact: self.exact,
+            by_pgn: self.by_pgn,
+            warnings: self.warnings,
+        }
+    }
+}
+
 struct Compiler<'a> {
     path: &'a str,
     index: &'a LineIndex,
@@ -212,217 +243,146 @@ impl Compiler<'_> {
         }
     }
 
+    /// Compile the database: each message in turn (skipped with a warning,
+    /// refused, or added with its signals), then the `VAL_` tables that
+    /// name no compiled signal, then the sorted lookup indices.
     fn compile(&self) -> Result<Decoder, DbcError> {
-        let mut messages: Vec<MessageInfo> = Vec::new();
-        let mut signals: Vec<SignalInfo> = Vec::new();
-        let mut warnings = Vec::new();
-        let mut exact: Vec<(u32, u16)> = Vec::new();
-        let mut by_pgn: Vec<(u32, u16)> = Vec::new();
+        let mut tables = Tables::default();
         let j1939_default = self.j1939_default();
-
         for message in &self.dbc.messages {
             let raw_id = message.id.raw();
             if raw_id == INDEPENDENT_SIGNALS_ID {
                 continue;
             }
             let line = self.index.message_line(raw_id, &message.name);
-            let (id, extended) = match message.id {
-                MessageId::Standard(id) => (u32::from(id), false),
-                MessageId::Extended(id) => (id, true),
-            };
-            if message.size > u64::from(MAX_DATA_LEN) {
-                warnings.push(format!(
-                    "{}:{}: message {} ({} bytes) skipped: only classic CAN frames of up to \
-                     8 bytes are decoded (CAN FD, J1939 transport protocol)",
-                    self.path,
-                    line.unwrap_or(0),
-                    message.name,
-                    message.size
-                ));
+            if let Some(warning) = self.unsupported(message, line) {
+                tables.warnings.push(warning);
                 continue;
             }
-            if self.dbc.extended_multiplex.iter().any(|x| x.message_id == message.id)
-                || message.signals.iter().any(|s| {
-                    matches!(
-                        s.multiplexer_indicator,
-                        MultiplexIndicator::MultiplexorAndMultiplexedSignal(_)
-                    )
-                })
-            {
-                warnings.push(format!(
-                    "{}:{}: message {} skipped: extended multiplexing is not supported",
-                    self.path,
-                    line.unwrap_or(0),
-                    message.name
-                ));
-                continue;
-            }
-            let key = if extended { id | EXTENDED_KEY } else { id };
-            if let Some(&(_, other)) = exact.iter().find(|(k, _)| *k == key) {
-                return Err(self.error(
-                    line,
-                    format!(
-                        "message {}: id {raw_id} is already used by message {}",
-                        message.name,
-                        messages[usize::from(other)].name
-                    ),
-                ));
-            }
-            if messages.iter().any(|m| m.name == message.name) {
-                return Err(self.error(line, format!("message name {} is defined twice", message.name)));
-            }
-            let Ok(index) = u16::try_from(messages.len()) else {
-                return Err(self.error(line, "more than 65535 messages".into()));
-            };
-            let j1939 = extended && self.is_j1939(message.id, j1939_default);
-            let pgn = j1939.then(|| j1939::pgn_of(id));
-
-            let first = signals.len();
-            let mut needed_len = 0u8;
-            let mut multiplexor: Option<SignalId> = None;
-            for signal in &message.signals {
-                let sline = self.index.signal_line(raw_id, &message.name, &signal.name);
-                let what = format!("signal {}.{}", message.name, signal.name);
-                if signals[first..].iter().any(|s| s.name == signal.name) {
-                    return Err(self.error(sline, format!("{what} is defined twice")));
-                }
-                let layout = BitLayout::new(signal.start_bit, signal.size, signal.byte_order).map_err(|e| {
-                    self.error(
-                        sline,
-                        format!(
-                            "{what} ({}|{}@{}): {e}",
-                            signal.start_bit,
-                            signal.size,
-                            order_digit(signal.byte_order)
-                        ),
-                    )
-                })?;
-                if u64::from(layout.bytes_needed) > message.size {
-                    return Err(self.error(
-                        sline,
-                        format!(
-                            "{what} needs {} bytes but message {} is {} bytes long",
-                            layout.bytes_needed, message.name, message.size
-                        ),
-                    ));
-                }
-                let kind = match self.dbc.extended_value_type_for_signal(message.id, &signal.name) {
-                    Some(SignalExtendedValueType::IEEEfloat32Bit) => ValueKind::Float32,
-                    Some(SignalExtendedValueType::IEEEdouble64bit) => ValueKind::Float64,
-                    _ => match signal.value_type {
-                        ValueType::Signed => ValueKind::Signed,
-                        ValueType::Unsigned => ValueKind::Unsigned,
-                    },
-                };
-                let width_ok = match kind {
-                    ValueKind::Float32 => layout.bits == 32,
-                    ValueKind::Float64 => layout.bits == 64,
-                    _ => true,
-                };
-                if !width_ok {
-                    return Err(self.error(
-                        sline,
-                        format!("{what}: an IEEE float signal must be 32 or 64 bits wide"),
-                    ));
-                }
-                if !signal.factor.is_finite() || signal.factor == 0.0 {
-                    return Err(self.error(
-                        sline,
-                        format!("{what}: factor {} must be finite and non-zero", signal.factor),
-                    ));
-                }
-                if !signal.offset.is_finite() {
-                    return Err(self.error(sline, format!("{what}: offset {} must be finite", signal.offset)));
-                }
-                let (min, max) = (numeric(signal.min), numeric(signal.max));
-                let (min, max) = if (min == 0.0 && max == 0.0) || min > max || min.is_nan() || max.is_nan() {
-                    (None, None)
-                } else {
-                    (Some(min), Some(max))
-                };
-                let (multiplex_value, is_multiplexor) = match signal.multiplexer_indicator {
-                    MultiplexIndicator::Plain => (None, false),
-                    MultiplexIndicator::Multiplexor => (None, true),
-                    MultiplexIndicator::MultiplexedSignal(v) => (Some(v), false),
-                    // Refused above (extended multiplexing).
-                    MultiplexIndicator::MultiplexorAndMultiplexedSignal(v) => (Some(v), true),
-                };
-                let Ok(sid) = u16::try_from(signals.len()) else {
-                    return Err(self.error(sline, "more than 65535 signals".into()));
-                };
-                if is_multiplexor {
-                    if multiplexor.is_some() {
-                        return Err(self.error(sline, format!("message {} has two multiplexors", message.name)));
-                    }
-                    multiplexor = Some(SignalId(sid));
-                }
-                let missing = if j1939 && kind == ValueKind::Unsigned {
-                    MissingRule::for_j1939_unsigned(layout.bits)
-                } else {
-                    MissingRule::None
-                };
-                needed_len = needed_len.max(layout.bytes_needed);
-                signals.push(SignalInfo {
-                    name: signal.name.clone(),
-                    message: MessageIndex(index),
-                    layout,
-                    kind,
-                    factor: signal.factor,
-                    offset: signal.offset,
-                    min,
-                    max,
-                    unit: signal.unit.clone(),
-                    value_table: self
-                        .dbc
-                        .value_descriptions_for_signal(message.id, &signal.name)
-                        .map(|v| v.iter().map(|d| (d.id, d.description.clone())).collect())
-                        .unwrap_or_default(),
-                    spn: self.spn(message.id, &signal.name),
-                    missing,
-                    multiplex_value,
-                    is_multiplexor,
-                    comment: self.dbc.signal_comment(message.id, &signal.name).map(str::to_owned),
-                });
-            }
-            if multiplexor.is_none()
-                && let Some(s) = signals[first..].iter().find(|s| s.multiplex_value.is_some())
-            {
-                return Err(self.error(
-                    self.index.signal_line(raw_id, &message.name, &s.name),
-                    format!(
-                        "signal {}.{} is multiplexed but the message has no multiplexor (M)",
-                        message.name, s.name
-                    ),
-                ));
-            }
-            let (Ok(start), Ok(end)) = (u16::try_from(first), u16::try_from(signals.len())) else {
-                return Err(self.error(line, "more than 65535 signals".into()));
-            };
-            exact.push((key, index));
-            if let Some(pgn) = pgn
-                && !by_pgn.iter().any(|(p, _)| *p == pgn)
-            {
-                by_pgn.push((pgn, index));
-            }
-            messages.push(MessageInfo {
-                name: message.name.clone(),
-                id,
-                extended,
-                j1939,
-                pgn,
-                size: message.size as u8,
-                needed_len,
-                signals: start..end,
-                multiplexor,
-                comment: self.dbc.message_comment(message.id).map(str::to_owned),
-            });
+            self.compile_message(message, line, j1939_default, &mut tables)?;
         }
+        let orphans = self.orphan_value_tables(&tables);
+        tables.warnings.extend(orphans);
+        Ok(tables.into_decoder(self.path))
+    }
 
+    /// Why a message is skipped rather than compiled (CAN FD size, extended
+    /// multiplexing), as the warning to keep; `None` if it is compiled.
+    fn unsupported(&self, message: &Message, line: Option<usize>) -> Option<String> {
+        if message.size > u64::from(MAX_DATA_LEN) {
+            return Some(format!(
+                "{}:{}: message {} ({} bytes) skipped: only classic CAN frames of up to \
+                 8 bytes are decoded (CAN FD, J1939 transport protocol)",
+                self.path,
+                line.unwrap_or(0),
+                message.name,
+                message.size
+            ));
+        }
+        if self.dbc.extended_multiplex.iter().any(|x| x.message_id == message.id)
+            || message.signals.iter().any(|s| {
+                matches!(
+                    s.multiplexer_indicator,
+                    MultiplexIndicator::MultiplexorAndMultiplexedSignal(_)
+                )
+            })
+        {
+            return Some(format!(
+                "{}:{}: message {} skipped: extended multiplexing is not supported",
+                self.path,
+                line.unwrap_or(0),
+                message.name
+            ));
+        }
+        None
+    }
+
+    /// One message: its identity checked against those compiled before, its
+    /// signals compiled, its multiplexing checked, and the message added to
+    /// the tables and the lookup indices.
+    fn compile_message(
+        &self,
+        message: &Message,
+        line: Option<usize>,
+        j1939_default: bool,
+        tables: &mut Tables,
+    ) -> Result<(), DbcError> {
+        let (id, extended) = match message.id {
+            MessageId::Standard(id) => (u32::from(id), false),
+            MessageId::Extended(id) => (id, true),
+        };
+        let key = if extended { id | EXTENDED_KEY } else { id };
+        self.check_identity(message, key, line, tables)?;
+        let Ok(index) = u16::try_from(tables.messages.len()) else {
+            return Err(self.error(line, "more than 65535 messages".into()));
+        };
+        let j1939 = extended && self.is_j1939(message.id, j1939_default);
+        let pgn = j1939.then(|| j1939::pgn_of(id));
+
+        let first = tables.signals.len();
+        let (needed_len, multiplexor) = self.compile_signals(message, MessageIndex(index), j1939, tables)?;
+        if multiplexor.is_none() {
+            self.check_no_orphan_multiplexed(message, &tables.signals[first..])?;
+        }
+        let (Ok(start), Ok(end)) = (u16::try_from(first), u16::try_from(tables.signals.len())) else {
+            return Err(self.error(line, "more than 65535 signals".into()));
+        };
+        tables.exact.push((key, index));
+        if let Some(pgn) = pgn
+            && !tables.by_pgn.iter().any(|(p, _)| *p == pgn)
+        {
+            tables.by_pgn.push((pgn, index));
+        }
+        tables.messages.push(MessageInfo {
+            name: message.name.clone(),
+            id,
+            extended,
+            j1939,
+            pgn,
+            size: message.size as u8,
+            needed_len,
+            signals: start..end,
+            multiplexor,
+            comment: self.dbc.message_comment(message.id).map(str::to_owned),
+        });
+        Ok(())
+    }
+
+    /// Refuse a message whose id (`key`, with the extended flag) or name is
+    /// already taken by a compiled message.
+    fn check_identity(
+        &self,
+        message: &Message,
+        key: u32,
+        line: Option<usize>,
+        tables: &Tables,
+    ) -> Result<(), DbcError> {
+        if let Some(&(_, other)) = tables.exact.iter().find(|(k, _)| *k == key) {
+            return Err(self.error(
+                line,
+                format!(
+                    "message {}: id {} is already used by message {}",
+                    message.name,
+                    message.id.raw(),
+                    tables.messages[usize::from(other)].name
+                ),
+            ));
+        }
+        if tables.messages.iter().any(|m| m.name == message.name) {
+            return Err(self.error(line, format!("message name {} is defined twice", message.name)));
+        }
+        Ok(())
+    }
+
+    /// The warnings for `VAL_` tables that name no compiled signal (those
+    /// of the pseudo message for independent signals aside).
+    fn orphan_value_tables(&self, tables: &Tables) -> Vec<String> {
+        let mut warnings = Vec::new();
         for vd in &self.dbc.value_descriptions {
             if let ValueDescription::Signal { message_id, name, .. } = vd {
-                let known = messages.iter().any(|m| {
+                let known = tables.messages.iter().any(|m| {
                     let key = if m.extended { m.id | EXTENDED_KEY } else { m.id };
-                    key == message_id.raw() && m.signal_ids().any(|s| signals[s.index()].name == *name)
+                    key == message_id.raw() && m.signal_ids().any(|s| tables.signals[s.index()].name == *name)
                 });
                 if !known && message_id.raw() != INDEPENDENT_SIGNALS_ID {
                     warnings.push(format!(
@@ -433,16 +393,7 @@ impl Compiler<'_> {
                 }
             }
         }
-        exact.sort_unstable();
-        by_pgn.sort_unstable();
-        Ok(Decoder {
-            source: self.path.to_owned(),
-            messages,
-            signals,
-            exact,
-            by_pgn,
-            warnings,
-        })
+        warnings
     }
 
     /// Whether 29-bit messages without their own `VFrameFormat` are J1939.
@@ -512,20 +463,5 @@ impl Compiler<'_> {
             AttributeValue::Double(d) if *d >= 0.0 && d.fract() == 0.0 => Some(*d as u32),
             _ => None,
         }
-    }
-}
-
-fn numeric(v: NumericValue) -> f64 {
-    match v {
-        NumericValue::Uint(u) => u as f64,
-        NumericValue::Int(i) => i as f64,
-        NumericValue::Double(d) => d,
-    }
-}
-
-fn order_digit(order: ByteOrder) -> char {
-    match order {
-        ByteOrder::LittleEndian => '1',
-        ByteOrder::BigEndian => '0',
     }
 }
