@@ -161,45 +161,55 @@ impl StudyConfig {
     /// keys are checked against the bus file by
     /// [`crate::study::sensitivity::check_keys`].
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |key: &str, value: String, problem: &str| ConfigError::Invalid {
-            path: path.to_owned(),
-            key: key.to_string(),
-            value,
-            problem: problem.to_string(),
-        };
-        let num = |key: &str, v: f64, lo: f64, hi: f64, problem: &str| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(bad(key, v.to_string(), problem))
-            }
-        };
+        let c = Checker { path };
+        self.check_location(&c)?;
+        self.check_operation(&c)?;
+        self.check_passengers(&c)?;
+        self.check_doors(&c)?;
+        self.check_comfort_windows(&c)?;
+        self.check_radiant_sweeps(&c)?;
+        self.check_sensitivity(&c)?;
+        self.check_quick(&c)
+    }
+
+    /// `[location]`: latitude, longitude and UTC offset in range.
+    fn check_location(&self, c: &Checker) -> Result<(), ConfigError> {
         let l = &self.location;
-        num("location.lat_deg", l.lat_deg, -90.0, 90.0, "must lie in −90…90°")?;
-        num(
+        c.num("location.lat_deg", l.lat_deg, -90.0, 90.0, "must lie in −90…90°")?;
+        c.num(
             "location.lon_deg",
             l.lon_deg,
             -180.0,
             180.0,
             "must lie in −180…180° (east positive)",
         )?;
-        num(
+        c.num(
             "location.utc_offset_h",
             l.utc_offset_h,
             -12.0,
             14.0,
             "must be a UTC offset in hours, −12…14",
-        )?;
+        )
+    }
+
+    /// `[operation]`: the service hours are a non-empty part of the day.
+    fn check_operation(&self, c: &Checker) -> Result<(), ConfigError> {
         let o = &self.operation;
         if o.first_hour_local >= o.end_hour_local || o.end_hour_local > 24 {
-            return Err(bad(
+            return Err(c.bad(
                 "operation.end_hour_local",
                 o.end_hour_local.to_string(),
                 "service hours need 0 ≤ first_hour_local < end_hour_local ≤ 24",
             ));
         }
-        let p = &self.passengers;
-        num(
+        Ok(())
+    }
+
+    /// `[passengers]`: the terciles in order, and each day's profile 24
+    /// values ≥ 0, above 0 in the service hours.
+    fn check_passengers(&self, c: &Checker) -> Result<(), ConfigError> {
+        let (o, p) = (&self.operation, &self.passengers);
+        c.num(
             "passengers.tercile_low",
             p.tercile_low,
             1e-9,
@@ -207,7 +217,7 @@ impl StudyConfig {
             "must be a positive number of passengers",
         )?;
         if !(p.tercile_high.is_finite() && p.tercile_high > p.tercile_low) {
-            return Err(bad(
+            return Err(c.bad(
                 "passengers.tercile_high",
                 p.tercile_high.to_string(),
                 "must be finite and larger than tercile_low",
@@ -219,7 +229,7 @@ impl StudyConfig {
             ("passengers.sunday", &p.sunday),
         ] {
             if profile.len() != 24 {
-                return Err(bad(
+                return Err(c.bad(
                     name,
                     format!("{} values", profile.len()),
                     "needs 24 values, one per local hour 0…23",
@@ -229,10 +239,10 @@ impl StudyConfig {
                 let key = format!("{name}[{h}]");
                 let in_service = (o.first_hour_local..o.end_hour_local).contains(&(h as u32));
                 if !v.is_finite() || v < 0.0 {
-                    return Err(bad(&key, v.to_string(), "must be a finite number ≥ 0"));
+                    return Err(c.bad(&key, v.to_string(), "must be a finite number ≥ 0"));
                 }
                 if in_service && v <= 0.0 {
-                    return Err(bad(
+                    return Err(c.bad(
                         &key,
                         v.to_string(),
                         "is a service hour and needs a relative occupancy > 0",
@@ -240,29 +250,35 @@ impl StudyConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// `[doors]`: stops, opening times and fractions in range, the anchor
+    /// fraction between the empty bus's and the maximum.
+    fn check_doors(&self, c: &Checker) -> Result<(), ConfigError> {
         let d = &self.doors;
-        num(
+        c.num(
             "doors.stops_per_hour",
             d.stops_per_hour,
             0.0,
             3600.0,
             "must lie in 0…3600",
         )?;
-        num(
+        c.num(
             "doors.min_open_s_per_stop",
             d.min_open_s_per_stop,
             0.0,
             3600.0,
             "must be a time in s, ≥ 0",
         )?;
-        num(
+        c.num(
             "doors.anchor_passengers",
             d.anchor_passengers,
             1e-9,
             f64::MAX,
             "must be a positive number of passengers",
         )?;
-        num(
+        c.num(
             "doors.max_door_open_frac",
             d.max_door_open_frac,
             0.0,
@@ -274,7 +290,7 @@ impl StudyConfig {
             && d.anchor_door_open_frac >= zeta0
             && d.anchor_door_open_frac <= d.max_door_open_frac)
         {
-            return Err(bad(
+            return Err(c.bad(
                 "doors.anchor_door_open_frac",
                 d.anchor_door_open_frac.to_string(),
                 &format!(
@@ -283,24 +299,15 @@ impl StudyConfig {
                 ),
             ));
         }
-        let windows = |key: &str, v: &[f64]| -> Result<(), ConfigError> {
-            if v.is_empty() {
-                return Err(bad(key, "[]".into(), "needs at least one PMV half-width"));
-            }
-            for (i, &w) in v.iter().enumerate() {
-                num(
-                    &format!("{key}[{}]", i + 1),
-                    w,
-                    0.0,
-                    3.0,
-                    "is a PMV half-width and must lie in 0…3",
-                )?;
-            }
-            Ok(())
-        };
-        windows("comfort.half_widths", &self.comfort.half_widths)?;
-        windows("quick.half_widths", &self.quick.half_widths)?;
-        num(
+        Ok(())
+    }
+
+    /// `[comfort]` and `[quick]` PMV windows: the half-widths in range, and
+    /// the headline half-width one of each list.
+    fn check_comfort_windows(&self, c: &Checker) -> Result<(), ConfigError> {
+        c.half_widths("comfort.half_widths", &self.comfort.half_widths)?;
+        c.half_widths("quick.half_widths", &self.quick.half_widths)?;
+        c.num(
             "comfort.headline_half_width",
             self.comfort.headline_half_width,
             0.0,
@@ -312,7 +319,7 @@ impl StudyConfig {
             ("quick.half_widths", &self.quick.half_widths),
         ] {
             if !list.contains(&self.comfort.headline_half_width) {
-                return Err(bad(
+                return Err(c.bad(
                     key,
                     format!("{list:?}"),
                     &format!(
@@ -322,6 +329,12 @@ impl StudyConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `[radiant_sweep]` and `[quick]` panel sweeps: positive edge scales,
+    /// panel temperatures in range.
+    fn check_radiant_sweeps(&self, c: &Checker) -> Result<(), ConfigError> {
         for (key, scales, temps) in [
             (
                 "radiant_sweep",
@@ -331,7 +344,7 @@ impl StudyConfig {
             ("quick", &self.quick.edge_scales, &self.quick.t_rh_c),
         ] {
             for (i, &s) in scales.iter().enumerate() {
-                num(
+                c.num(
                     &format!("{key}.edge_scales[{}]", i + 1),
                     s,
                     1e-9,
@@ -340,7 +353,7 @@ impl StudyConfig {
                 )?;
             }
             for (i, &t) in temps.iter().enumerate() {
-                num(
+                c.num(
                     &format!("{key}.t_rh_c[{}]", i + 1),
                     t,
                     0.0,
@@ -349,8 +362,14 @@ impl StudyConfig {
                 )?;
             }
         }
+        Ok(())
+    }
+
+    /// `[sensitivity]`: the step in range, and every parameter with at
+    /// least one key.
+    fn check_sensitivity(&self, c: &Checker) -> Result<(), ConfigError> {
         let s = &self.sensitivity;
-        num(
+        c.num(
             "sensitivity.step_pct",
             s.step_pct,
             1e-9,
@@ -359,15 +378,63 @@ impl StudyConfig {
         )?;
         for (i, p) in s.parameters.iter().enumerate() {
             if p.keys.is_empty() {
-                return Err(bad(
+                return Err(c.bad(
                     &format!("sensitivity.parameters[{}].keys", i + 1),
                     "[]".into(),
                     "needs at least one key",
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `[quick]`: a scenario stride of at least 1.
+    fn check_quick(&self, c: &Checker) -> Result<(), ConfigError> {
         if self.quick.scenario_stride == 0 {
-            return Err(bad("quick.scenario_stride", "0".into(), "must be at least 1"));
+            return Err(c.bad("quick.scenario_stride", "0".into(), "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The errors of [`StudyConfig::validate`], naming the file at `path`.
+struct Checker<'a> {
+    path: &'a Path,
+}
+
+impl Checker<'_> {
+    /// `key` holds `value`, which `problem`.
+    fn bad(&self, key: &str, value: String, problem: &str) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.to_owned(),
+            key: key.to_string(),
+            value,
+            problem: problem.to_string(),
+        }
+    }
+
+    /// `v` must be finite and in `lo..=hi`.
+    fn num(&self, key: &str, v: f64, lo: f64, hi: f64, problem: &str) -> Result<(), ConfigError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(())
+        } else {
+            Err(self.bad(key, v.to_string(), problem))
+        }
+    }
+
+    /// A list of PMV half-widths: at least one, each in 0…3.
+    fn half_widths(&self, key: &str, v: &[f64]) -> Result<(), ConfigError> {
+        if v.is_empty() {
+            return Err(self.bad(key, "[]".into(), "needs at least one PMV half-width"));
+        }
+        for (i, &w) in v.iter().enumerate() {
+            self.num(
+                &format!("{key}[{}]", i + 1),
+                w,
+                0.0,
+                3.0,
+                "is a PMV half-width and must lie in 0…3",
+            )?;
         }
         Ok(())
     }
