@@ -177,9 +177,20 @@ fn pct(x: f64) -> String {
     }
 }
 
-/// The `summary.md` section.
+/// The savings' sections of `summary.md`, in order.
 pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
     let mut s = String::new();
+    savings_intro(&mut s, r, b);
+    savings_table(&mut s, b);
+    side_by_side(&mut s, b);
+    derived_curve(&mut s, b);
+    sources(&mut s, b);
+    failures_and_files(&mut s, b);
+    s
+}
+
+/// The heading and how the savings against the baselines are read.
+fn savings_intro(s: &mut String, r: &StudyResults, b: &BaselineStudy) {
     let _ = writeln!(s, "## What it saves against today's setpoint curves\n");
     let _ = writeln!(
         s,
@@ -201,6 +212,10 @@ pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
             ""
         }
     );
+}
+
+/// Every baseline × concept: its figures and the three savings.
+fn savings_table(s: &mut String, b: &BaselineStudy) {
     let _ = writeln!(
         s,
         "| baseline | concept | mean power | mean PPD | hours outside PMV ±0.5 / ±1 | saving at equal PPD \
@@ -236,6 +251,12 @@ pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
         }
     }
     let _ = writeln!(s);
+}
+
+/// The optimum, the table, the derived curve and the baselines at the
+/// comparison window, and why the table is left out or how often it chose
+/// its panels.
+fn side_by_side(s: &mut String, b: &BaselineStudy) {
     let _ = writeln!(
         s,
         "### Side by side at window {} (PMV {} … {})\n",
@@ -290,6 +311,10 @@ pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
             b.table_rh_on_hours
         );
     }
+}
+
+/// The derived curve's setpoints per ambient bin.
+fn derived_curve(s: &mut String, b: &BaselineStudy) {
     let c = &b.curve;
     let _ = writeln!(
         s,
@@ -327,11 +352,19 @@ pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
         );
     }
     let _ = writeln!(s);
+}
+
+/// Where each baseline's curve comes from.
+fn sources(s: &mut String, b: &BaselineStudy) {
     let _ = writeln!(s, "### Sources of the baselines\n");
     for base in &b.baselines {
         let _ = writeln!(s, "- **{}**: {}", base.name, base.source);
     }
     let _ = writeln!(s);
+}
+
+/// How many solves failed (the first named), and the files written.
+fn failures_and_files(s: &mut String, b: &BaselineStudy) {
     let _ = writeln!(
         s,
         "{} of the baselines' and comparison solves failed{}.\n",
@@ -350,7 +383,6 @@ pub fn summary_md(r: &StudyResults, b: &BaselineStudy) -> String {
         files::CURVE,
         files::FIG10
     );
-    s
 }
 
 /// The `baselines` and `comparison` sections of `summary.json`.
