@@ -41,7 +41,7 @@
 
 use std::io::{self, Write};
 
-use rand::{Rng, RngCore, SeedableRng};
+use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
@@ -51,7 +51,8 @@ use crate::can::encode::EncodeError;
 use crate::can::frame::RawFrame;
 
 pub use super::block::BlockSpec;
-use super::stops::{MS, Micros, S, door_state, normal, plan_stops, uniform};
+use super::environment::{ambient_series, cabin_series, solar_series};
+use super::stops::{MS, Micros, S, Stop, door_state, plan_stops};
 
 /// The seed of the committed log.
 pub const DEFAULT_SEED: u64 = 20_240_116;
@@ -270,6 +271,10 @@ pub fn generate(decoder: &Decoder, config: &ServiceDayConfig) -> Result<Vec<Gene
     Ok(out.frames.into_iter().map(|(_, _, f)| f).collect())
 }
 
+/// One block: its stops planned, its per-second ambient temperature, solar
+/// intensity and cabin temperature drawn, then its AMB / AMB2, door and
+/// passenger-counter frames (the random draws in that order, as the
+/// committed log has them).
 fn generate_block(
     decoder: &Decoder,
     sig: &Signals,
@@ -278,77 +283,27 @@ fn generate_block(
     rng: &mut ChaCha8Rng,
     out: &mut Out,
 ) -> Result<(), ServiceDayError> {
-    let base = config.start.as_micros() + u64::from(block.start_offset_s) * S;
-    let stamp = |t: Micros| Timestamp::from_micros(base + t);
+    let frames = BlockFrames {
+        decoder,
+        sig,
+        base: config.start.as_micros() + u64::from(block.start_offset_s) * S,
+    };
     let doors = usize::from(block.doors);
     let seconds = block.duration_s as usize;
     let (initial_load, stops) = plan_stops(block, config.capacity, rng);
+    let ambient = ambient_series(block, seconds, rng);
+    let solar = solar_series(block, seconds, rng);
+    let cabin = cabin_series(block, &stops, doors, &ambient);
+    frames.amb_frames(block, &ambient, &solar, &cabin, rng, out)?;
+    frames.door_frames(block, &stops, rng, out)?;
+    frames.passenger_counts(initial_load, &stops, out)
+}
 
-    // Per-second processes: ambient, solar, cabin.
-    let mut ambient = Vec::with_capacity(seconds);
-    let mut wander = 0.0;
-    for k in 0..seconds {
-        wander = 0.98 * wander + 0.03 * normal(rng);
-        let f = k as f64 / seconds as f64;
-        ambient.push(block.ambient_c[0] + (block.ambient_c[1] - block.ambient_c[0]) * f + wander);
-    }
-    let mut solar = Vec::with_capacity(seconds);
-    let mut shade_from = 1.0;
-    let mut shade_to = 1.0;
-    let mut segment_start = 0usize;
-    let mut segment_end = 0usize;
-    for k in 0..seconds {
-        if k >= segment_end {
-            shade_from = shade_to;
-            let u = rng.r#gen::<f64>();
-            shade_to = if u < 0.6 {
-                1.0
-            } else if u < 0.85 {
-                uniform(rng, 0.5, 0.8)
-            } else {
-                uniform(rng, 0.15, 0.3)
-            };
-            segment_start = k;
-            segment_end = k + uniform(rng, 8.0, 60.0) as usize;
-        }
-        let ramp = ((k - segment_start) as f64 / 2.0).min(1.0);
-        let shade = shade_from + (shade_to - shade_from) * ramp;
-        let f = k as f64 / seconds as f64;
-        let trend = block.solar_intensity_pct[0] + (block.solar_intensity_pct[1] - block.solar_intensity_pct[0]) * f;
-        solar.push((trend * shade + 0.4 * normal(rng)).clamp(0.0, 100.0));
-    }
-    let mut cabin = Vec::with_capacity(seconds);
-    let mut t_cab = block.cabin_target_c;
-    for (k, &t_amb) in ambient.iter().enumerate() {
-        let state = door_state(&stops, doors, k as Micros * S);
-        let open_fraction = state.open.iter().filter(|&&o| o).count() as f64 / doors as f64;
-        t_cab += (block.cabin_target_c - t_cab) / 240.0 + open_fraction * (t_amb - t_cab) / 400.0;
-        cabin.push(t_cab);
-    }
-
-    // AMB and AMB2, every second.
-    for k in 0..seconds {
-        let t = k as Micros * S + rng.next_u32() as Micros % (2 * MS);
-        let values = [
-            (sig.pressure, Expected::Value(block.barometric_pressure_kpa)),
-            (sig.cabin, Expected::Value(cabin[k])),
-            (sig.ambient, Expected::Value(ambient[k])),
-            (sig.air_inlet, Expected::NotAvailable),
-            (sig.road, Expected::NotAvailable),
-        ];
-        out.push(t, build(decoder, sig.amb, &values, stamp(t))?);
-        let t = k as Micros * S + 500 * MS + rng.next_u32() as Micros % (2 * MS);
-        let values = [
-            (sig.intensity, Expected::Value(solar[k])),
-            (sig.sensor_max, Expected::Value(block.solar_sensor_max_mw_per_cm2)),
-        ];
-        out.push(t, build(decoder, sig.amb2, &values, stamp(t))?);
-    }
-
-    // DC1 and DC2: every 100 ms, and at every door event.
-    let end = block.duration_s as Micros * S;
+/// Every door event of the stops (enable, open, closing, closed), sorted,
+/// each time once.
+fn door_events(stops: &[Stop]) -> Vec<Micros> {
     let mut events: Vec<Micros> = Vec::new();
-    for stop in &stops {
+    for stop in stops {
         events.extend([stop.enabled_from, stop.enabled_to, stop.first_open]);
         events.extend([stop.last_closing.0, stop.last_closing.1]);
         for c in stop.doors.iter().flatten() {
@@ -357,17 +312,118 @@ fn generate_block(
     }
     events.sort_unstable();
     events.dedup();
-    let mut door_frames = |t: Micros, jitter: bool, out: &mut Out| -> Result<(), ServiceDayError> {
+    events
+}
+
+/// Encodes one block's frames into [`Out`], at times relative to the
+/// block's start.
+struct BlockFrames<'a> {
+    decoder: &'a Decoder,
+    sig: &'a Signals,
+    /// The block's start, in microseconds of the log's clock.
+    base: u64,
+}
+
+impl BlockFrames<'_> {
+    /// One frame of `message` with `values` at block time `t`.
+    fn push(
+        &self,
+        out: &mut Out,
+        t: Micros,
+        message: MessageIndex,
+        values: &[(SignalId, Expected)],
+    ) -> Result<(), ServiceDayError> {
+        out.push(
+            t,
+            build(self.decoder, message, values, Timestamp::from_micros(self.base + t))?,
+        );
+        Ok(())
+    }
+
+    /// AMB and AMB2, every second (with 0–2 ms of jitter), AMB2 500 ms
+    /// after AMB.
+    fn amb_frames(
+        &self,
+        block: &BlockSpec,
+        ambient: &[f64],
+        solar: &[f64],
+        cabin: &[f64],
+        rng: &mut ChaCha8Rng,
+        out: &mut Out,
+    ) -> Result<(), ServiceDayError> {
+        let sig = self.sig;
+        for k in 0..block.duration_s as usize {
+            let t = k as Micros * S + rng.next_u32() as Micros % (2 * MS);
+            let values = [
+                (sig.pressure, Expected::Value(block.barometric_pressure_kpa)),
+                (sig.cabin, Expected::Value(cabin[k])),
+                (sig.ambient, Expected::Value(ambient[k])),
+                (sig.air_inlet, Expected::NotAvailable),
+                (sig.road, Expected::NotAvailable),
+            ];
+            self.push(out, t, sig.amb, &values)?;
+            let t = k as Micros * S + 500 * MS + rng.next_u32() as Micros % (2 * MS);
+            let values = [
+                (sig.intensity, Expected::Value(solar[k])),
+                (sig.sensor_max, Expected::Value(block.solar_sensor_max_mw_per_cm2)),
+            ];
+            self.push(out, t, sig.amb2, &values)?;
+        }
+        Ok(())
+    }
+
+    /// DC1 and DC2: every 100 ms (with 0–1 ms of jitter), and at once at
+    /// every door event between.
+    fn door_frames(
+        &self,
+        block: &BlockSpec,
+        stops: &[Stop],
+        rng: &mut ChaCha8Rng,
+        out: &mut Out,
+    ) -> Result<(), ServiceDayError> {
+        let doors = usize::from(block.doors);
+        let end = block.duration_s as Micros * S;
+        let events = door_events(stops);
+        let mut next_event = events.iter().copied().peekable();
+        let mut t = 10 * MS;
+        while t < end {
+            while let Some(&e) = next_event.peek() {
+                if e > t || e >= end {
+                    break;
+                }
+                if e < t {
+                    self.door_frames_at(stops, doors, e, false, rng, out)?;
+                }
+                next_event.next();
+            }
+            self.door_frames_at(stops, doors, t, true, rng, out)?;
+            t += 100 * MS;
+        }
+        Ok(())
+    }
+
+    /// The DC1 and DC2 frames of time `t`: with jitter (the periodic
+    /// frames), or without and DC2 0.2 ms later (a door event's frames).
+    fn door_frames_at(
+        &self,
+        stops: &[Stop],
+        doors: usize,
+        t: Micros,
+        jitter: bool,
+        rng: &mut ChaCha8Rng,
+        out: &mut Out,
+    ) -> Result<(), ServiceDayError> {
+        let sig = self.sig;
         let j1 = if jitter { rng.next_u32() as Micros % MS } else { 0 };
         let j2 = if jitter { rng.next_u32() as Micros % MS } else { 200 };
-        let state = door_state(&stops, doors, t + j1);
+        let state = door_state(stops, doors, t + j1);
         let values = [
             (sig.position, Expected::Value(f64::from(state.position))),
             (sig.ramp, Expected::Value(0.0)),
             (sig.status2, Expected::Value(if state.any_enabled { 1.0 } else { 0.0 })),
         ];
-        out.push(t + j1, build(decoder, sig.dc1, &values, stamp(t + j1))?);
-        let state = door_state(&stops, doors, t + j2);
+        self.push(out, t + j1, sig.dc1, &values)?;
+        let state = door_state(stops, doors, t + j2);
         let mut values = Vec::with_capacity(30);
         for (d, &(lock, open, enable)) in sig.doors.iter().enumerate() {
             if d < doors {
@@ -382,56 +438,41 @@ fn generate_block(
                 values.push((enable, Expected::NotAvailable));
             }
         }
-        out.push(t + j2, build(decoder, sig.dc2, &values, stamp(t + j2))?);
-        Ok(())
-    };
-    let mut next_event = events.iter().copied().peekable();
-    let mut t = 10 * MS;
-    while t < end {
-        while let Some(&e) = next_event.peek() {
-            if e > t || e >= end {
-                break;
-            }
-            if e < t {
-                door_frames(e, false, out)?;
-            }
-            next_event.next();
-        }
-        door_frames(t, true, out)?;
-        t += 100 * MS;
+        self.push(out, t + j2, sig.dc2, &values)
     }
 
-    // Passenger counter: the count on board at the start; after every stop
-    // the exitings and boardings (one boarding missed at every 7th stop),
-    // and the count on board again at every 5th.
-    let count = |t: Micros, kind: PassengerCountType, n: u32, out: &mut Out| -> Result<(), ServiceDayError> {
-        let values = [
-            (sig.count_type, Expected::Value(f64::from(kind as u8))),
-            (sig.patrons, Expected::Value(f64::from(n))),
-        ];
-        out.push(t, build(decoder, sig.pc, &values, stamp(t))?);
-        Ok(())
-    };
-    count(500 * MS, PassengerCountType::OnBoard, initial_load, out)?;
-    for (i, stop) in stops.iter().enumerate() {
-        let missed = u32::from(i % 7 == 6 && stop.boarded > 0);
-        count(stop.count_at, PassengerCountType::Exiting, stop.alighted, out)?;
-        count(
-            stop.count_at + 20 * MS,
-            PassengerCountType::Boarding,
-            stop.boarded - missed,
-            out,
-        )?;
-        if i % 5 == 4 {
+    /// Passenger counter: the count on board at the start; after every stop
+    /// the exitings and boardings (one boarding missed at every 7th stop),
+    /// and the count on board again at every 5th.
+    fn passenger_counts(&self, initial_load: u32, stops: &[Stop], out: &mut Out) -> Result<(), ServiceDayError> {
+        let count = |t: Micros, kind: PassengerCountType, n: u32, out: &mut Out| -> Result<(), ServiceDayError> {
+            let values = [
+                (self.sig.count_type, Expected::Value(f64::from(kind as u8))),
+                (self.sig.patrons, Expected::Value(f64::from(n))),
+            ];
+            self.push(out, t, self.sig.pc, &values)
+        };
+        count(500 * MS, PassengerCountType::OnBoard, initial_load, out)?;
+        for (i, stop) in stops.iter().enumerate() {
+            let missed = u32::from(i % 7 == 6 && stop.boarded > 0);
+            count(stop.count_at, PassengerCountType::Exiting, stop.alighted, out)?;
             count(
-                stop.count_at + 40 * MS,
-                PassengerCountType::OnBoard,
-                stop.load_after,
+                stop.count_at + 20 * MS,
+                PassengerCountType::Boarding,
+                stop.boarded - missed,
                 out,
             )?;
+            if i % 5 == 4 {
+                count(
+                    stop.count_at + 40 * MS,
+                    PassengerCountType::OnBoard,
+                    stop.load_after,
+                    out,
+                )?;
+            }
         }
+        Ok(())
     }
-    Ok(())
 }
 
 /// Write frames as a `candump -L` log on `interface`.
