@@ -227,12 +227,19 @@ impl BusConfig {
 
     /// Range checks; the error names the first offending key.
     pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
-        let bad = |key: &str, value: f64, problem: &str| ConfigError::Invalid {
-            path: path.to_owned(),
-            key: key.to_string(),
-            value: value.to_string(),
-            problem: problem.to_string(),
-        };
+        let c = Checker { path };
+        self.check_positive(&c)?;
+        self.check_non_negative(&c)?;
+        self.check_fractions(&c)?;
+        self.check_comfort(&c)?;
+        self.check_passengers(&c)?;
+        self.check_radiant_heaters(&c)?;
+        self.check_hvac(&c)
+    }
+
+    /// The quantities that must be finite and above 0 (coefficients,
+    /// areas, sizes, the units' efficiencies and reference temperatures).
+    fn check_positive(&self, checker: &Checker) -> Result<(), ConfigError> {
         let c = self;
         let positive = [
             ("convection.h_rh_w_per_m2k", c.convection.h_rh_w_per_m2k),
@@ -261,9 +268,16 @@ impl BusConfig {
         ];
         for (key, v) in positive {
             if !v.is_finite() || v <= 0.0 {
-                return Err(bad(key, v, "must be a finite number greater than 0"));
+                return Err(checker.bad(key, v, "must be a finite number greater than 0"));
             }
         }
+        Ok(())
+    }
+
+    /// The areas and lengths (and the flow coefficient, heat and clothing
+    /// floor) that must be finite and 0 or more.
+    fn check_non_negative(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         let non_negative = [
             ("shell.a_roof_m2", c.shell.a_roof_m2),
             ("shell.a_wall_m2", c.shell.a_wall_m2),
@@ -282,13 +296,20 @@ impl BusConfig {
         ];
         for (key, v) in non_negative {
             if !v.is_finite() || v < 0.0 {
-                return Err(bad(
+                return Err(checker.bad(
                     key,
                     v,
                     "must be a finite number, 0 or more (an area or length can't be negative)",
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The absorptances, transmittances and shading factors, each a
+    /// fraction in [0, 1] (the shading per month included).
+    fn check_fractions(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         let mut fractions = vec![
             ("shell.alpha_paint", c.shell.alpha_paint),
             ("shell.zeta_roof", c.shell.zeta_roof),
@@ -303,34 +324,55 @@ impl BusConfig {
         }
         for (key, v) in fractions {
             if !(0.0..=1.0).contains(&v) {
-                return Err(bad(key, v, "is a fraction and must lie in [0, 1]"));
+                return Err(checker.bad(key, v, "is a fraction and must lie in [0, 1]"));
             }
         }
+        Ok(())
+    }
+
+    /// `[comfort]`: the clothing scale, if given, above 0, and the cabin's
+    /// relative humidity in [0, 100] %.
+    fn check_comfort(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         if let Some(v) = c.comfort.clo_scale
             && (!v.is_finite() || v <= 0.0)
         {
-            return Err(bad("comfort.clo_scale", v, "must be a finite number greater than 0"));
+            return Err(checker.bad("comfort.clo_scale", v, "must be a finite number greater than 0"));
         }
         if !(0.0..=100.0).contains(&c.comfort.phi_cab_pct) {
-            return Err(bad(
+            return Err(checker.bad(
                 "comfort.phi_cab_pct",
                 c.comfort.phi_cab_pct,
                 "is a relative humidity and must lie in [0, 100] %",
             ));
         }
+        Ok(())
+    }
+
+    /// `[passengers]`: room for at least one, and the passenger cuboid
+    /// lower than the cabin.
+    fn check_passengers(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         if c.passengers.capacity == 0 {
-            return Err(bad("passengers.capacity", 0.0, "must be at least 1"));
+            return Err(checker.bad("passengers.capacity", 0.0, "must be at least 1"));
         }
         if c.passengers.cuboid_height_m >= c.cabin.height_m {
-            return Err(bad(
+            return Err(checker.bad(
                 "passengers.cuboid_height_m",
                 c.passengers.cuboid_height_m,
                 "must be lower than cabin.height_m",
             ));
         }
+        Ok(())
+    }
+
+    /// `[radiant_heaters]`: a target temperature above absolute zero, and
+    /// the panel rows inside the cabin's width and length.
+    fn check_radiant_heaters(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         let rh = &c.radiant_heaters;
         if !rh.t_rh_target_c.is_finite() || rh.t_rh_target_c <= -273.15 {
-            return Err(bad(
+            return Err(checker.bad(
                 "radiant_heaters.t_rh_target_c",
                 rh.t_rh_target_c,
                 "must be a finite temperature above absolute zero",
@@ -339,7 +381,7 @@ impl BusConfig {
         for (i, y) in rh.rows_y_center_m.iter().enumerate() {
             let half = rh.panel_width_y_m / 2.0;
             if !y.is_finite() || *y - half < 0.0 || *y + half > c.cabin.width_m {
-                return Err(bad(
+                return Err(checker.bad(
                     &format!("radiant_heaters.rows_y_center_m[{}]", i + 1),
                     *y,
                     "puts a panel row outside the cabin width",
@@ -347,12 +389,19 @@ impl BusConfig {
             }
         }
         if rh.panels_per_row as f64 * rh.panel_length_x_m > c.cabin.length_m {
-            return Err(bad(
+            return Err(checker.bad(
                 "radiant_heaters.panels_per_row",
                 rh.panels_per_row as f64,
                 "panels of panel_length_x_m do not fit in cabin.length_m",
             ));
         }
+        Ok(())
+    }
+
+    /// `[hvac]`: each unit's COP ceiling at least its floor, and the
+    /// optional capacity limits finite and 0 or more.
+    fn check_hvac(&self, checker: &Checker) -> Result<(), ConfigError> {
+        let c = self;
         for (key, max, min) in [
             (
                 "hvac.heat_pump.cop_max",
@@ -366,7 +415,7 @@ impl BusConfig {
             ),
         ] {
             if !max.is_finite() || max < min {
-                return Err(bad(key, max, "must be finite and at least cop_min"));
+                return Err(checker.bad(key, max, "must be finite and at least cop_min"));
             }
         }
         for (key, v) in [
@@ -377,10 +426,27 @@ impl BusConfig {
             if let Some(v) = v
                 && (!v.is_finite() || v < 0.0)
             {
-                return Err(bad(key, v, "must be a finite power, 0 or more"));
+                return Err(checker.bad(key, v, "must be a finite power, 0 or more"));
             }
         }
         Ok(())
+    }
+}
+
+/// The errors of [`BusConfig::validate`], naming the file at `path`.
+struct Checker<'a> {
+    path: &'a Path,
+}
+
+impl Checker<'_> {
+    /// `key` holds `value`, which `problem`.
+    fn bad(&self, key: &str, value: f64, problem: &str) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.to_owned(),
+            key: key.to_string(),
+            value: value.to_string(),
+            problem: problem.to_string(),
+        }
     }
 }
 
