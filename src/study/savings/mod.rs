@@ -54,12 +54,13 @@ use serde::Serialize;
 use self::all_windows::{FamilyPoints, WindowPoint};
 use self::curve::{DerivedCurve, WindowHour};
 use self::hourly::{ScenarioHours, TableUse};
-use self::policies::{FamilyRef, Hour, PolicyStats, PolicySummary, price};
-use self::side_by_side::{SideCell, SideRow};
+use self::policies::{FamilyRef, Hour, PolicyStats, PolicySummary};
+use self::side_by_side::{SideBySide, SideRow};
 use crate::baseline::{Baseline, BaselinesConfig};
 use crate::solver::PmvWindow;
 use crate::study::concepts::Family;
 use crate::study::pareto::{self, ParetoPoint, saving_pct};
+use crate::study::scenarios::StudyScenario;
 use crate::study::{StudyError, StudyResults};
 use crate::table::Table;
 use crate::table::grid::AxisName;
@@ -233,7 +234,9 @@ pub fn prepare(file: PathBuf) -> Result<Prepared, StudyError> {
 }
 
 /// Run the savings on a finished study `r` (concepts, points and headline
-/// computed).
+/// computed): every hour under every baseline, the table and the optima;
+/// the derived curve and its hours; the fronts over every window; then
+/// each baseline's savings and the side-by-side rows.
 pub fn run(
     r: &StudyResults,
     prepared: Prepared,
@@ -252,23 +255,9 @@ pub fn run(
     };
     let spec = &table.header.windows[window_index];
     let window = PmvWindow::new(spec.pmv_min, spec.pmv_max).map_err(|e| bad(e.to_string()))?;
-    let breakpoints = table
-        .header
-        .axes
-        .iter()
-        .find(|a| a.name == AxisName::TAmbC)
-        .map(|a| a.breakpoints.clone())
+    let breakpoints = curve_breakpoints(&table)
         .ok_or_else(|| bad("the comparison table has no t_amb_c axis for the curve's breakpoints".into()))?;
-    let embedded =
-        crate::physics::config::BusConfig::from_toml_str(&table.header.bus_toml, std::path::Path::new("<table>"));
-    let table_note = match embedded {
-        Ok(b) if b == r.bus => None,
-        _ => Some(format!(
-            "{} was built for another bus than {}; its setpoints are left out",
-            cfg.comparison.table.display(),
-            r.bus_file.display()
-        )),
-    };
+    let table_note = table_note(r, &cfg, &table);
     let fams = families(r);
     let bare = fams.iter().find(|f| f.family == Family::HpAc).expect("HP-AC").concept;
     let scenarios = &r.set.scenarios;
@@ -290,12 +279,6 @@ pub fn run(
     };
     let hours = hourly::all_hours(plan, scenarios, |n| pb.inc(n));
     let window_hours: Vec<Option<WindowHour>> = hours.iter().map(|h| h.window.clone()).collect();
-    let mut failures: Vec<(usize, String, String)> = Vec::new();
-    for (s, h) in scenarios.iter().zip(&hours) {
-        for (what, e) in &h.failures {
-            failures.push((s.index, what.clone(), e.clone()));
-        }
-    }
     pb.set_message("curve");
     let derived = curve::derive(
         &r.concepts[bare].model,
@@ -310,11 +293,7 @@ pub fn run(
     let bare_refs: Vec<FamilyRef> = bare_fams.iter().map(|&f| fams[f].clone()).collect();
     let curve_hours = hourly::curve_hours(&r.concepts[bare].model, &derived.curve(), &bare_refs, scenarios);
     pb.finish_and_clear();
-    for (s, h) in scenarios.iter().zip(&curve_hours) {
-        if let Err(e) = h {
-            failures.push((s.index, "derived curve".into(), e.clone()));
-        }
-    }
+    let failures = failures(scenarios, &hours, &curve_hours);
     let service_hours: u64 = hours_by_month.iter().sum();
     let level_hours: Vec<_> = hours.iter().map(|h| h.levels.clone()).collect();
     let (window_points, fronts) = all_windows::fronts(r, &fams, &level_hours, &levels);
@@ -324,49 +303,17 @@ pub fn run(
         .enumerate()
         .map(|(bi, b)| baseline_result(r, b, bi, &fams, &fronts, &hours, &hours_by_month, service_hours))
         .collect();
-
-    // Side by side at the comparison window, for the families without panels.
-    let months: Vec<u32> = scenarios.iter().map(|s| s.month).collect();
-    let mut side = Vec::new();
-    let mut row = |name: String, kind: &'static str, per: &dyn Fn(usize, &FamilyRef) -> Vec<Option<Hour>>| {
-        let cells = bare_fams
-            .iter()
-            .enumerate()
-            .map(|(k, &f)| SideCell::of(fams[f].family, &months, &per(k, &fams[f]), window, &fronts[f]))
-            .collect();
-        side.push(SideRow { name, kind, cells });
-    };
-    row(
-        format!("optimum, exact hourly solves, window {}", spec.name),
-        "optimum",
-        &|_, f| {
-            scenarios
-                .iter()
-                .zip(&window_hours)
-                .map(|(s, w)| w.as_ref().map(|w| price(&w.optimum, &f.cop, s.scenario.t_amb_c)))
-                .collect()
-        },
-    );
-    let fi = |f: &FamilyRef| fams.iter().position(|x| x.family == f.family).expect("family");
-    if table_note.is_none() {
-        row(
-            format!(
-                "setpoint table {}, window {}",
-                cfg.comparison.table.display(),
-                spec.name
-            ),
-            "table",
-            &|_, f| hours.iter().map(|h| h.table[fi(f)]).collect(),
-        );
+    let side = SideBySide {
+        scenarios,
+        fams: &fams,
+        bare_fams: &bare_fams,
+        fronts: &fronts,
+        window,
+        window_hours: &window_hours,
+        hours: &hours,
+        curve_hours: &curve_hours,
     }
-    row(format!("derived curve, window {}", spec.name), "curve", &|k, _| {
-        curve_hours.iter().map(|h| h.as_ref().ok().map(|v| v[k])).collect()
-    });
-    for (bi, b) in cfg.baselines.iter().enumerate() {
-        row(b.name.clone(), "baseline", &|_, f| {
-            hours.iter().map(|h| h.baselines[bi][fi(f)]).collect()
-        });
-    }
+    .rows(&cfg, &spec.name, table_note.is_none());
     Ok(BaselineStudy {
         file,
         families: fams,
@@ -386,6 +333,53 @@ pub fn run(
         failures,
         config: cfg,
     })
+}
+
+/// The comparison table's ambient breakpoints, which the derived curve's
+/// bins follow; `None` if it has no ambient axis.
+fn curve_breakpoints(table: &Table) -> Option<Vec<f64>> {
+    table
+        .header
+        .axes
+        .iter()
+        .find(|a| a.name == AxisName::TAmbC)
+        .map(|a| a.breakpoints.clone())
+}
+
+/// Why the comparison table is left out (it was built for another bus than
+/// the study's), or `None` when it is in.
+fn table_note(r: &StudyResults, cfg: &BaselinesConfig, table: &Table) -> Option<String> {
+    let embedded =
+        crate::physics::config::BusConfig::from_toml_str(&table.header.bus_toml, std::path::Path::new("<table>"));
+    match embedded {
+        Ok(b) if b == r.bus => None,
+        _ => Some(format!(
+            "{} was built for another bus than {}; its setpoints are left out",
+            cfg.comparison.table.display(),
+            r.bus_file.display()
+        )),
+    }
+}
+
+/// The solves that failed, as (scenario index, policy, error): each
+/// scenario's hourly ones, then the derived curve's.
+fn failures(
+    scenarios: &[StudyScenario],
+    hours: &[ScenarioHours],
+    curve_hours: &[Result<Vec<Hour>, String>],
+) -> Vec<(usize, String, String)> {
+    let mut failures: Vec<(usize, String, String)> = Vec::new();
+    for (s, h) in scenarios.iter().zip(hours) {
+        for (what, e) in &h.failures {
+            failures.push((s.index, what.clone(), e.clone()));
+        }
+    }
+    for (s, h) in scenarios.iter().zip(curve_hours) {
+        if let Err(e) = h {
+            failures.push((s.index, "derived curve".into(), e.clone()));
+        }
+    }
+    failures
 }
 
 #[allow(clippy::too_many_arguments)]
