@@ -142,111 +142,181 @@ pub async fn run(
         .map_err(FleetError::zenoh("cannot listen for missed samples"))?;
     info!(influx = %opts.influx_url, db = %opts.db, "recording");
 
-    let mut tally = Tally::default();
-    let mut seen = Seen::default();
-    let mut buffer: VecDeque<String> = VecDeque::new();
-    let mut backoff = BACKOFF_MIN;
-    let mut next_try = tokio::time::Instant::now();
-    let mut oldest: Option<tokio::time::Instant> = None;
-    let mut db_ready = false;
-    let mut in_flight: Option<(usize, tokio::task::JoinHandle<Result<(), WriteError>>)> = None;
-    tokio::pin!(shutdown);
-    let mut stopping: Option<tokio::time::Instant> = None;
-    loop {
-        let now = tokio::time::Instant::now();
-        if let Some(deadline) = stopping
-            && (now >= deadline || (buffer.is_empty() && in_flight.is_none()))
-        {
-            break;
-        }
-        let due = if !db_ready || buffer.len() >= BATCH_POINTS || stopping.is_some() {
-            next_try
-        } else {
-            oldest.map_or(now, |t| t + BATCH_DELAY).max(next_try)
-        };
-        let want_write = in_flight.is_none() && (!db_ready || !buffer.is_empty());
-        tokio::select! {
-            _ = tokio::time::sleep_until(stopping.unwrap_or(now)), if stopping.is_some() => {}
-            _ = &mut shutdown, if stopping.is_none() => {
-                stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE);
-            }
-            done = async { (&mut in_flight.as_mut().expect("guarded").1).await }, if in_flight.is_some() => {
-                let (n, _) = in_flight.take().expect("in flight");
-                let result = done.unwrap_or_else(|e| Err(WriteError::Unavailable { url: opts.influx_url.clone(), message: e.to_string() }));
-                match result {
-                    Ok(()) => {
-                        if !db_ready {
-                            db_ready = true;
-                        } else {
-                            buffer.drain(..n);
-                            tally.written += n as u64;
-                        }
-                        backoff = BACKOFF_MIN;
-                        next_try = tokio::time::Instant::now();
-                    }
-                    Err(e) if e.retry() => {
-                        tally.retries += 1;
-                        warn!(error = %e, retry_in = ?backoff, buffered = buffer.len(), "write failed; kept, trying again");
-                        next_try = tokio::time::Instant::now() + backoff;
-                        backoff = (backoff * 2).min(BACKOFF_MAX);
-                    }
-                    Err(e) => {
-                        warn!(error = %e, points = n, "write refused; those points are dropped (rejected)");
-                        if db_ready {
-                            buffer.drain(..n);
-                            tally.rejected += n as u64;
-                        } else {
-                            return Err(FleetError::Influx(format!("cannot create database {}: {e}", opts.db)));
-                        }
-                    }
-                }
-                oldest = (!buffer.is_empty()).then(tokio::time::Instant::now);
-            }
-            _ = tokio::time::sleep_until(due), if want_write => {
-                let influx = influx.clone();
-                if !db_ready {
-                    in_flight = Some((0, tokio::task::spawn_blocking(move || influx.create_database())));
-                } else {
-                    let n = buffer.len().min(BATCH_POINTS);
-                    let body: String = buffer.iter().take(n).map(String::as_str).collect();
-                    in_flight = Some((n, tokio::task::spawn_blocking(move || influx.write(&body))));
-                }
-            }
-            heard = rx.recv(), if stopping.is_none() => {
-                match heard {
-                    None => stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE),
-                    Some(Heard::Missed(n)) => tally.missed += n,
-                    Some(Heard::Sample { key, payload, time_ns, source }) => {
-                        tally.received += 1;
-                        match to_point(&key, &payload, time_ns) {
-                            None => tally.bad += 1,
-                            Some((vehicle, seq, line)) => {
-                                if !seen.first_time((vehicle, source), seq) {
-                                    tally.duplicates += 1;
-                                } else if buffer.len() >= opts.buffer_points {
-                                    tally.dropped += 1;
-                                } else {
-                                    buffer.push_back(line);
-                                    oldest.get_or_insert_with(tokio::time::Instant::now);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-    if let Some((_, h)) = in_flight.take() {
+    let mut rec = Recorder::new();
+    rec.record(&opts, &influx, &mut rx, shutdown).await?;
+    if let Some((_, h)) = rec.in_flight.take() {
         h.abort();
     }
+    let mut tally = rec.tally;
     tally.dropped += queue_full.load(Ordering::Relaxed);
-    tally.unflushed = buffer.len() as u64;
+    tally.unflushed = rec.buffer.len() as u64;
     drop(sub);
     let _ = s.close().await;
     writeln!(out, "{}", serde_json::to_string(&tally).unwrap_or_default())?;
     out.flush()?;
     info!(tally = ?tally, "record stopped");
     Ok(tally)
+}
+
+/// A write to InfluxDB on a blocking thread: the points it carries (0 for
+/// creating the database) and its outcome.
+type InFlight = (usize, tokio::task::JoinHandle<Result<(), WriteError>>);
+
+/// The recorder between events: the tally, the messages already stored,
+/// the points received and not yet written, the write in flight, and when
+/// the next write may go out.
+struct Recorder {
+    tally: Tally,
+    /// Per (vehicle, publisher).
+    seen: Seen<(String, Option<zenoh::session::EntityGlobalId>)>,
+    buffer: VecDeque<String>,
+    backoff: Duration,
+    next_try: tokio::time::Instant,
+    /// When the oldest buffered point arrived.
+    oldest: Option<tokio::time::Instant>,
+    /// Whether the database has been created.
+    db_ready: bool,
+    in_flight: Option<InFlight>,
+}
+
+impl Recorder {
+    /// Nothing received yet; the database is created first.
+    fn new() -> Self {
+        Recorder {
+            tally: Tally::default(),
+            seen: Seen::default(),
+            buffer: VecDeque::new(),
+            backoff: BACKOFF_MIN,
+            next_try: tokio::time::Instant::now(),
+            oldest: None,
+            db_ready: false,
+            in_flight: None,
+        }
+    }
+
+    /// Take in what `rx` hears and write it out until `shutdown` resolves
+    /// (or the samples stop), then flush until the buffer is empty or the
+    /// flush deadline has passed.
+    async fn record(
+        &mut self,
+        opts: &RecordOptions,
+        influx: &Influx,
+        rx: &mut mpsc::Receiver<Heard>,
+        shutdown: impl Future<Output = ()>,
+    ) -> Result<(), FleetError> {
+        tokio::pin!(shutdown);
+        let mut stopping: Option<tokio::time::Instant> = None;
+        loop {
+            let now = tokio::time::Instant::now();
+            if let Some(deadline) = stopping
+                && (now >= deadline || (self.buffer.is_empty() && self.in_flight.is_none()))
+            {
+                break;
+            }
+            let due = if !self.db_ready || self.buffer.len() >= BATCH_POINTS || stopping.is_some() {
+                self.next_try
+            } else {
+                self.oldest.map_or(now, |t| t + BATCH_DELAY).max(self.next_try)
+            };
+            let want_write = self.in_flight.is_none() && (!self.db_ready || !self.buffer.is_empty());
+            tokio::select! {
+                _ = tokio::time::sleep_until(stopping.unwrap_or(now)), if stopping.is_some() => {}
+                _ = &mut shutdown, if stopping.is_none() => {
+                    stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE);
+                }
+                done = async { (&mut self.in_flight.as_mut().expect("guarded").1).await }, if self.in_flight.is_some() => {
+                    let result = done.unwrap_or_else(|e| Err(WriteError::Unavailable { url: opts.influx_url.clone(), message: e.to_string() }));
+                    self.on_written(result, &opts.db)?;
+                }
+                _ = tokio::time::sleep_until(due), if want_write => self.start_write(influx),
+                heard = rx.recv(), if stopping.is_none() => {
+                    match heard {
+                        None => stopping = Some(tokio::time::Instant::now() + FLUSH_DEADLINE),
+                        Some(heard) => self.on_heard(heard, opts.buffer_points),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The write in flight ended with `result`: written (or the database
+    /// created), failed and kept for a retry after the backoff, or refused
+    /// and its points dropped; a refused database `db` ends the recording.
+    fn on_written(&mut self, result: Result<(), WriteError>, db: &str) -> Result<(), FleetError> {
+        let (n, _) = self.in_flight.take().expect("in flight");
+        match result {
+            Ok(()) => {
+                if !self.db_ready {
+                    self.db_ready = true;
+                } else {
+                    self.buffer.drain(..n);
+                    self.tally.written += n as u64;
+                }
+                self.backoff = BACKOFF_MIN;
+                self.next_try = tokio::time::Instant::now();
+            }
+            Err(e) if e.retry() => {
+                self.tally.retries += 1;
+                warn!(error = %e, retry_in = ?self.backoff, buffered = self.buffer.len(), "write failed; kept, trying again");
+                self.next_try = tokio::time::Instant::now() + self.backoff;
+                self.backoff = (self.backoff * 2).min(BACKOFF_MAX);
+            }
+            Err(e) => {
+                warn!(error = %e, points = n, "write refused; those points are dropped (rejected)");
+                if self.db_ready {
+                    self.buffer.drain(..n);
+                    self.tally.rejected += n as u64;
+                } else {
+                    return Err(FleetError::Influx(format!("cannot create database {db}: {e}")));
+                }
+            }
+        }
+        self.oldest = (!self.buffer.is_empty()).then(tokio::time::Instant::now);
+        Ok(())
+    }
+
+    /// Start the next write: the database first, then a batch of at most
+    /// `BATCH_POINTS` buffered points.
+    fn start_write(&mut self, influx: &Influx) {
+        let influx = influx.clone();
+        if !self.db_ready {
+            self.in_flight = Some((0, tokio::task::spawn_blocking(move || influx.create_database())));
+        } else {
+            let n = self.buffer.len().min(BATCH_POINTS);
+            let body: String = self.buffer.iter().take(n).map(String::as_str).collect();
+            self.in_flight = Some((n, tokio::task::spawn_blocking(move || influx.write(&body))));
+        }
+    }
+
+    /// A sample or a miss: counted, and a setpoint heard for the first
+    /// time buffered as a point (dropped when `buffer_points` are waiting).
+    fn on_heard(&mut self, heard: Heard, buffer_points: usize) {
+        match heard {
+            Heard::Missed(n) => self.tally.missed += n,
+            Heard::Sample {
+                key,
+                payload,
+                time_ns,
+                source,
+            } => {
+                self.tally.received += 1;
+                match to_point(&key, &payload, time_ns) {
+                    None => self.tally.bad += 1,
+                    Some((vehicle, seq, line)) => {
+                        if !self.seen.first_time((vehicle, source), seq) {
+                            self.tally.duplicates += 1;
+                        } else if self.buffer.len() >= buffer_points {
+                            self.tally.dropped += 1;
+                        } else {
+                            self.buffer.push_back(line);
+                            self.oldest.get_or_insert_with(tokio::time::Instant::now);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[cfg(test)]
