@@ -194,13 +194,11 @@ fn scan(place: &str, text: &str) -> Vec<String> {
 }
 
 /// Findings left on purpose, each with its reason: (file, text found).
-/// `config/grid.toml` is embedded verbatim in `lookup/default.table`, and
-/// the table's SHA-256 is the `table.identity` every published setpoint
-/// carries: editing the comment means rebuilding the table, which changes
-/// that field in every message of `replay` and of the daemon; edit it when
-/// the table is rebuilt for another reason. Each entry must still be found
-/// (a stale one fails), so the list only shrinks.
-const LEFT_ON_PURPOSE: &[(&str, &str)] = &[("config/grid.toml", "issue 4")];
+/// None today. Each entry must still be found (a stale one fails), so the
+/// list only shrinks. (A comment of `config/grid.toml` changes
+/// `lookup/default.table`, in which the grid file is embedded, and so the
+/// `table.identity` every setpoint carries: rebuild the table with it.)
+const LEFT_ON_PURPOSE: &[(&str, &str)] = &[];
 
 fn is_left_on_purpose(finding: &str) -> bool {
     LEFT_ON_PURPOSE
