@@ -153,6 +153,19 @@ pub struct OutputConfig {
     pub cm1: Cm1Config,
 }
 
+impl OutputConfig {
+    /// The configured keys, each with its dotted name and the contract's
+    /// template it must equal, in [`Template::DAEMON_OUTPUTS`] order.
+    pub fn contract_keys(&self) -> [(&'static str, &str, Template); 3] {
+        let [(k, tk), (s, ts), (l, tl)] = Template::DAEMON_OUTPUTS;
+        [
+            (k, self.key.as_str(), tk),
+            (s, self.status_key.as_str(), ts),
+            (l, self.liveliness_key.as_str(), tl),
+        ]
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FallbackConfig {
@@ -244,12 +257,7 @@ impl DaemonConfig {
         };
         let cfg: DaemonConfig = toml::from_str(text).map_err(|e| invalid(e.to_string().trim_end().to_string()))?;
         wire::keys::check_vehicle(&cfg.vehicle).map_err(|e| invalid(e.to_string()))?;
-        for (name, template) in Template::DAEMON_OUTPUTS {
-            let configured = match name {
-                "output.key" => &cfg.output.key,
-                "output.status_key" => &cfg.output.status_key,
-                _ => &cfg.output.liveliness_key,
-            };
+        for (name, configured, template) in cfg.output.contract_keys() {
             wire::keys::check_configured(name, configured, template).map_err(|e| invalid(e.to_string()))?;
         }
         if !matches!(cfg.zenoh.mode.as_str(), "peer" | "client") {

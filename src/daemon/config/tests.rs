@@ -170,12 +170,7 @@ fn refused(text: &str) -> String {
 #[test]
 fn the_output_keys_are_the_wire_contracts_or_refused() {
     let c = parse(BUNDLED);
-    for (name, t) in crate::wire::Template::DAEMON_OUTPUTS {
-        let configured = [&c.output.key, &c.output.status_key, &c.output.liveliness_key]
-            [crate::wire::Template::DAEMON_OUTPUTS
-                .iter()
-                .position(|(n, _)| *n == name)
-                .unwrap()];
+    for (name, configured, t) in c.output.contract_keys() {
         assert_eq!(configured, t.as_str(), "{name}");
     }
     // Left out: the contract's.
