@@ -10,8 +10,13 @@
 //!    the write to the setpoint carrying that ambient at a Zenoh subscriber
 //!    (on-change publishing). Prints p50/p99/max. In the VM the CPU is
 //!    emulated (about 10× slower than the host): a figure for information.
-//! 2. Throughput: the service day's frames, cycled, at 8,000 frames/s for
+//! 2. Throughput: the service day's frames, cycled, at
+//!    `HVAC_BENCH_RATE_HZ` frames/s (default 8,000; a multiple of 100) for
 //!    `HVAC_BENCH_SECONDS` (default 60) into the shipped config's CAN path.
+//!    The suite (`tests/run.sh`) runs a short version, 2,000 frames/s for
+//!    20 s: under the VM's emulated CPU 8,000 frames/s takes 70–100 % of
+//!    one core, so whether it holds depends on the machine, which is a
+//!    figure to measure here, not a property to assert in the suite.
 //!    Every frame the kernel delivered must be counted by the daemon: the
 //!    frames written (the kernel accepted them) minus those the kernel's
 //!    input backlog dropped (/proc/net/softnet_stat) must equal the
@@ -31,7 +36,6 @@ use common::{Daemon, bench, counter, edit, quantile, shipped_config};
 use hvac_setpoint::can::{LogFrame, RawFrame, candump};
 
 const VEHICLE: &str = "vcan-bench-bus";
-const RATE_HZ: u64 = 8000;
 const LATENCY_SAMPLES: usize = 500;
 
 fn iface_stat(name: &str) -> u64 {
@@ -108,7 +112,7 @@ fn latency() {
     );
 }
 
-fn throughput(seconds: u64) -> bool {
+fn throughput(seconds: u64, rate_hz: u64) -> bool {
     let log = std::fs::read_to_string(format!("{}/data/service-day.log", common::ROOT)).unwrap();
     let frames: Vec<RawFrame> = log
         .lines()
@@ -134,14 +138,14 @@ fn throughput(seconds: u64) -> bool {
     let (drops0, rx0) = (backlog_drops(), iface_stat("rx_packets"));
     let cpu0 = bench::cpu_s(pid);
     let t0 = Instant::now();
-    let total = RATE_HZ * seconds;
-    // 80 frames every 10 ms.
+    let total = rate_hz * seconds;
+    // rate/100 frames every 10 ms.
     while bus.written < total {
-        let due = Duration::from_micros(bus.written * 1_000_000 / RATE_HZ);
+        let due = Duration::from_micros(bus.written * 1_000_000 / rate_hz);
         if let Some(w) = due.checked_sub(t0.elapsed()) {
             std::thread::sleep(w);
         }
-        for _ in 0..RATE_HZ / 100 {
+        for _ in 0..rate_hz / 100 {
             let fr = frames[(bus.written as usize) % frames.len()];
             bus.send(&fr);
         }
@@ -189,8 +193,16 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(60);
+    let rate_hz: u64 = std::env::var("HVAC_BENCH_RATE_HZ")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8000);
+    if rate_hz < 100 || rate_hz % 100 != 0 {
+        eprintln!("daemon_vcan: HVAC_BENCH_RATE_HZ={rate_hz}: give a multiple of 100 frames/s");
+        std::process::exit(2);
+    }
     latency();
-    if !throughput(seconds) {
+    if !throughput(seconds, rate_hz) {
         eprintln!("daemon_vcan: FAILED: frames the kernel delivered were lost");
         std::process::exit(1);
     }

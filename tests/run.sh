@@ -45,10 +45,16 @@ else
     step "Python venv for the end-to-end test (tests/python/venv.sh)"
     HVAC_TEST_PYTHON=$(bash tests/python/venv.sh)
     export HVAC_TEST_PYTHON VM_ENV="${VM_ENV:-} HVAC_TEST_PYTHON"
-    # Then the daemon's vcan bench (benches/daemon_vcan.rs): latency, and
-    # 8,000 frames/s for 60 s with no delivered frame lost (it fails if one is).
-    step "SocketCAN tests and the vcan bench on vcan0 (tests/vm/can-tests.sh)"
-    CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can bus_interfaces soak fleet_link" CAN_BENCH_TARGETS=daemon_vcan \
+    # Then the short version of the daemon's vcan bench
+    # (benches/daemon_vcan.rs): latency, and 2,000 frames/s for 20 s with no
+    # delivered frame lost (it fails if one is). The full figure, 8,000
+    # frames/s for 60 s, is the bench's own command (docs/performance.md):
+    # on the VM's emulated CPU it takes 70-100 % of one core, a measure of
+    # the machine rather than a property the suite can assert.
+    step "SocketCAN tests and the vcan bench on vcan0, short version (tests/vm/can-tests.sh)"
+    HVAC_BENCH_RATE_HZ="${HVAC_BENCH_RATE_HZ:-2000}" HVAC_BENCH_SECONDS="${HVAC_BENCH_SECONDS:-20}" \
+        VM_ENV="${VM_ENV:-} HVAC_BENCH_RATE_HZ HVAC_BENCH_SECONDS" \
+        CAN_TEST_CARGO_FLAGS=--release CAN_TEST_TARGETS="can_rig daemon_can bus_interfaces soak fleet_link" CAN_BENCH_TARGETS=daemon_vcan \
         VM_TIMEOUT_S="${VM_TIMEOUT_S:-1200}" bash tests/vm/can-tests.sh
 
     step "the systemd unit under systemd in the test VM (tests/vm/systemd-tests.sh)"
