@@ -197,7 +197,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(8000);
-    if rate_hz < 100 || rate_hz % 100 != 0 {
+    if rate_hz < 100 || !rate_hz.is_multiple_of(100) {
         eprintln!("daemon_vcan: HVAC_BENCH_RATE_HZ={rate_hz}: give a multiple of 100 frames/s");
         std::process::exit(2);
     }

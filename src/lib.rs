@@ -14,6 +14,7 @@ pub mod cli;
 pub mod comfort;
 pub mod daemon;
 pub mod defaults;
+pub mod dynamic;
 pub mod fleet;
 pub mod hvac;
 pub mod logging;

@@ -18,6 +18,7 @@ mod outputs;
 mod pmv;
 mod replay;
 mod serve;
+mod simulate;
 mod solve;
 mod study;
 mod table;
@@ -51,6 +52,12 @@ pub enum Command {
     /// Solve one steady state: the minimum power that keeps the mean PMV in
     /// the window, with the whole heat-flow picture.
     Solve(solve::SolveArgs),
+    /// The bus in motion: the dynamic model in closed loop with the unit's
+    /// controller and a setpoint policy (the daemon, a curve, a fixed
+    /// setpoint), under constant conditions or through service days of a
+    /// weather year; energy, comfort and time to comfort, and the time
+    /// series as CSV.
+    Simulate(simulate::SimulateArgs),
     /// PMV and PPD (EN ISO 7730) for CSV rows `ta,tr,vel,rh,met,clo` on
     /// stdin; writes `pmv,ppd` rows, unrounded, to stdout.
     ///
@@ -148,6 +155,7 @@ pub(crate) fn stdout() -> std::io::BufWriter<std::io::StdoutLock<'static>> {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Solve(args) => solve::run(args),
+        Command::Simulate(args) => simulate::run(args),
         Command::Pmv => pmv::run(),
         Command::Serve(args) => serve::run(args),
         Command::Replay(args) => replay::run(args),

@@ -182,6 +182,10 @@ pub struct BusConfig {
     pub radiant_heaters: RadiantHeaters,
     pub shading: Shading,
     pub hvac: Hvac,
+    /// Heat capacities and the unit's controller for the dynamic bus;
+    /// optional (the steady state does not use them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamic: Option<crate::physics::dynamics::Dynamics>,
 }
 
 /// Read a config file; the error names it and says, by `hint`, where its
@@ -238,7 +242,11 @@ impl BusConfig {
         self.check_comfort(&c)?;
         self.check_passengers(&c)?;
         self.check_radiant_heaters(&c)?;
-        self.check_hvac(&c)
+        self.check_hvac(&c)?;
+        match &self.dynamic {
+            Some(d) => d.validate(path),
+            None => Ok(()),
+        }
     }
 
     /// The quantities that must be finite and above 0 (coefficients,

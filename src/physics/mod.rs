@@ -10,6 +10,8 @@
 //! - [`solar`]: sun position and solar gains (eqs. 7–12); [`ghi`]: a
 //!   roof sensor's global irradiance split into direct and diffuse.
 //! - [`cop`]: the HVAC unit's COP against the temperature lift (eq. 15).
+//! - [`dynamics`]: the bus file's optional `[dynamic]` section, heat
+//!   capacities and the unit's controller for [`crate::dynamic`].
 //! - [`geometry`]: ceiling panels, passenger placement and view fractions
 //!   (Sec. 4.2).
 //!
@@ -18,6 +20,7 @@
 
 pub mod config;
 pub mod cop;
+pub mod dynamics;
 pub mod geometry;
 pub mod ghi;
 pub mod heat;

@@ -576,7 +576,18 @@ impl<'a> Branch<'a> {
         (pmv, tmr)
     }
 
+    /// [`Self::comfort`] with the panels at `t_rh_c` instead of their
+    /// target (the dynamic bus, whose panels warm up and cool down); the
+    /// panels' temperature does not matter with them off.
+    pub fn comfort_with_panels_at(&self, t_cab_c: f64, t_si_c: f64, t_rh_c: f64) -> (f64, f64) {
+        self.comfort_at_panels(t_cab_c, t_si_c, fourth_power_k4(t_rh_c))
+    }
+
     fn comfort_at(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
+        self.comfort_at_panels(t_cab_c, t_si_c, self.t_rh_k4)
+    }
+
+    fn comfort_at_panels(&self, t_cab_c: f64, t_si_c: f64, t_rh_k4: f64) -> (f64, f64) {
         let ctx = self.pmv_base.with_air_temperature(t_cab_c);
         let t_si_k4 = fourth_power_k4(t_si_c);
         let (mut pmv, mut tmr) = (0.0, 0.0);
@@ -584,7 +595,7 @@ impl<'a> Branch<'a> {
         if self.passengers.len() == 1 {
             let (view, w) = self.passengers[0];
             let tcl = &mut tcl[0];
-            let t_mr_c = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, self.t_rh_k4, view);
+            let t_mr_c = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, t_rh_k4, view);
             if !tcl.is_finite() {
                 *tcl = ctx.clothing_surface_temperature_c(t_mr_c);
             }
@@ -596,7 +607,7 @@ impl<'a> Branch<'a> {
             let mut t_mr = [0.0; TCL_LANES];
             let t_mr = &mut t_mr[..people.len()];
             for (&(view, _), t_mr) in people.iter().zip(t_mr.iter_mut()) {
-                *t_mr = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, self.t_rh_k4, view);
+                *t_mr = mean_radiant_temperature_from_fourth_powers_c(t_si_k4, t_rh_k4, view);
             }
             // First evaluation: a cold start from the Annex D guess
             // (`clothing_surface_temperature_c`), all lanes at once.

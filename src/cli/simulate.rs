@@ -1,0 +1,454 @@
+//! `hvac-setpoint simulate`: the dynamic bus in closed loop, under
+//! constant conditions or through service days of a weather year, with
+//! the setpoints of a policy; a summary (text or JSON) and the time
+//! series as CSV.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, anyhow, bail};
+use chrono::{Datelike, NaiveDate, Timelike};
+use clap::Args;
+use serde::Serialize;
+
+use super::solve::HvacArg;
+use crate::baseline::{BaselinesConfig, SetpointCurve};
+use crate::dynamic::policy::{Curve, Daemon, Fixed, Panels};
+use crate::dynamic::run::{Constant, DynamicBus, Moment, Policy, Run, RunOptions, Sample, Start, Summary, simulate};
+use crate::dynamic::service::{ServiceDay, days};
+use crate::hvac::{HvacSystem, HvacUnit};
+use crate::physics::config::{BusConfig, Heating};
+use crate::physics::model::{BusModel, Scenario};
+use crate::solver::{PmvWindow, RadiantChoice};
+
+#[derive(Debug, Args)]
+#[command(after_long_help = "\
+Examples:
+  hvac-setpoint simulate --ambient -10 --passengers 40 --door 0.1 --hours 3 --policy fixed:20 --json
+  hvac-setpoint simulate --ambient 32 --ghi 700 --hours 2 --policy daemon --out run.csv
+  hvac-setpoint simulate --date 2023-01-16 --policy baseline:'VDV 236 (heating 20 °C)' --json
+  hvac-setpoint simulate --weather data/weather/miami.tmy3 --date 2023-07-01 --days 7 --policy daemon
+
+Policies: fixed:T_CAB_C (heating and cooling setpoint T), curve:FILE (a CSV
+t_amb_c,heating_setpoint_c,cooling_setpoint_c as `hvac-setpoint curve`
+writes), baseline:NAME (a curve of --baselines), daemon (the daemon's own
+pipeline on --table with --daemon-config, fed the simulated bus's signals).
+
+With --date the conditions are the study's hourly scenarios of the weather
+year (--weather, or the study file's), service hours only, the doors opening
+at a stop every 2 min for the hour's door fraction; each day starts from a
+bus soaked at the first hour's ambient temperature unless --start-cabin-c.
+Without --date they are constant (--ambient, --ghi, --passengers, --door as
+a mean door fraction) for --hours.
+
+The HVAC unit's capacity and COP come from config/hvac/today.toml (its heat
+pump and AC; --hvac ptc heats with config/hvac/ptc.toml), the heat
+capacities and the controller from the bus file's [dynamic] section.")]
+pub struct SimulateArgs {
+    /// Ambient temperature (°C), constant conditions.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub ambient: f64,
+    /// Global horizontal irradiance (W/m²), split as `solve --ghi` does.
+    #[arg(long, default_value_t = 0.0)]
+    pub ghi: f64,
+    /// Passengers on board.
+    #[arg(long, default_value_t = 30.0)]
+    pub passengers: f64,
+    /// Mean fraction of time the doors are open, 0…1.
+    #[arg(long, default_value_t = 0.1)]
+    pub door: f64,
+    /// Duration of a constant-conditions run (h).
+    #[arg(long, default_value_t = 2.0)]
+    pub hours: f64,
+    /// Where the setpoints come from: fixed:T, curve:FILE, baseline:NAME,
+    /// daemon.
+    #[arg(long, default_value = "daemon")]
+    pub policy: String,
+    /// Every reservoir at this temperature at the start (°C) instead of
+    /// soaked at the ambient temperature.
+    #[arg(long, allow_hyphen_values = true)]
+    pub start_cabin_c: Option<f64>,
+    /// Service days from this date (YYYY-MM-DD, local) of the weather year;
+    /// matched by month and day (a typical year's months come from
+    /// different years).
+    #[arg(long)]
+    pub date: Option<String>,
+    /// Number of service days from --date.
+    #[arg(long, default_value_t = 1, requires = "date")]
+    pub days: u32,
+    /// Weather file (PVGIS, TMY2, TMY3, EPW; default: the study file's).
+    #[arg(long, requires = "date")]
+    pub weather: Option<PathBuf>,
+    /// Study file for the service hours, passengers and doors of --date.
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+    /// Heating concept.
+    #[arg(long, value_enum)]
+    pub hvac: Option<HvacArg>,
+    /// Radiant panels for fixed: policies (auto: while the unit heats).
+    #[arg(long, value_enum, default_value_t = RadiantChoice::Auto)]
+    pub radiant: RadiantChoice,
+    /// Bus parameter file (needs a [dynamic] section).
+    #[arg(long)]
+    pub bus: Option<PathBuf>,
+    /// Setpoint table for the daemon policy.
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Daemon config for the daemon policy.
+    #[arg(long)]
+    pub daemon_config: Option<PathBuf>,
+    /// Baselines file for baseline: policies.
+    #[arg(long)]
+    pub baselines: Option<PathBuf>,
+    /// Write the time series (every second) as CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Serialize)]
+struct DayReport {
+    date: String,
+    #[serde(flatten)]
+    summary: Summary,
+}
+
+#[derive(Serialize)]
+struct Report {
+    policy: String,
+    bus_file: String,
+    #[serde(flatten)]
+    total: Summary,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    days: Vec<DayReport>,
+}
+
+/// The HVAC system of the run: today's unit, or the PTC heater with
+/// today's AC.
+pub(crate) fn hvac_system(bus: &BusConfig, hvac: Option<HvacArg>) -> anyhow::Result<HvacSystem> {
+    let load = |name: &str| -> anyhow::Result<HvacUnit> {
+        let f = crate::defaults::find(name, None, "--hvac");
+        Ok(HvacUnit::load(&f.path, bus)?)
+    };
+    let today = load("hvac/today.toml")?;
+    let heating = match hvac {
+        Some(HvacArg::Ptc) => Heating::Ptc,
+        Some(HvacArg::Hp) => Heating::Hp,
+        None => bus.hvac.heating,
+    };
+    let heater = if heating == Heating::Ptc {
+        load("hvac/ptc.toml")?
+    } else {
+        today.clone()
+    };
+    HvacSystem::from_units(&heater, None, &today).map_err(|e| anyhow!(e))
+}
+
+fn read_curve_csv(path: &Path) -> anyhow::Result<SetpointCurve> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || (i == 0 && line.starts_with("t_amb_c")) {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|f| f.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| {
+                anyhow!(
+                    "{}:{}: {e}: want t_amb_c,heating_setpoint_c,cooling_setpoint_c",
+                    path.display(),
+                    i + 1
+                )
+            })?;
+        let [t, h, c] = v[..] else {
+            bail!(
+                "{}:{}: want 3 numbers, t_amb_c,heating_setpoint_c,cooling_setpoint_c",
+                path.display(),
+                i + 1
+            );
+        };
+        rows.push([t, h, c]);
+    }
+    let curve = SetpointCurve { rows };
+    curve.validate(path, "curve")?;
+    Ok(curve)
+}
+
+fn policy(a: &SimulateArgs) -> anyhow::Result<Box<dyn Policy>> {
+    let spec = a.policy.as_str();
+    if let Some(t) = spec.strip_prefix("fixed:") {
+        let t_cab_c: f64 = t
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && (0.0..=60.0).contains(v))
+            .ok_or_else(|| anyhow!("--policy {spec}: give the cabin temperature in °C, 0…60, e.g. fixed:20"))?;
+        let panels = match a.radiant {
+            RadiantChoice::On => Panels::Always,
+            RadiantChoice::Off => Panels::Never,
+            RadiantChoice::Auto => Panels::WhenHeating,
+        };
+        return Ok(Box::new(Fixed { t_cab_c, panels }));
+    }
+    if let Some(file) = spec.strip_prefix("curve:") {
+        return Ok(Box::new(Curve {
+            curve: read_curve_csv(Path::new(file))?,
+            panels: Panels::Never,
+        }));
+    }
+    if spec == "curve" {
+        bail!("--policy curve needs the curve's file: curve:FILE, a CSV that `hvac-setpoint curve --out FILE` writes");
+    }
+    if let Some(name) = spec.strip_prefix("baseline:") {
+        let f = crate::defaults::find("baselines.toml", a.baselines.as_deref(), "--baselines");
+        let cfg = BaselinesConfig::load(&f.path)?;
+        let Some(b) = cfg.baselines.iter().find(|b| b.name == name) else {
+            let names: Vec<&str> = cfg.baselines.iter().map(|b| b.name.as_str()).collect();
+            bail!(
+                "--policy {spec}: {} has no baseline {name:?}; it has {names:?}",
+                f.path.display()
+            );
+        };
+        return Ok(Box::new(Curve {
+            curve: b.curve.clone(),
+            panels: b.radiant_panels.into(),
+        }));
+    }
+    if spec == "daemon" {
+        let cf = crate::defaults::find("daemon.toml", a.daemon_config.as_deref(), "--daemon-config");
+        let cfg = crate::daemon::config::DaemonConfig::load(&cf.path)?;
+        let tf = crate::defaults::find_table(a.table.as_deref(), "--table").map_err(|m| anyhow!(m))?;
+        let table = crate::table::Table::load(&tf.path)?;
+        return Ok(Box::new(
+            Daemon::new(cfg, table).map_err(|e| anyhow!("{}: {e}", tf.path.display()))?,
+        ));
+    }
+    bail!("--policy {spec:?}: give fixed:T_CAB_C, curve:FILE, baseline:NAME or daemon")
+}
+
+pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
+    let bus_file = crate::defaults::find("bus.toml", a.bus.as_deref(), "--bus");
+    if !a.json {
+        super::defaults::using("bus file", &bus_file);
+    }
+    let cfg = BusConfig::load(&bus_file.path)?;
+    let hvac = hvac_system(&cfg, a.hvac)?;
+    let mut model = BusModel::new(cfg).with_context(|| bus_file.path.display().to_string())?;
+    model = model.with_heating(hvac.cop.heating);
+    let dynbus =
+        DynamicBus::new(&model, &hvac, PmvWindow::DEFAULT).map_err(|e| anyhow!("{}: {e}", bus_file.path.display()))?;
+    let mut policy = policy(&a)?;
+    let start = match a.start_cabin_c {
+        Some(t) if t.is_finite() && (-60.0..=80.0).contains(&t) => Start::Uniform(t),
+        Some(t) => bail!("--start-cabin-c {t}: give a temperature in −60…80 °C"),
+        None => Start::Soaked,
+    };
+    let record = a.out.as_ref().map(|_| 1);
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut day_reports = Vec::new();
+    let total = if let Some(date) = &a.date {
+        let from = NaiveDate::parse_from_str(date, "%Y-%m-%d")
+            .map_err(|e| anyhow!("--date {date:?}: {e}; write YYYY-MM-DD, e.g. 2023-01-16"))?;
+        let to = from + chrono::Days::new(u64::from(a.days.max(1)));
+        let study_file = crate::defaults::find("study.toml", a.study.as_deref(), "--study");
+        let study = crate::study::config::StudyConfig::load(&study_file.path)?;
+        let opts = crate::study::StudyOptions {
+            study_file: study_file.path.clone(),
+            bus_file: bus_file.path.clone(),
+            weather_file: a.weather.clone(),
+            ..Default::default()
+        };
+        let (set, _, _) = crate::study::scenarios(&opts, &study, &model)?;
+        // A typical year's months come from different years: days are
+        // matched by month and day, the year of --date ignored.
+        let wanted: Vec<(u32, u32)> = from
+            .iter_days()
+            .take_while(|d| *d < to)
+            .map(|d| (d.month(), d.day()))
+            .collect();
+        let mut hours: Vec<_> = set
+            .scenarios
+            .into_iter()
+            .filter(|s| wanted.contains(&(s.local.month(), s.local.day())))
+            .collect();
+        hours.sort_by_key(|s| {
+            let key = (s.local.month(), s.local.day());
+            (wanted.iter().position(|w| *w == key), s.local.hour())
+        });
+        let weather = a
+            .weather
+            .as_ref()
+            .map_or(study.location.weather_file.clone(), |w| w.clone());
+        if hours.is_empty() {
+            bail!(
+                "{}: no service hours on {from}{}; the file's year is the one its rows carry (see `hvac-setpoint study --scenarios-only`)",
+                weather.display(),
+                if a.days > 1 {
+                    format!(" … {to}")
+                } else {
+                    String::new()
+                }
+            );
+        }
+        let mut runs = Vec::new();
+        for day in days(&hours) {
+            let r = simulate(
+                &dynbus,
+                &mut ServiceDay { hours: day },
+                policy.as_mut(),
+                start,
+                RunOptions {
+                    duration_s: day.len() as f64 * 3600.0,
+                    record_every: record,
+                    step_s: None,
+                },
+            )?;
+            day_reports.push(DayReport {
+                date: day[0].local.date().to_string(),
+                summary: r.summary,
+            });
+            runs.push(r);
+        }
+        let mut t0 = 0.0;
+        for r in &runs {
+            samples.extend(r.samples.iter().map(|s| Sample { t_s: s.t_s + t0, ..*s }));
+            t0 += r.summary.hours * 3600.0;
+        }
+        sum(&runs)
+    } else {
+        if !(a.hours.is_finite() && a.hours > 0.0 && a.hours <= 24.0 * 366.0) {
+            bail!("--hours {}: give a duration > 0 h (at most a year)", a.hours);
+        }
+        let grid_file = crate::defaults::find("grid.toml", None, "--grid");
+        let grid = crate::table::grid::GridConfig::load(&grid_file.path)?;
+        if !a.ghi.is_finite() || a.ghi < 0.0 {
+            bail!("--ghi {} must be a finite irradiance ≥ 0 W/m²", a.ghi);
+        }
+        let irr = grid.grid.ghi.decompose(a.ghi, None);
+        let sc = Scenario {
+            t_amb_c: a.ambient,
+            dni_w_m2: irr.dni_w_m2,
+            dhi_w_m2: irr.dhi_w_m2,
+            sun_altitude_deg: irr.sun_altitude_deg,
+            passengers: a.passengers,
+            door_open_frac: a.door,
+            zeta_sh: model.zeta_sh(None),
+        };
+        sc.validate(model.capacity())
+            .context("the conditions (--ambient, --passengers, --door)")?;
+        let r = simulate(
+            &dynbus,
+            &mut Constant(Moment {
+                scenario: sc,
+                ghi_w_m2: a.ghi,
+            }),
+            policy.as_mut(),
+            start,
+            RunOptions {
+                duration_s: a.hours * 3600.0,
+                record_every: record,
+                step_s: None,
+            },
+        )?;
+        samples = r.samples.clone();
+        r.summary
+    };
+    if let Some(path) = &a.out {
+        write_csv(path, &samples)?;
+    }
+    let report = Report {
+        policy: a.policy.clone(),
+        bus_file: bus_file.path.display().to_string(),
+        total,
+        days: day_reports,
+    };
+    let mut out = super::stdout();
+    if a.json {
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        let s = &report.total;
+        writeln!(out, "policy {}: {:.2} h", report.policy, s.hours)?;
+        writeln!(
+            out,
+            "  energy {:.3} kWh (HVAC {:.3}, panels {:.3}), peak {:.0} W",
+            s.energy_kwh, s.hvac_kwh, s.panels_kwh, s.peak_power_w
+        )?;
+        let ttw = s
+            .time_to_window_min
+            .map_or("never".to_string(), |m| format!("{m:.1} min"));
+        writeln!(
+            out,
+            "  PMV outside the window {:.2} h (by more than 0.1: {:.2} h; {:.3} PMV·h), time to the window {ttw}, setpoint unmet {:.2} h",
+            s.outside_window_h, s.outside_window_by_0_1_h, s.pmv_hours_outside, s.unmet_h
+        )?;
+        let f = &s.last;
+        writeln!(
+            out,
+            "  at the end: cabin {:.2} °C, interior {:.2} °C, inner shell {:.2} °C, outer shell {:.2} °C{}, {:.0} W, PMV {:.2}",
+            f.t_cab_c,
+            f.t_int_c,
+            f.t_si_c,
+            f.t_so_c,
+            f.t_rh_c.map_or(String::new(), |t| format!(", panels {t:.1} °C")),
+            f.p_tot_w,
+            f.pmv
+        )?;
+        for d in &report.days {
+            writeln!(
+                out,
+                "  {}: {:.2} kWh, outside the window {:.2} h (by more than 0.1: {:.2} h), time to the window {}",
+                d.date,
+                d.summary.energy_kwh,
+                d.summary.outside_window_h,
+                d.summary.outside_window_by_0_1_h,
+                d.summary
+                    .time_to_window_min
+                    .map_or("never".to_string(), |m| format!("{m:.1} min"))
+            )?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// The days' summaries added up (the last day's final state).
+fn sum(runs: &[Run]) -> Summary {
+    let mut t = runs[0].summary;
+    let mut offset_h = t.hours;
+    for r in &runs[1..] {
+        let s = &r.summary;
+        t.energy_kwh += s.energy_kwh;
+        t.hvac_kwh += s.hvac_kwh;
+        t.panels_kwh += s.panels_kwh;
+        t.peak_power_w = t.peak_power_w.max(s.peak_power_w);
+        t.outside_window_h += s.outside_window_h;
+        t.outside_window_by_0_1_h += s.outside_window_by_0_1_h;
+        t.pmv_hours_outside += s.pmv_hours_outside;
+        if t.time_to_window_min.is_none() {
+            t.time_to_window_min = s.time_to_window_min.map(|m| m + offset_h * 60.0);
+        }
+        t.unmet_h += s.unmet_h;
+        t.boundary_j += s.boundary_j;
+        t.stored_j += s.stored_j;
+        t.moved_j += s.moved_j;
+        t.hours += s.hours;
+        t.last = s.last;
+        offset_h += s.hours;
+    }
+    t
+}
+
+fn write_csv(path: &Path, samples: &[Sample]) -> anyhow::Result<()> {
+    let f = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(f));
+    for s in samples {
+        w.serialize(s).with_context(|| format!("writing {}", path.display()))?;
+    }
+    w.flush().with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! The bus in motion: the steady state's four reservoirs and heat flows
+//! (eqs. 1–16) with heat capacities, an interior mass as a fifth
+//! reservoir, the rooftop unit's controller in the loop, and what the
+//! paper's steady state cannot answer: time to comfort after a cold
+//! start, doors at every stop, a layover, and preheating at the depot.
+//!
+//! - [`reservoirs`]: `C_i dT_i/dt = Σ flows_i`, the flows being the
+//!   steady state's own (`physics::heat`), and the Jacobian.
+//! - [`integrate`]: one L-stable Rosenbrock step (ROS2).
+//! - [`controller`]: the unit's PI with its dead band and clamps, the
+//!   panels' thermostat.
+//! - [`run`]: a closed-loop run under [`run::Conditions`] and a
+//!   [`run::Policy`], its time series and summary.
+//!
+//! The capacities and the controller's settings are the bus file's
+//! `[dynamic]` section ([`crate::physics::dynamics`]).
+
+pub mod controller;
+pub mod integrate;
+pub mod policy;
+pub mod reservoirs;
+pub mod run;
+pub mod service;
+
+#[cfg(test)]
+mod tests;
