@@ -220,7 +220,7 @@ impl<'a> DynamicBus<'a> {
 }
 
 /// Options of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RunOptions {
     pub duration_s: f64,
     /// Record a sample every this many steps (`None`: none).
