@@ -1,7 +1,8 @@
 //! The dynamic bus: one service day of 18 h at the controller's 1 s step
 //! (64,800 steps: ROS2 step, the unit's PI, the PMV of the passengers
 //! counted), doors opening 25 s at a stop every 2 min, passengers
-//! changing every 10 min; with a fixed setpoint and with the daemon's own
+//! changing every 10 min, the ambient temperature changing hourly as the
+//! weather files give it; with a fixed setpoint and with the daemon's own
 //! pipeline on the shipped table as the policy. Target: ≤ 20 ms a day.
 //! Run with `cargo bench --bench dynamic`.
 
@@ -21,7 +22,8 @@ impl Conditions for Route {
         let open = (t_s % 120.0) < 25.0;
         Ok(Moment {
             scenario: Scenario {
-                t_amb_c: -5.0 + 8.0 * (t_s / 64_800.0),
+                // Hourly, as the weather files give it.
+                t_amb_c: -5.0 + 8.0 * ((t_s / 3600.0).floor() / 18.0),
                 dni_w_m2: 150.0,
                 dhi_w_m2: 60.0,
                 sun_altitude_deg: 20.0,
@@ -44,6 +46,7 @@ fn day(bus: &DynamicBus, policy: &mut dyn Policy) -> f64 {
             duration_s: 18.0 * 3600.0,
             record_every: None,
             step_s: None,
+            ..RunOptions::default()
         },
     )
     .unwrap()

@@ -19,6 +19,8 @@ mod pmv;
 mod replay;
 mod serve;
 mod simulate;
+mod precondition;
+mod dynamic_year;
 mod solve;
 mod study;
 mod table;
@@ -58,6 +60,10 @@ pub enum Command {
     /// weather year; energy, comfort and time to comfort, and the time
     /// series as CSV.
     Simulate(simulate::SimulateArgs),
+    /// Depot preconditioning: when to start preheating (or precooling) on
+    /// grid power and which setpoint to hold, so that the battery spends
+    /// least in service; beside today's practice.
+    Precondition(precondition::PreconditionArgs),
     /// PMV and PPD (EN ISO 7730) for CSV rows `ta,tr,vel,rh,met,clo` on
     /// stdin; writes `pmv,ppd` rows, unrounded, to stdout.
     ///
@@ -156,6 +162,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Solve(args) => solve::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Precondition(args) => precondition::run(args),
         Command::Pmv => pmv::run(),
         Command::Serve(args) => serve::run(args),
         Command::Replay(args) => replay::run(args),

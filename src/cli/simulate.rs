@@ -305,6 +305,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                     duration_s: day.len() as f64 * 3600.0,
                     record_every: record,
                     step_s: None,
+                    ..RunOptions::default()
                 },
             )?;
             day_reports.push(DayReport {
@@ -352,6 +353,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                 duration_s: a.hours * 3600.0,
                 record_every: record,
                 step_s: None,
+                ..RunOptions::default()
             },
         )?;
         samples = r.samples.clone();
@@ -433,6 +435,8 @@ fn sum(runs: &[Run]) -> Summary {
             t.time_to_window_min = s.time_to_window_min.map(|m| m + offset_h * 60.0);
         }
         t.unmet_h += s.unmet_h;
+        t.first_hour_kwh += s.first_hour_kwh;
+        t.first_hour_outside_window_h += s.first_hour_outside_window_h;
         t.boundary_j += s.boundary_j;
         t.stored_j += s.stored_j;
         t.moved_j += s.moved_j;

@@ -72,6 +72,13 @@ Climate study (--climates, or --weather more than once):
   fig12_sizing.svg, and the Climates and Sizing sections of
   summary.md (the `climates` object of summary.json).
 
+Dynamic year (--dynamic): every climate (or --weather file) × the daemon
+and each baseline: every service day through the dynamic bus (a bus soaked
+overnight, the doors at each stop, the unit's PI, the daemon's own
+pipeline) against the steady state for the same hours; --quick every 20th
+day. Outputs: dynamic_year.csv, dynamic_savings.csv, dynamic_summary.md,
+dynamic_summary.json.
+
 --quick runs the documented subset of the study file's [quick] table
 (every 20th scenario, 5 windows, one radiant configuration per concept,
 the full sensitivity) in a few seconds.
@@ -82,6 +89,7 @@ Examples:
   hvac-setpoint study --weather my_tmy.csv --lat 47.37 --lon 8.54 --out zurich
   hvac-setpoint study --weather data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw --dst us --out chicago
   hvac-setpoint study --climates --out climates
+  hvac-setpoint study --dynamic --out dynamic
   hvac-setpoint study --weather a.epw --weather b.csv --out two-climates
   hvac-setpoint study --scenarios-only --out /tmp/sc")]
 pub struct StudyArgs {
@@ -106,6 +114,12 @@ pub struct StudyArgs {
     /// systems, the tipping points and the heat pumps' sizing sweep.
     #[arg(long)]
     pub climates: bool,
+    /// The dynamic bus over the year instead: every service day of every
+    /// climate (or --weather file) closed loop under the daemon and each
+    /// baseline, against the steady state for the same hours
+    /// (dynamic_year.csv, dynamic_savings.csv, dynamic_summary.md/.json).
+    #[arg(long, conflicts_with_all = ["climates", "scenarios_only"])]
+    pub dynamic: bool,
     /// The climate study's configuration: climates, HVAC systems (unit
     /// files of config/hvac/), variants, windows, sizing sweep (default:
     /// the first of config/climates.toml, /etc/hvac-setpoint/climates.toml,
@@ -132,6 +146,9 @@ pub struct StudyArgs {
 }
 
 pub fn run(a: StudyArgs) -> anyhow::Result<()> {
+    if a.dynamic {
+        return super::dynamic_year::run(&a);
+    }
     let mut w = super::stdout();
     a.year.check()?;
     let climate_study = a.climates || a.weather.len() > 1;

@@ -11,6 +11,11 @@
 //!   panels' thermostat.
 //! - [`run`]: a closed-loop run under [`run::Conditions`] and a
 //!   [`run::Policy`], its time series and summary.
+//! - [`service`]: the study's hourly scenarios as service days.
+//! - [`precondition`]: when to start preheating at the depot and what
+//!   setpoint to hold, on grid power.
+//! - [`year`]: a weather year of service days per policy against the
+//!   steady state's prediction for the same hours.
 //!
 //! The capacities and the controller's settings are the bus file's
 //! `[dynamic]` section ([`crate::physics::dynamics`]).
@@ -18,9 +23,11 @@
 pub mod controller;
 pub mod integrate;
 pub mod policy;
+pub mod precondition;
 pub mod reservoirs;
 pub mod run;
 pub mod service;
+pub mod year;
 
 #[cfg(test)]
 mod tests;

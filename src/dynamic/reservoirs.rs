@@ -85,8 +85,11 @@ impl Capacities {
     /// Net heat into each reservoir (W): eq. (16)'s rows, and the interior
     /// mass's exchange with the cabin air.
     pub fn net_heat_w(&self, drive: &Drive, x: &Temps5) -> Temps5 {
-        let f = self.flows(drive, x);
-        let [cab, rh, si, so] = balance_residuals_w(&f, drive.q_hvac_w, drive.p_rh_w);
+        self.net_heat_from(&self.flows(drive, x), drive, x)
+    }
+
+    fn net_heat_from(&self, f: &HeatFlows, drive: &Drive, x: &Temps5) -> Temps5 {
+        let [cab, rh, si, so] = balance_residuals_w(f, drive.q_hvac_w, drive.p_rh_w);
         let q_int_w = self.h_int_a_w_per_k * (x[INT] - x[CAB]);
         // With the panels off the steady state has no panel reservoir
         // (A_rh = 0, eq. 16's row is P_rh = 0); the node then stands still.
@@ -98,6 +101,17 @@ impl Capacities {
     pub fn derivative(&self, drive: &Drive, x: &Temps5) -> Temps5 {
         let q = self.net_heat_w(drive, x);
         Temps5::from_fn(|i, _| q[i] / self.c_j_per_k[i])
+    }
+
+    /// dT/dt (K/s) and the boundary flow (W) from one evaluation of the
+    /// flows: what a step needs at each stage.
+    pub fn derivative_and_boundary(&self, drive: &Drive, x: &Temps5) -> (Temps5, f64) {
+        let f = self.flows(drive, x);
+        let q = self.net_heat_from(&f, drive, x);
+        (
+            Temps5::from_fn(|i, _| q[i] / self.c_j_per_k[i]),
+            Self::boundary_from(&f, drive),
+        )
     }
 
     /// ∂(dT_i/dt)/∂T_j (1/s), analytic.
@@ -152,7 +166,10 @@ impl Capacities {
     /// Every internal flow leaves one reservoir and enters another, so the
     /// stored heat changes by exactly this; the tests hold the rows to it.
     pub fn boundary_w(&self, drive: &Drive, x: &Temps5) -> f64 {
-        let f = self.flows(drive, x);
+        Self::boundary_from(&self.flows(drive, x), drive)
+    }
+
+    fn boundary_from(f: &HeatFlows, drive: &Drive) -> f64 {
         let p_rh_w = if drive.panels_on() { drive.p_rh_w } else { 0.0 };
         f.q_pass_w + f.q_sol_cab_w + f.q_sol_si_w + f.q_sol_so_w + drive.q_hvac_w + p_rh_w
             - f.q_door_w

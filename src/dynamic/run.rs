@@ -8,7 +8,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::controller::{PanelController, UnitController, UnitMode};
-use super::integrate::ros2_step;
+use super::integrate::Ros2;
 use super::reservoirs::{CAB, Capacities, Drive, INT, RH, SI, SO, Temps5};
 use crate::comfort::pmv::ppd_from_pmv;
 use crate::hvac::{Delivery, HvacSystem};
@@ -165,6 +165,11 @@ pub struct Summary {
     /// Time with the cabin air more than 0.2 K (EnergyPlus's default
     /// tolerance) below the heating or above the cooling setpoint (h).
     pub unmet_h: f64,
+    /// Electric energy of the first hour (kWh): the pull-out's warm-up or
+    /// cool-down.
+    pub first_hour_kwh: f64,
+    /// Time with the PMV outside the window in the first hour (h).
+    pub first_hour_outside_window_h: f64,
     /// Heat that crossed the bus's boundary (J, in minus out).
     pub boundary_j: f64,
     /// Change of the heat stored in the reservoirs (J).
@@ -227,7 +232,22 @@ pub struct RunOptions {
     pub record_every: Option<usize>,
     /// Step (s); `None`: the controller's sample period.
     pub step_s: Option<f64>,
+    /// The most electric power the unit may draw (W): a charger's limit
+    /// at the depot. The controller's heating and cooling limits become
+    /// the heat this power gives at the step's COP.
+    pub max_electric_w: Option<f64>,
+    /// How often the summary's comfort is evaluated (s); `None`:
+    /// [`COMFORT_SAMPLE_S`]. Recorded samples always carry their own.
+    pub comfort_sample_s: Option<f64>,
 }
+
+/// The summary's comfort sample (s). The PMV of every passenger under the
+/// panels costs more than the step itself; the cabin air, which the PMV
+/// follows, settles in about a minute (its time constant, 52 s on the
+/// default bus), so 10 s resolves it: on the bundled winter and summer
+/// days the comfort hours differ from a 1 s count by less than the
+/// tests' bound (`tests.rs`, `comfort_sampled_every_10_s_counts_as_every_second`).
+pub const COMFORT_SAMPLE_S: f64 = 10.0;
 
 /// The comfort evaluator of one (passengers, ambient, panels) context,
 /// rebuilt when that changes.
@@ -245,6 +265,16 @@ impl<'a> ComfortCache<'a> {
         }
         let b = self.branch.as_ref().expect("just built");
         b.comfort_with_panels_at(x[CAB] - KELVIN_OFFSET, x[SI] - KELVIN_OFFSET, x[RH] - KELVIN_OFFSET)
+    }
+}
+
+/// The unit's electric power for heat `q_hvac_w` (W) at a cabin
+/// `dt_k` above the ambient: its COP, and at its capacity where it
+/// cannot deliver more.
+pub fn electric_w(hvac: &HvacSystem, q_hvac_w: f64, dt_k: f64, t_amb_c: f64) -> f64 {
+    match hvac.price(q_hvac_w, dt_k, t_amb_c) {
+        Delivery::Held(p) => p.p_hvac_w,
+        Delivery::Short { .. } => hvac.price_at_capacity(q_hvac_w, dt_k, t_amb_c).p_hvac_w,
     }
 }
 
@@ -270,7 +300,19 @@ pub fn simulate(
             opts.duration_s
         )));
     }
+    if let Some(p) = opts.max_electric_w
+        && !(p.is_finite() && p >= 0.0)
+    {
+        return Err(SimError::Input(format!("the power limit {p} W must be a number ≥ 0")));
+    }
     let steps = (opts.duration_s / h).round() as usize;
+    let comfort_s = opts.comfort_sample_s.unwrap_or(COMFORT_SAMPLE_S);
+    if !(comfort_s.is_finite() && comfort_s > 0.0) {
+        return Err(SimError::Input(format!("comfort sample {comfort_s} s must be a number > 0")));
+    }
+    let comfort_every = ((comfort_s / h).round() as usize).max(1);
+    let mut comfort_done = 0usize;
+    let mut ros2 = Ros2::new();
     let model = bus.model;
     let cap = &bus.capacities;
     let ctl = &bus.dynamics.controller;
@@ -311,6 +353,8 @@ pub fn simulate(
         pmv_hours_outside: 0.0,
         time_to_window_min: None,
         unmet_h: 0.0,
+        first_hour_kwh: 0.0,
+        first_hour_outside_window_h: 0.0,
         boundary_j: 0.0,
         stored_j: 0.0,
         moved_j: 0.0,
@@ -360,34 +404,30 @@ pub fn simulate(
         if !panels_on {
             x[RH] = x[CAB];
         }
-        let q_hvac_w = unit.update(
-            c(x[CAB]),
-            sp.heat_c,
-            sp.cool_c,
-            h,
-            bus.hvac.max_heat_w(sc.t_amb_c),
-            bus.hvac.max_cool_w(sc.t_amb_c),
-        );
+        let (mut max_heat_w, mut max_cool_w) = (bus.hvac.max_heat_w(sc.t_amb_c), bus.hvac.max_cool_w(sc.t_amb_c));
+        if let Some(p_w) = opts.max_electric_w {
+            let dt_k = c(x[CAB]) - sc.t_amb_c;
+            max_heat_w = max_heat_w.min(p_w * bus.hvac.cop.heating_cop(dt_k));
+            max_cool_w = max_cool_w.min(p_w * bus.hvac.cop.cooling_cop(dt_k));
+        }
+        let q_hvac_w = unit.update(c(x[CAB]), sp.heat_c, sp.cool_c, h, max_heat_w, max_cool_w);
         let p_rh_w = if panels_on {
             panel.update(c(x[RH]), model.t_rh_target_c, h)
         } else {
             0.0
         };
-        let dt_k = c(x[CAB]) - sc.t_amb_c;
-        let p_hvac_w = match bus.hvac.price(q_hvac_w, dt_k, sc.t_amb_c) {
-            Delivery::Held(p) => p.p_hvac_w,
-            Delivery::Short { .. } => bus.hvac.price_at_capacity(q_hvac_w, dt_k, sc.t_amb_c).p_hvac_w,
-        };
+        let p_hvac_w = electric_w(bus.hvac, q_hvac_w, c(x[CAB]) - sc.t_amb_c, sc.t_amb_c);
         // The balance constants change with the conditions only.
         if terms.as_ref().is_none_or(|(k, _)| *k != (sc, panels_on)) {
             terms = Some(((sc, panels_on), BalanceTerms::new(model, &sc, panels_on)));
+            ros2.invalidate();
         }
         let drive = Drive {
             terms: terms.as_ref().expect("just set").1,
             q_hvac_w,
             p_rh_w,
         };
-        let step = ros2_step(cap, &drive, &x, h).ok_or(SimError::Singular { t_s })?;
+        let step = ros2.step(cap, &drive, &x, h).ok_or(SimError::Singular { t_s })?;
         s.boundary_j += step.boundary_j;
         s.moved_j += step.boundary_j.abs();
         x = step.x;
@@ -400,23 +440,41 @@ pub fn simulate(
         s.hvac_kwh += p_hvac_w * h / 3.6e6;
         s.panels_kwh += p_rh_w * h / 3.6e6;
         s.peak_power_w = s.peak_power_w.max(p_tot_w);
-        let (pmv, t_mr_c) = comfort.comfort(model, &sc, panels_on, &x);
-        let w = &bus.window;
-        let outside = if pmv < w.min {
-            w.min - pmv
-        } else if pmv > w.max {
-            pmv - w.max
+        let first_hour = t_s < 3600.0;
+        if first_hour {
+            s.first_hour_kwh += p_tot_w * h / 3.6e6;
+        }
+        let record = opts.record_every.is_some_and(|every| (k + 1) % every.max(1) == 0);
+        let comfort_due = (k + 1) % comfort_every == 0 || k + 1 == steps;
+        let (pmv, t_mr_c) = if comfort_due || record {
+            comfort.comfort(model, &sc, panels_on, &x)
         } else {
-            0.0
+            (f64::NAN, f64::NAN)
         };
-        if outside > 0.0 {
-            s.outside_window_h += h / 3600.0;
-            s.pmv_hours_outside += outside * h / 3600.0;
-            if outside > 0.1 {
-                s.outside_window_by_0_1_h += h / 3600.0;
+        if comfort_due {
+            // This evaluation stands for the steps since the last one.
+            let dt_h = (k + 1 - comfort_done) as f64 * h / 3600.0;
+            comfort_done = k + 1;
+            let w = &bus.window;
+            let outside = if pmv < w.min {
+                w.min - pmv
+            } else if pmv > w.max {
+                pmv - w.max
+            } else {
+                0.0
+            };
+            if outside > 0.0 {
+                s.outside_window_h += dt_h;
+                if first_hour {
+                    s.first_hour_outside_window_h += dt_h;
+                }
+                s.pmv_hours_outside += outside * dt_h;
+                if outside > 0.1 {
+                    s.outside_window_by_0_1_h += dt_h;
+                }
+            } else if s.time_to_window_min.is_none() {
+                s.time_to_window_min = Some((t_s + h) / 60.0);
             }
-        } else if s.time_to_window_min.is_none() {
-            s.time_to_window_min = Some(t_s / 60.0);
         }
         let t_cab_c = c(x[CAB]);
         if t_cab_c < sp.heat_c - 0.2 || t_cab_c > sp.cool_c + 0.2 {
@@ -434,9 +492,7 @@ pub fn simulate(
             p_tot_w,
             pmv,
         };
-        if let Some(every) = opts.record_every
-            && (k + 1) % every.max(1) == 0
-        {
+        if record {
             let f = cap.flows(&drive, &x);
             samples.push(Sample {
                 t_s: t_s + h,

@@ -12,6 +12,7 @@
 //! warm-up of the masses, the stops.
 
 use super::run::{Conditions, Moment};
+use crate::physics::model::Scenario;
 use crate::study::scenarios::StudyScenario;
 
 /// ASSUMPTION: seconds between stops.
@@ -30,14 +31,39 @@ impl Conditions for ServiceDay<'_> {
             .get(i)
             .ok_or_else(|| "a service day needs at least one hour".to_string())?;
         let mut sc = h.scenario;
-        let open = (t_s % STOP_PERIOD_S) < sc.door_open_frac * STOP_PERIOD_S;
+        let since_stop_s = t_s - (t_s / STOP_PERIOD_S).floor() * STOP_PERIOD_S;
+        let open = since_stop_s < sc.door_open_frac * STOP_PERIOD_S;
         sc.door_open_frac = if open { 1.0 } else { 0.0 };
-        let sin_alt = sc.sun_altitude_deg.to_radians().sin().max(0.0);
         Ok(Moment {
-            ghi_w_m2: sc.dni_w_m2 * sin_alt + sc.dhi_w_m2,
+            ghi_w_m2: ghi_w_m2(&sc),
             scenario: sc,
         })
     }
+}
+
+/// Constant conditions on a route: the doors open at a stop every
+/// [`STOP_PERIOD_S`] for `door_open_frac` of it.
+pub struct Stops {
+    pub moment: Moment,
+    pub door_open_frac: f64,
+}
+
+impl Conditions for Stops {
+    fn at(&mut self, t_s: f64) -> Result<Moment, String> {
+        let since_stop_s = t_s - (t_s / STOP_PERIOD_S).floor() * STOP_PERIOD_S;
+        let mut m = self.moment;
+        m.scenario.door_open_frac = if since_stop_s < self.door_open_frac * STOP_PERIOD_S {
+            1.0
+        } else {
+            0.0
+        };
+        Ok(m)
+    }
+}
+
+/// What a horizontal roof sensor reads (W/m²): DNI·sin(altitude) + DHI.
+pub fn ghi_w_m2(sc: &Scenario) -> f64 {
+    sc.dni_w_m2 * sc.sun_altitude_deg.to_radians().sin().max(0.0) + sc.dhi_w_m2
 }
 
 /// Split a year's service hours into days: runs of consecutive hours on

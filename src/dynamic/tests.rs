@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 
-use super::integrate::ros2_step;
+use super::integrate::{Ros2, ros2_step};
 use super::reservoirs::{CAB, Capacities, Drive, INT, RH, SI, SO, Temps5};
 use super::run::{Constant, DynamicBus, Moment, Policy, RunOptions, Setpoints, Signals, Start, simulate};
 use crate::hvac::HvacSystem;
@@ -99,8 +99,14 @@ fn the_rows_sum_to_the_boundary_flows() {
     }
 }
 
-/// Open loop from a soaked bus for 2 h: the final state at step `h`.
+/// Open loop from a soaked bus for 2 h: the final state at step `h`,
+/// with the exact Jacobian at every step or (`kept`) the W-method's kept
+/// step matrix of [`Ros2`].
 fn open_loop(h: f64) -> Temps5 {
+    open_loop_with(h, false)
+}
+
+fn open_loop_with(h: f64, kept: bool) -> Temps5 {
     let bus = BusModel::bundled();
     let cap = Capacities::new(bus.config.dynamic.as_ref().unwrap());
     let drive = Drive {
@@ -110,10 +116,32 @@ fn open_loop(h: f64) -> Temps5 {
     };
     let mut x = Temps5::repeat(-10.0 + KELVIN_OFFSET);
     let n = (7200.0 / h).round() as usize;
+    let mut w = Ros2::new();
     for _ in 0..n {
-        x = ros2_step(&cap, &drive, &x, h).unwrap().x;
+        x = if kept {
+            w.step(&cap, &drive, &x, h).unwrap().x
+        } else {
+            ros2_step(&cap, &drive, &x, h).unwrap().x
+        };
     }
     x
+}
+
+#[test]
+fn the_kept_step_matrix_keeps_second_order_and_the_exact_answer() {
+    // ROS2 is a W-method: the matrix kept between refactorisations costs
+    // no order. Against the exact-Jacobian reference at a fine step.
+    let reference = open_loop(0.125);
+    let err = |h: f64| (open_loop_with(h, true) - reference).abs().max();
+    let e: Vec<f64> = [16.0, 8.0, 4.0, 2.0].iter().map(|&h| err(h)).collect();
+    for w in e.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(
+            (1.7..2.4).contains(&order),
+            "observed order {order:.2} from errors {e:?}"
+        );
+    }
+    assert!(err(1.0) < 1e-3, "{}", err(1.0));
 }
 
 #[test]
@@ -172,6 +200,7 @@ fn a_run_s_energy_balance_closes() {
             duration_s: 4.0 * 3600.0,
             record_every: None,
             step_s: None,
+            ..RunOptions::default()
         },
     )
     .unwrap();
@@ -229,6 +258,7 @@ fn converge(sc: &Scenario) -> Option<([f64; 5], f64)> {
             duration_s: 150.0 * 3600.0,
             record_every: None,
             step_s: Some(10.0),
+            ..RunOptions::default()
         },
     )
     .unwrap();
@@ -299,6 +329,7 @@ fn a_dead_band_rests_on_the_passive_state() {
             duration_s: 150.0 * 3600.0,
             record_every: None,
             step_s: Some(10.0),
+            ..RunOptions::default()
         },
     )
     .unwrap();

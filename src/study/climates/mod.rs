@@ -80,7 +80,7 @@ fn err(path: &Path, message: impl Into<String>) -> StudyError {
 }
 
 /// The climates to run: the file's, or one per `--weather` file.
-fn climates_to_run(cfg: &ClimatesConfig, weather_files: &[PathBuf]) -> Vec<ClimateSpec> {
+pub(crate) fn climates_to_run(cfg: &ClimatesConfig, weather_files: &[PathBuf]) -> Vec<ClimateSpec> {
     if weather_files.is_empty() {
         return cfg.climates.clone();
     }
@@ -191,7 +191,7 @@ fn units_used(cfg: &ClimatesConfig, bus: &BusConfig) -> Result<Vec<(String, Hvac
 
 /// A climate's scenario set (quick subset or all), its service hours, and
 /// the weather file's format, site name and sun shift.
-fn climate_scenarios(
+pub(crate) fn climate_scenarios(
     spec: &ClimateSpec,
     study: &StudyConfig,
     base: &BusModel,
