@@ -13,6 +13,9 @@ use serde::Serialize;
 
 use super::solve::HvacArg;
 use crate::baseline::{BaselinesConfig, SetpointCurve};
+use crate::can::candump::Timestamp;
+use crate::dynamic::candump::{Segment, TrafficOptions, write_traffic};
+use crate::dynamic::plot::run_svg;
 use crate::dynamic::policy::{Curve, Daemon, Fixed, Panels};
 use crate::dynamic::run::{Constant, DynamicBus, Moment, Policy, Run, RunOptions, Sample, Start, Summary, simulate};
 use crate::dynamic::service::{ServiceDay, days};
@@ -103,6 +106,15 @@ pub struct SimulateArgs {
     /// Write the time series (every second) as CSV.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the simulated bus's CAN traffic as a `candump -L` log (AMB with
+    /// the cabin temperature, AMB2, DC1, DC2, the passenger counter and
+    /// HVAC_POWER, through the bundled config/bus.dbc; see docs/dynamic.md).
+    #[arg(long, value_name = "FILE.log")]
+    pub candump: Option<PathBuf>,
+    /// Draw the run (temperatures and setpoints, PMV and its window, power,
+    /// ambient, doors) as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
     /// Print the summary as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -247,8 +259,10 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         Some(t) => bail!("--start-cabin-c {t}: give a temperature in −60…80 °C"),
         None => Start::Soaked,
     };
-    let record = a.out.as_ref().map(|_| 1);
+    let record = (a.out.is_some() || a.candump.is_some() || a.plot.is_some()).then_some(1);
     let mut samples: Vec<Sample> = Vec::new();
+    // Each day's samples and the log time of its t_s = 0, for --candump.
+    let mut segments: Vec<(Timestamp, std::ops::Range<usize>)> = Vec::new();
     let mut day_reports = Vec::new();
     let total = if let Some(date) = &a.date {
         let from = NaiveDate::parse_from_str(date, "%Y-%m-%d")
@@ -311,13 +325,16 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                 date: day[0].local.date().to_string(),
                 summary: r.summary,
             });
-            runs.push(r);
+            runs.push((r, day[0].time_utc));
         }
         let mut t0 = 0.0;
-        for r in &runs {
+        for (r, utc) in &runs {
+            let from = samples.len();
             samples.extend(r.samples.iter().map(|s| Sample { t_s: s.t_s + t0, ..*s }));
+            segments.push((log_start(*utc, t0), from..samples.len()));
             t0 += r.summary.hours * 3600.0;
         }
+        let runs: Vec<Run> = runs.into_iter().map(|(r, _)| r).collect();
         sum(&runs)
     } else {
         if !(a.hours.is_finite() && a.hours > 0.0 && a.hours <= 24.0 * 366.0) {
@@ -355,10 +372,30 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             },
         )?;
         samples = r.samples.clone();
+        segments.push((Timestamp::new(CONSTANT_LOG_START_S, 0), 0..samples.len()));
         r.summary
     };
     if let Some(path) = &a.out {
         write_csv(path, &samples)?;
+    }
+    if let Some(path) = &a.candump {
+        let parts: Vec<Segment> = segments
+            .iter()
+            .map(|(start, range)| Segment {
+                start: *start,
+                samples: &samples[range.clone()],
+            })
+            .collect();
+        write_candump(path, &parts)?;
+    }
+    if let Some(path) = &a.plot {
+        let title = match &a.date {
+            Some(d) => format!("simulate --policy {} --date {d}", a.policy),
+            None => format!("simulate --policy {} (constant conditions)", a.policy),
+        };
+        let svg = run_svg(&samples, dynbus.window, &title).map_err(|e| anyhow!("--plot {}: {e}", path.display()))?;
+        std::fs::write(path, svg)
+            .with_context(|| format!("--plot: cannot write {}; give a writable FILE.svg", path.display()))?;
     }
     let report = Report {
         policy: a.policy.clone(),
@@ -441,6 +478,27 @@ fn sum(runs: &[Run]) -> Summary {
         offset_h += s.hours;
     }
     t
+}
+
+/// The log time of a constant-conditions run's start: 2024-01-01 00:00 UTC.
+const CONSTANT_LOG_START_S: u64 = 1_704_067_200;
+
+/// The log time of a day's t_s = 0 when its first hour begins at `utc`
+/// and its samples are offset by `t0_s` in the run's series.
+fn log_start(utc: chrono::DateTime<chrono::Utc>, t0_s: f64) -> Timestamp {
+    let us = utc.timestamp_micros().max(0) as u64;
+    Timestamp::from_micros(us.saturating_sub((t0_s * 1e6).round() as u64))
+}
+
+fn write_candump(path: &Path, segments: &[Segment]) -> anyhow::Result<()> {
+    // The bundled database: the frames are the project's, not a user DBC's.
+    let decoder = crate::can::Decoder::from_dbc_str(crate::can::DEFAULT_DBC, crate::can::DEFAULT_DBC_PATH)?;
+    let f = std::fs::File::create(path)
+        .with_context(|| format!("--candump: cannot create {}; give a writable FILE.log", path.display()))?;
+    let mut w = std::io::BufWriter::new(f);
+    write_traffic(&mut w, &decoder, &TrafficOptions::default(), segments)
+        .with_context(|| format!("--candump: writing {}", path.display()))?;
+    Ok(())
 }
 
 fn write_csv(path: &Path, samples: &[Sample]) -> anyhow::Result<()> {

@@ -11,12 +11,17 @@
 //!   panels' thermostat.
 //! - [`run`]: a closed-loop run under [`run::Conditions`] and a
 //!   [`run::Policy`], its time series and summary.
+//! - [`candump`]: a run's CAN traffic as a `candump -L` log.
+//! - [`plot`]: a run's figure (temperatures, setpoints, PMV, power,
+//!   ambient and doors) as SVG.
 //!
 //! The capacities and the controller's settings are the bus file's
 //! `[dynamic]` section ([`crate::physics::dynamics`]).
 
+pub mod candump;
 pub mod controller;
 pub mod integrate;
+pub mod plot;
 pub mod policy;
 pub mod reservoirs;
 pub mod run;

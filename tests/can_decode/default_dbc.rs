@@ -24,6 +24,9 @@ fn default_dbc_compiles_cleanly() {
             // PDU1: the PGN has PS = 0 (the destination address).
             ("CM1".into(), 0x18E0_1927, Some(57344), true, 2),
             ("HVAC_SETPOINT".into(), 0x18FF_5027, Some(65360), true, 6),
+            // The project's own: the simulated bus's (and the service day's)
+            // HVAC power, for the calibration.
+            ("HVAC_POWER".into(), 0x18FF_5119, Some(65361), true, 3),
         ]
     );
     // Issue 12's SPNs where the issue puts them.
@@ -268,4 +271,34 @@ fn hvac_setpoint_encodes_to_the_hand_computed_frame() {
     );
     // A signal of another message is refused.
     assert!(enc.set(dec.signal("AMB", "AmbientAirTemp").unwrap(), 1.0).is_err());
+}
+
+#[test]
+fn hvac_power_hand_computed() {
+    let dec = default_decoder();
+    // 12,345 W = 0x3039 → 39 30; panels 1,500 W = 0x05DC → DC 05; mode 2
+    // (cooling) with bits 36–39 unused (1111): byte 5 = 0xF2; bytes 6–8
+    // unused.
+    let f = ext(0x18FF_5119, &[0x39, 0x30, 0xDC, 0x05, 0xF2, 0xFF, 0xFF, 0xFF]);
+    assert_value(reading(&dec, &f, "HVAC_POWER.HvacElectricPower"), 12_345.0, "W");
+    assert_value(reading(&dec, &f, "HVAC_POWER.PanelElectricPower"), 1_500.0, "W");
+    assert_value(reading(&dec, &f, "HVAC_POWER.UnitMode"), 2.0, "mode");
+    let m = dec.message("HVAC_POWER").unwrap();
+    let mut enc = dec.encoder(m);
+    enc.set(dec.signal("HVAC_POWER", "HvacElectricPower").unwrap(), 12_345.0)
+        .unwrap();
+    enc.set(dec.signal("HVAC_POWER", "PanelElectricPower").unwrap(), 1_500.0)
+        .unwrap();
+    enc.set(dec.signal("HVAC_POWER", "UnitMode").unwrap(), 2.0).unwrap();
+    assert_eq!(enc.frame(), f);
+    // 40 kW, the unit's range, is well inside 1 W/bit's 0..64,255 W.
+    let p = enc
+        .set(dec.signal("HVAC_POWER", "HvacElectricPower").unwrap(), 40_000.0)
+        .unwrap();
+    assert_eq!((p.raw, p.clamped), (40_000, false));
+    let f = ext(0x18FF_5119, &[0xFF, 0xFF, 0xDC, 0x05, 0xF2, 0xFF, 0xFF, 0xFF]);
+    assert_eq!(
+        reading(&dec, &f, "HVAC_POWER.HvacElectricPower"),
+        SignalReading::NotAvailable
+    );
 }
