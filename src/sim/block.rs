@@ -1,7 +1,7 @@
 //! One block of a service day: a bus's run from pull-out to pull-in, as
 //! the day's generator ([`super::service_day`]) and the plan of its stops
 //! (`stops`) both read it: when it starts and how long it runs, the
-//! weather trend over it, the cabin target, and the passenger load.
+//! weather trend over it and the passenger load.
 
 /// One block of the service day.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,8 +12,6 @@ pub struct BlockSpec {
     pub duration_s: u32,
     /// Ambient temperature trend at the block's start and end, °C.
     pub ambient_c: [f64; 2],
-    /// Cabin air temperature the HVAC holds when the doors are closed, °C.
-    pub cabin_target_c: f64,
     pub barometric_pressure_kpa: f64,
     /// Solar intensity (SPN 2610) trend in full sun at start and end, %.
     pub solar_intensity_pct: [f64; 2],

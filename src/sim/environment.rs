@@ -1,14 +1,13 @@
-//! The per-second processes of a service-day block, which the frames of
-//! `service_day.rs` carry: the ambient temperature, the solar intensity
-//! under street-canyon shading, and the cabin temperature with the doors
-//! of the planned stops. Drawn from the block's seeded stream, in that
-//! order.
+//! The per-second weather of a service-day block, which the frames of
+//! `service_day.rs` carry: the ambient temperature and the solar intensity
+//! under street-canyon shading, drawn from the block's seeded stream in
+//! that order. The cabin temperature is the dynamic bus's (`cabin.rs`).
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::block::BlockSpec;
-use super::stops::{Micros, S, Stop, door_state, normal, uniform};
+use super::stops::{normal, uniform};
 
 /// The ambient temperature of each second: the block's linear trend plus
 /// an AR(1) wander.
@@ -53,18 +52,4 @@ pub(super) fn solar_series(block: &BlockSpec, seconds: usize, rng: &mut ChaCha8R
         solar.push((trend * shade + 0.4 * normal(rng)).clamp(0.0, 100.0));
     }
     solar
-}
-
-/// The cabin temperature of each second: towards the HVAC's target, and
-/// towards the ambient temperature while doors are open.
-pub(super) fn cabin_series(block: &BlockSpec, stops: &[Stop], doors: usize, ambient: &[f64]) -> Vec<f64> {
-    let mut cabin = Vec::with_capacity(ambient.len());
-    let mut t_cab = block.cabin_target_c;
-    for (k, &t_amb) in ambient.iter().enumerate() {
-        let state = door_state(stops, doors, k as Micros * S);
-        let open_fraction = state.open.iter().filter(|&&o| o).count() as f64 / doors as f64;
-        t_cab += (block.cabin_target_c - t_cab) / 240.0 + open_fraction * (t_amb - t_cab) / 400.0;
-        cabin.push(t_cab);
-    }
-    cabin
 }

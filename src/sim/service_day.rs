@@ -8,9 +8,11 @@
 //! and drives on. Ambient temperature drifts slowly (a linear trend plus
 //! an AR(1) wander of about 0.15 K), the solar sensor follows a slow trend
 //! broken by street-canyon shading (segments of 8–60 s at full sun,
-//! partial or deep shade, 2 s ramps between them), the cabin temperature
-//! (SPN 170) dips while doors are open and recovers towards the HVAC's
-//! target. Passenger counts track a target load per block (ZTBus: load
+//! partial or deep shade, 2 s ramps between them). The cabin temperature
+//! (SPN 170) and the HVAC's electric power are the dynamic bus's
+//! (`cabin.rs`): the five-reservoir model under those seconds' weather,
+//! doors and passengers, its unit's controller holding the setpoints of
+//! the daemon's own pipeline on the table. Passenger counts track a target load per block (ZTBus: load
 //! terciles about 9 and 19 passengers, capacity about 160), with a fuller
 //! peak in the summer block: at each stop a binomial share alights and a
 //! binomial number boards, pulling the load towards the target.
@@ -20,6 +22,9 @@
 //!   barometric pressure; air inlet and road surface temperature "not
 //!   available" (an electric bus has no engine air inlet sensor).
 //! - AMB2 every 1 s, 500 ms after AMB: solar intensity and sensor maximum.
+//! - HVAC_POWER (the project's own PGN 65361 of `config/bus.dbc`) every
+//!   1 s, 250 ms after the second (no jitter): the unit's and the panels'
+//!   electric power over that second and the unit's mode.
 //! - DC1 and DC2 every 100 ms (+0–1 ms) and at once on every door change:
 //!   doors 1–3 exist (lock "unlocked", open/enable per door), doors 4–10
 //!   are sent "not available"; DC1's position of doors is 0 while a door
@@ -33,13 +38,16 @@
 //!   integrated count drifts and the absolute counts re-anchor it.
 //!
 //! Deterministic: one seeded ChaCha8 stream, only `+ − × ÷` arithmetic
-//! (no transcendental functions whose last bits could differ between
-//! platforms), timestamps as integer microseconds. The log's clock is
+//! in the stops and the weather (no transcendental functions whose last
+//! bits could differ between platforms), timestamps as integer
+//! microseconds; the dynamic bus's cabin is deterministic on a platform
+//! (see `cabin.rs` for across platforms). The log's clock is
 //! synthetic: the summer block follows the winter block after a 2-minute
 //! gap without frames (a depot stop), so that `canplayer` and replays at
 //! log speed need not wait for months; nothing derives from the date.
 
 use std::io::{self, Write};
+use std::path::PathBuf;
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -51,7 +59,8 @@ use crate::can::encode::EncodeError;
 use crate::can::frame::RawFrame;
 
 pub use super::block::BlockSpec;
-use super::environment::{ambient_series, cabin_series, solar_series};
+use super::cabin::{BlockSecond, CabinSecond, DynamicCabin};
+use super::environment::{ambient_series, solar_series};
 use super::stops::{MS, Micros, S, Stop, door_state, plan_stops};
 
 /// The seed of the committed log.
@@ -68,13 +77,16 @@ pub struct ServiceDayConfig {
     pub blocks: Vec<BlockSpec>,
     /// Bus capacity (passengers).
     pub capacity: u32,
+    /// The setpoint table the daemon in the dynamic bus's loop runs on.
+    pub table: PathBuf,
 }
 
 impl Default for ServiceDayConfig {
     /// The committed `data/service-day.log`: a 20-minute winter morning
     /// block (09:00 CET on 2024-01-16, −7.5 → −4 °C, low sun) and, after a
     /// 2-minute gap, a 20-minute summer afternoon block (28.5 → 33 °C,
-    /// strong sun, a crowded stretch).
+    /// strong sun, a crowded stretch); the daemon on the crate's
+    /// `lookup/default.table`.
     fn default() -> ServiceDayConfig {
         ServiceDayConfig {
             seed: DEFAULT_SEED,
@@ -82,13 +94,13 @@ impl Default for ServiceDayConfig {
             // 2024-01-16T08:00:00Z.
             start: Timestamp::new(1_705_392_000, 0),
             capacity: 160,
+            table: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("lookup/default.table"),
             blocks: vec![
                 BlockSpec {
                     name: "winter morning".into(),
                     start_offset_s: 0,
                     duration_s: 1200,
                     ambient_c: [-7.5, -4.0],
-                    cabin_target_c: 19.5,
                     barometric_pressure_kpa: 96.5,
                     solar_intensity_pct: [6.0, 18.0],
                     solar_sensor_max_mw_per_cm2: 100.0,
@@ -102,7 +114,6 @@ impl Default for ServiceDayConfig {
                     start_offset_s: 1320,
                     duration_s: 1200,
                     ambient_c: [28.5, 33.0],
-                    cabin_target_c: 25.0,
                     barometric_pressure_kpa: 96.0,
                     solar_intensity_pct: [62.0, 78.0],
                     solar_sensor_max_mw_per_cm2: 100.0,
@@ -139,6 +150,8 @@ pub enum ServiceDayError {
     MissingSignal { dbc: String, what: String },
     #[error("block {block}: {reason}")]
     BadBlock { block: String, reason: String },
+    #[error("the service day's dynamic cabin: {0}")]
+    Cabin(String),
     #[error(transparent)]
     Encode(#[from] EncodeError),
 }
@@ -164,6 +177,10 @@ struct Signals {
     pc: MessageIndex,
     count_type: SignalId,
     patrons: SignalId,
+    power: MessageIndex,
+    p_hvac: SignalId,
+    p_rh: SignalId,
+    unit_mode: SignalId,
 }
 
 impl Signals {
@@ -201,6 +218,10 @@ impl Signals {
             pc: msg("PC")?,
             count_type: sig("PC", "PassengerCountType")?,
             patrons: sig("PC", "PatronCount")?,
+            power: msg("HVAC_POWER")?,
+            p_hvac: sig("HVAC_POWER", "HvacElectricPower")?,
+            p_rh: sig("HVAC_POWER", "PanelElectricPower")?,
+            unit_mode: sig("HVAC_POWER", "UnitMode")?,
         })
     }
 }
@@ -252,6 +273,7 @@ fn build(
 /// Generate the whole day, in time order.
 pub fn generate(decoder: &Decoder, config: &ServiceDayConfig) -> Result<Vec<GeneratedFrame>, ServiceDayError> {
     let sig = Signals::find(decoder)?;
+    let cabin = DynamicCabin::load(&config.table).map_err(ServiceDayError::Cabin)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut out = Out {
         frames: Vec::new(),
@@ -264,20 +286,21 @@ pub fn generate(decoder: &Decoder, config: &ServiceDayConfig) -> Result<Vec<Gene
                 reason: "needs 1..=10 doors and a duration above 0 s".into(),
             });
         }
-        generate_block(decoder, &sig, config, block, &mut rng, &mut out)?;
+        generate_block(decoder, &sig, &cabin, config, block, &mut rng, &mut out)?;
     }
     // Block-relative times, so sort by the absolute timestamp.
     out.frames.sort_by_key(|(_, seq, f)| (f.timestamp, *seq));
     Ok(out.frames.into_iter().map(|(_, _, f)| f).collect())
 }
 
-/// One block: its stops planned, its per-second ambient temperature, solar
-/// intensity and cabin temperature drawn, then its AMB / AMB2, door and
-/// passenger-counter frames (the random draws in that order, as the
-/// committed log has them).
+/// One block: its stops planned, its per-second ambient temperature and
+/// solar intensity drawn, its cabin run, then its AMB / AMB2 / HVAC_POWER,
+/// door and passenger-counter frames (the random draws in that order, as
+/// the committed log has them; the cabin draws none).
 fn generate_block(
     decoder: &Decoder,
     sig: &Signals,
+    dynamic: &DynamicCabin,
     config: &ServiceDayConfig,
     block: &BlockSpec,
     rng: &mut ChaCha8Rng,
@@ -288,15 +311,56 @@ fn generate_block(
         sig,
         base: config.start.as_micros() + u64::from(block.start_offset_s) * S,
     };
-    let doors = usize::from(block.doors);
     let seconds = block.duration_s as usize;
     let (initial_load, stops) = plan_stops(block, config.capacity, rng);
     let ambient = ambient_series(block, seconds, rng);
     let solar = solar_series(block, seconds, rng);
-    let cabin = cabin_series(block, &stops, doors, &ambient);
+    let per_second = block_seconds(block, initial_load, &stops, &ambient, &solar);
+    let cabin = dynamic.run(&per_second).map_err(|reason| ServiceDayError::BadBlock {
+        block: block.name.clone(),
+        reason,
+    })?;
     frames.amb_frames(block, &ambient, &solar, &cabin, rng, out)?;
     frames.door_frames(block, &stops, rng, out)?;
     frames.passenger_counts(initial_load, &stops, out)
+}
+
+/// What the block's bus sees each second: the ambient temperature, the
+/// roof sensor's irradiance (SPN 2610 % of the sensor maximum, 1 mW/cm² =
+/// 10 W/m²), the passengers on board (changing when a stop's count is
+/// reported) and the open doors' fraction at the second's start.
+fn block_seconds(
+    block: &BlockSpec,
+    initial_load: u32,
+    stops: &[Stop],
+    ambient: &[f64],
+    solar: &[f64],
+) -> Vec<BlockSecond> {
+    let doors = usize::from(block.doors);
+    let mut load = initial_load;
+    let mut next = stops.iter().peekable();
+    ambient
+        .iter()
+        .zip(solar)
+        .enumerate()
+        .map(|(k, (&t_amb_c, &pct))| {
+            let t = k as Micros * S;
+            while let Some(stop) = next.peek() {
+                if stop.count_at > t {
+                    break;
+                }
+                load = stop.load_after;
+                next.next();
+            }
+            let state = door_state(stops, doors, t);
+            BlockSecond {
+                t_amb_c,
+                ghi_w_m2: pct / 100.0 * block.solar_sensor_max_mw_per_cm2 * 10.0,
+                passengers: f64::from(load),
+                door_open_frac: state.open.iter().filter(|&&o| o).count() as f64 / doors as f64,
+            }
+        })
+        .collect()
 }
 
 /// Every door event of the stops (enable, open, closing, closed), sorted,
@@ -341,13 +405,14 @@ impl BlockFrames<'_> {
     }
 
     /// AMB and AMB2, every second (with 0–2 ms of jitter), AMB2 500 ms
-    /// after AMB.
+    /// after AMB; HVAC_POWER 250 ms after the second (no jitter, so the
+    /// random draws are those of a log without it).
     fn amb_frames(
         &self,
         block: &BlockSpec,
         ambient: &[f64],
         solar: &[f64],
-        cabin: &[f64],
+        cabin: &[CabinSecond],
         rng: &mut ChaCha8Rng,
         out: &mut Out,
     ) -> Result<(), ServiceDayError> {
@@ -356,12 +421,19 @@ impl BlockFrames<'_> {
             let t = k as Micros * S + rng.next_u32() as Micros % (2 * MS);
             let values = [
                 (sig.pressure, Expected::Value(block.barometric_pressure_kpa)),
-                (sig.cabin, Expected::Value(cabin[k])),
+                (sig.cabin, Expected::Value(cabin[k].t_cab_c)),
                 (sig.ambient, Expected::Value(ambient[k])),
                 (sig.air_inlet, Expected::NotAvailable),
                 (sig.road, Expected::NotAvailable),
             ];
             self.push(out, t, sig.amb, &values)?;
+            let c = &cabin[k];
+            let values = [
+                (sig.p_hvac, Expected::Value(c.p_hvac_w.clamp(0.0, 64_255.0))),
+                (sig.p_rh, Expected::Value(c.p_rh_w.clamp(0.0, 64_255.0))),
+                (sig.unit_mode, Expected::Value(f64::from(c.mode))),
+            ];
+            self.push(out, k as Micros * S + 250 * MS, sig.power, &values)?;
             let t = k as Micros * S + 500 * MS + rng.next_u32() as Micros % (2 * MS);
             let values = [
                 (sig.intensity, Expected::Value(solar[k])),
