@@ -28,7 +28,12 @@ fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
     let mut r = csv::Reader::from_path(path).unwrap();
     let head: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
     r.records()
-        .map(|rec| head.iter().cloned().zip(rec.unwrap().iter().map(str::to_owned)).collect())
+        .map(|rec| {
+            head.iter()
+                .cloned()
+                .zip(rec.unwrap().iter().map(str::to_owned))
+                .collect()
+        })
         .collect()
 }
 
@@ -84,7 +89,11 @@ fn the_candump_log_replays_with_the_runs_cabin_setpoints_and_power() {
         };
         let mut got = Vec::new();
         let outcome = dec.decode(&frame, |id, r| got.push((id, r)));
-        assert!(matches!(outcome, DecodeOutcome::Decoded { .. }), "line {}: {outcome:?}", rec.line);
+        assert!(
+            matches!(outcome, DecodeOutcome::Decoded { .. }),
+            "line {}: {outcome:?}",
+            rec.line
+        );
         if dec.match_frame(&frame) == Some(power) {
             power_frames += 1;
             let row = at(t.floor() + 1.0);
@@ -126,7 +135,7 @@ fn the_candump_log_replays_with_the_runs_cabin_setpoints_and_power() {
         let Some(measured_c) = m["t_cab_measured_c"].as_f64() else {
             continue;
         };
-        if t < 900.0 || t > 3590.0 {
+        if !(900.0..=3590.0).contains(&t) {
             continue;
         }
         let window: Vec<f64> = (0..150).map(|k| num(at(t - k as f64), "t_cab_c")).collect();
@@ -142,11 +151,19 @@ fn the_candump_log_replays_with_the_runs_cabin_setpoints_and_power() {
         worst_sp_k = worst_sp_k.max((sp - num(at(t), "heat_sp_c")).abs());
         compared += 1;
     }
-    eprintln!("{compared} steady messages compared: cabin within {worst_k:.4} K, heating setpoint within {worst_sp_k:.4} K");
+    eprintln!(
+        "{compared} steady messages compared: cabin within {worst_k:.4} K, heating setpoint within {worst_sp_k:.4} K"
+    );
     assert!(compared > 200, "{compared} steady messages compared");
     // Half a 0.03125 K step of SPN 170 and the filter's residue.
-    assert!(worst_k < 0.03, "the replay's cabin differs from the run's by {worst_k} K");
-    assert!(worst_sp_k < 0.05, "the replay's heating setpoint differs by {worst_sp_k} K");
+    assert!(
+        worst_k < 0.03,
+        "the replay's cabin differs from the run's by {worst_k} K"
+    );
+    assert!(
+        worst_sp_k < 0.05,
+        "the replay's heating setpoint differs by {worst_sp_k} K"
+    );
 }
 
 #[test]
@@ -185,7 +202,7 @@ fn the_plot_is_well_formed_svg_with_every_panel() {
         "HVAC unit",
         "ambient (°C)",
         "door-open fraction",
-        "time (min)",
+        "time from the start (min)",
     ] {
         assert!(text.contains(label), "the figure lacks {label}");
     }

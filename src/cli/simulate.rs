@@ -31,6 +31,7 @@ Examples:
   hvac-setpoint simulate --ambient 32 --ghi 700 --hours 2 --policy daemon --out run.csv
   hvac-setpoint simulate --date 2023-01-16 --policy baseline:'VDV 236 (heating 20 °C)' --json
   hvac-setpoint simulate --weather data/weather/miami.tmy3 --date 2023-07-01 --days 7 --policy daemon
+  hvac-setpoint simulate --date 2023-01-16 --policy daemon --candump day.log --plot day.svg
 
 Policies: fixed:T_CAB_C (heating and cooling setpoint T), curve:FILE (a CSV
 t_amb_c,heating_setpoint_c,cooling_setpoint_c as `hvac-setpoint curve`
@@ -43,6 +44,12 @@ at a stop every 2 min for the hour's door fraction; each day starts from a
 bus soaked at the first hour's ambient temperature unless --start-cabin-c.
 Without --date they are constant (--ambient, --ghi, --passengers, --door as
 a mean door fraction) for --hours.
+
+--candump writes the frames the simulated bus sends (AMB with the cabin
+temperature, AMB2, DC1, DC2, the passenger counter, HVAC_POWER with the
+unit's and the panels' electric power) through the bundled config/bus.dbc,
+a --date day from its first service hour in UTC, constant conditions from
+2024-01-01 00:00 UTC; `hvac-setpoint replay` reads it. About 4.3 MB per hour.
 
 The HVAC unit's capacity and COP come from config/hvac/today.toml (its heat
 pump and AC; --hvac ptc heats with config/hvac/ptc.toml), the heat
@@ -390,7 +397,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &a.plot {
         let title = match &a.date {
-            Some(d) => format!("simulate --policy {} --date {d}", a.policy),
+            Some(d) => format!(
+                "simulate --policy {} --date {d}{}",
+                a.policy,
+                a.weather
+                    .as_ref()
+                    .and_then(|w| w.file_name())
+                    .map_or(String::new(), |w| format!(" --weather {}", w.to_string_lossy()))
+            ),
             None => format!("simulate --policy {} (constant conditions)", a.policy),
         };
         let svg = run_svg(&samples, dynbus.window, &title).map_err(|e| anyhow!("--plot {}: {e}", path.display()))?;

@@ -417,3 +417,121 @@ fn write_segment<W: Write>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::can::{DEFAULT_DBC, DEFAULT_DBC_PATH};
+
+    fn decoder() -> Decoder {
+        Decoder::from_dbc_str(DEFAULT_DBC, DEFAULT_DBC_PATH).unwrap()
+    }
+
+    fn sample(t_s: f64, door_open_frac: f64, passengers: f64) -> Sample {
+        Sample {
+            t_s,
+            t_amb_c: -5.0,
+            ghi_w_m2: 1500.0,
+            passengers,
+            door_open_frac,
+            heat_sp_c: 20.0,
+            cool_sp_c: 26.0,
+            mode: UnitMode::Heating,
+            t_cab_c: 19.0 + t_s / 100.0,
+            t_int_c: 18.0,
+            t_rh_c: None,
+            t_si_c: 10.0,
+            t_so_c: 0.0,
+            t_mr_c: 15.0,
+            pmv: -0.5,
+            ppd: 10.0,
+            q_hvac_w: 9000.0,
+            p_hvac_w: 4321.4,
+            p_rh_w: 0.0,
+            p_tot_w: 4321.4,
+            q_door_w: 0.0,
+            q_h_si_w: 0.0,
+            q_k_w: 0.0,
+            q_h_so_w: 0.0,
+            q_r_so_w: 0.0,
+            q_sol_w: 0.0,
+            q_pass_w: 0.0,
+        }
+    }
+
+    fn write(samples: &[Sample]) -> (String, Written) {
+        let mut out = Vec::new();
+        let seg = [Segment {
+            start: Timestamp::new(1_000, 0),
+            samples,
+        }];
+        let w = write_traffic(&mut out, &decoder(), &TrafficOptions::default(), &seg).unwrap();
+        (String::from_utf8(out).unwrap(), w)
+    }
+
+    #[test]
+    fn doors_and_modes_map_to_their_codes() {
+        assert_eq!(doors_open(0.0, 3), 0);
+        assert_eq!(doors_open(0.1, 3), 0);
+        assert_eq!(doors_open(0.34, 3), 1);
+        assert_eq!(doors_open(1.0, 3), 3);
+        assert_eq!(doors_open(7.0, 3), 3);
+        assert_eq!(doors_open(f64::NAN, 3), 0);
+        assert_eq!(unit_mode_code(UnitMode::Heating, 0.0), 0);
+        assert_eq!(unit_mode_code(UnitMode::Heating, 5.0), 1);
+        assert_eq!(unit_mode_code(UnitMode::Cooling, -5.0), 2);
+    }
+
+    #[test]
+    fn a_second_has_its_frames_in_time_order() {
+        let samples: Vec<Sample> = (1..=5)
+            .map(|k| sample(k as f64, if k == 3 { 1.0 } else { 0.0 }, 40.0))
+            .collect();
+        let (text, w) = write(&samples);
+        // 4 windows of 1 s: AMB, HVAC_POWER, AMB2, 10 × (DC1, DC2) each,
+        // and the count on board at the start and a second after the doors
+        // closed (at 3 s: the 4.7 s mark).
+        assert_eq!(w.power_frames, 4);
+        assert_eq!(w.lines, 4 * 23 + 2, "{text}");
+        assert!(text.contains("(0000001004.700000) vcan0 18FDC021#0028"), "{text}");
+        assert_eq!(w.bytes, text.len() as u64);
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(
+            lines[0].starts_with("(0000001001.000000) vcan0 18FEF517#"),
+            "{}",
+            lines[0]
+        );
+        assert!(text.contains("(0000001001.250000) vcan0 18FF5119#E110"), "{text}");
+        // 1,500 W/m² reads 100 % of a 1,000 W/m² sensor: 250 = 0xFA.
+        assert!(text.contains("(0000001001.500000) vcan0 18FDE019#FAFA"), "{text}");
+        // The window [2 s, 3 s) is sample 3's step: all three doors open.
+        assert!(text.contains("(0000001002.010000) vcan0 18FE4E21#40"), "{text}");
+        assert!(text.contains("(0000001002.010200) vcan0 18FDA521#1445FD"), "{text}");
+        assert!(text.contains("(0000001003.010000) vcan0 18FE4E21#02"), "{text}");
+        let stamps: Vec<&str> = lines.iter().map(|l| &l[1..18]).collect();
+        assert!(stamps.windows(2).all(|p| p[0] <= p[1]), "{text}");
+    }
+
+    #[test]
+    fn nothing_to_write_and_bad_options_are_not_panics() {
+        assert_eq!(write(&[]).1, Written::default());
+        assert_eq!(write(&[sample(1.0, 0.0, 1.0)]).1.lines, 0);
+        let mut out = Vec::new();
+        let bad = TrafficOptions {
+            doors: 0,
+            ..TrafficOptions::default()
+        };
+        let e = write_traffic(&mut out, &decoder(), &bad, &[]).unwrap_err();
+        assert!(e.to_string().contains("--candump"), "{e}");
+        let samples = [sample(2.0, 0.0, 1.0), sample(1.0, 0.0, 1.0)];
+        let seg = [Segment {
+            start: Timestamp::new(0, 0),
+            samples: &samples,
+        }];
+        let e = write_traffic(&mut out, &decoder(), &TrafficOptions::default(), &seg).unwrap_err();
+        assert!(matches!(e, TrafficError::Samples { .. }), "{e}");
+        let other = Decoder::from_dbc_str("VERSION \"\"\n", "other.dbc").unwrap();
+        let e = write_traffic(&mut out, &other, &TrafficOptions::default(), &[]).unwrap_err();
+        assert!(e.to_string().contains("other.dbc"), "{e}");
+    }
+}

@@ -9,7 +9,10 @@
 //! A run of hours at 1 s has tens of thousands of samples; each line is
 //! drawn from at most [`BUCKETS`] time buckets, each giving its minimum
 //! and its maximum in time order, so a door's dip of a few seconds still
-//! shows and a service day's figure stays a few hundred kB.
+//! shows and a service day's figure stays a few hundred kB. The doors,
+//! open or shut from second to second, are drawn in a bucketed figure as
+//! the mean over [`MEAN_WINDOW_S`] about each bucket (the daemon's own
+//! door window), which an envelope would fill from 0 to 1.
 
 use plotters::prelude::*;
 
@@ -20,6 +23,9 @@ use crate::study::plot_style::{err, svg_figure};
 /// The most time buckets a line is drawn from (about one per pixel).
 pub const BUCKETS: usize = 900;
 
+/// The window (s) of a mean line in a bucketed figure.
+pub const MEAN_WINDOW_S: f64 = 600.0;
+
 type Get = fn(&Sample) -> Option<f64>;
 
 /// One line of a panel.
@@ -27,6 +33,8 @@ struct Line {
     label: &'static str,
     color: RGBColor,
     get: Get,
+    /// The mean over [`MEAN_WINDOW_S`] instead of the minimum and maximum.
+    mean: bool,
 }
 
 /// The range of the finite values, padded by 6 % of the span and at least
@@ -45,10 +53,13 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// The (t, value) points of `get` over the samples, at most two per bucket
 /// (its minimum and maximum, in time order); time in `scale_s` units.
-fn envelope(samples: &[Sample], get: Get, scale_s: f64) -> Vec<(f64, f64)> {
+fn envelope(samples: &[Sample], get: Get, mean: bool, scale_s: f64) -> Vec<(f64, f64)> {
     let n = samples.len();
     let per = n.div_ceil(BUCKETS).max(1);
     let mut pts = Vec::with_capacity(2 * n.min(BUCKETS) + 2);
+    if mean && per > 1 {
+        return window_means(samples, get, per, scale_s);
+    }
     for chunk in samples.chunks(per) {
         let vals: Vec<(f64, f64)> = chunk
             .iter()
@@ -56,6 +67,9 @@ fn envelope(samples: &[Sample], get: Get, scale_s: f64) -> Vec<(f64, f64)> {
             .collect();
         if per == 1 {
             pts.extend(vals);
+            continue;
+        }
+        if mean {
             continue;
         }
         let lo = vals.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
@@ -67,6 +81,40 @@ fn envelope(samples: &[Sample], get: Get, scale_s: f64) -> Vec<(f64, f64)> {
                 pts.extend([hi, lo]);
             }
         }
+    }
+    pts
+}
+
+/// The mean of `get` over [`MEAN_WINDOW_S`] about the middle of every
+/// bucket of `per` samples (prefix sums over the finite values).
+fn window_means(samples: &[Sample], get: Get, per: usize, scale_s: f64) -> Vec<(f64, f64)> {
+    let mut sum = Vec::with_capacity(samples.len() + 1);
+    let mut count = Vec::with_capacity(samples.len() + 1);
+    let (mut s, mut c) = (0.0, 0usize);
+    sum.push(0.0);
+    count.push(0);
+    for x in samples {
+        if let Some(v) = get(x).filter(|v| v.is_finite()) {
+            s += v;
+            c += 1;
+        }
+        sum.push(s);
+        count.push(c);
+    }
+    let step_s = match samples {
+        [a, b, ..] => (b.t_s - a.t_s).max(1e-9),
+        _ => 1.0,
+    };
+    let half = ((0.5 * MEAN_WINDOW_S / step_s).round() as usize).max(1);
+    let mut pts = Vec::new();
+    let mut mid = per / 2;
+    while mid < samples.len() {
+        let (lo, hi) = (mid.saturating_sub(half), (mid + half).min(samples.len()));
+        let k = count[hi] - count[lo];
+        if k > 0 {
+            pts.push((samples[mid].t_s / scale_s, (sum[hi] - sum[lo]) / k as f64));
+        }
+        mid += per;
     }
     pts
 }
@@ -85,64 +133,76 @@ pub fn run_svg(samples: &[Sample], window: PmvWindow, title: &str) -> Result<Str
             label: "cabin air",
             color: RGBColor(200, 30, 30),
             get: |s| Some(s.t_cab_c),
+            mean: false,
         },
         Line {
             label: "interior mass",
             color: RGBColor(120, 60, 160),
             get: |s| Some(s.t_int_c),
+            mean: false,
         },
         Line {
             label: "inner shell",
             color: RGBColor(0, 130, 130),
             get: |s| Some(s.t_si_c),
+            mean: false,
         },
         Line {
             label: "outer shell",
             color: RGBColor(110, 110, 110),
             get: |s| Some(s.t_so_c),
+            mean: false,
         },
         Line {
             label: "panels",
             color: RGBColor(230, 150, 0),
             get: |s| s.t_rh_c,
+            mean: false,
         },
         Line {
             label: "heating setpoint",
             color: RGBColor(255, 120, 120),
             get: |s| Some(s.heat_sp_c),
+            mean: false,
         },
         Line {
             label: "cooling setpoint",
             color: RGBColor(20, 80, 200),
             get: |s| Some(s.cool_sp_c),
+            mean: false,
         },
     ];
     let pmv = vec![Line {
         label: "PMV",
         color: RGBColor(40, 40, 40),
         get: |s| Some(s.pmv),
+        mean: false,
     }];
     let power = vec![
         Line {
             label: "HVAC unit",
             color: RGBColor(0, 140, 60),
             get: |s| Some(s.p_hvac_w),
+            mean: false,
         },
         Line {
             label: "panels",
             color: RGBColor(230, 150, 0),
             get: |s| Some(s.p_rh_w),
+            mean: false,
         },
     ];
     let ambient = vec![Line {
         label: "T∞",
         color: RGBColor(40, 40, 40),
         get: |s| Some(s.t_amb_c),
+        mean: false,
     }];
     let doors = vec![Line {
         label: "doors",
         color: RGBColor(0, 130, 130),
         get: |s| Some(s.door_open_frac),
+        mean: true,
     }];
     let panels: [(&str, Vec<Line>, u32); 5] = [
         ("temperature (°C)", temps, 330),
@@ -162,7 +222,7 @@ pub fn run_svg(samples: &[Sample], window: PmvWindow, title: &str) -> Result<Str
             let last = i + 1 == n;
             let drawn: Vec<(&Line, Vec<(f64, f64)>)> = lines
                 .iter()
-                .map(|l| (l, envelope(samples, l.get, scale_s)))
+                .map(|l| (l, envelope(samples, l.get, l.mean, scale_s)))
                 .filter(|(_, pts)| !pts.is_empty())
                 .collect();
             let mut values: Vec<f64> = drawn.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).collect();
@@ -183,7 +243,7 @@ pub fn run_svg(samples: &[Sample], window: PmvWindow, title: &str) -> Result<Str
             let mut mesh = c.configure_mesh();
             mesh.y_desc(*label).y_labels(5).x_labels(12);
             if last {
-                mesh.x_desc(format!("time ({unit})"));
+                mesh.x_desc(format!("time from the start ({unit})"));
             } else {
                 mesh.x_label_formatter(&|_| String::new());
             }
@@ -217,4 +277,15 @@ pub fn run_svg(samples: &[Sample], window: PmvWindow, title: &str) -> Result<Str
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_empty_run_still_draws() {
+        let svg = run_svg(&[], PmvWindow::DEFAULT, "empty").unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("comfort window"));
+    }
 }

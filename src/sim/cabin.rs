@@ -97,7 +97,9 @@ impl DynamicCabin {
             today.clone()
         };
         let hvac = HvacSystem::from_units(&heater, None, &today)?;
-        let model = BusModel::new(cfg).map_err(|e| e.to_string())?.with_heating(hvac.cop.heating);
+        let model = BusModel::new(cfg)
+            .map_err(|e| e.to_string())?
+            .with_heating(hvac.cop.heating);
         let grid = crate::table::grid::GridConfig::load(embedded("grid.toml")).map_err(|e| e.to_string())?;
         let daemon_path = embedded("daemon.toml");
         let text = crate::defaults::text(&daemon_path).ok_or("the built-in daemon.toml is missing")?;
