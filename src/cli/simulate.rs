@@ -48,8 +48,8 @@ a mean door fraction) for --hours.
 --candump writes the frames the simulated bus sends (AMB with the cabin
 temperature, AMB2, DC1, DC2, the passenger counter, HVAC_POWER with the
 unit's and the panels' electric power) through the bundled config/bus.dbc,
-a --date day from its first service hour in UTC, constant conditions from
-2024-01-01 00:00 UTC; `hvac-setpoint replay` reads it. About 4.3 MB per hour.
+a --date run from its first service hour in UTC (later days on the
+following dates), constant conditions from 2024-01-01 00:00 UTC; `hvac-setpoint replay` reads it. About 4.3 MB per hour.
 
 The HVAC unit's capacity and COP come from config/hvac/today.toml (its heat
 pump and AC; --hvac ptc heats with config/hvac/ptc.toml), the heat
@@ -332,10 +332,10 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                 date: day[0].local.date().to_string(),
                 summary: r.summary,
             });
-            runs.push((r, day[0].time_utc));
+            runs.push((r, on_the_log_clock(&runs, day[0].time_utc, day[0].local)));
         }
         let mut t0 = 0.0;
-        for (r, utc) in &runs {
+        for (r, (utc, _)) in &runs {
             let from = samples.len();
             samples.extend(r.samples.iter().map(|s| Sample { t_s: s.t_s + t0, ..*s }));
             segments.push((log_start(*utc, t0), from..samples.len()));
@@ -496,6 +496,25 @@ fn sum(runs: &[Run]) -> Summary {
 
 /// The log time of a constant-conditions run's start: 2024-01-01 00:00 UTC.
 const CONSTANT_LOG_START_S: u64 = 1_704_067_200;
+
+/// A day's start on the --candump clock (UTC, and its local time): its own
+/// for the first day; a later day's the first day's, as many calendar days
+/// on as their local dates are apart and at its own local hour, so the
+/// clock runs forward where the typical year's days come from different
+/// years (31 Dec of one year, 1 Jan of an earlier one).
+fn on_the_log_clock(
+    runs: &[(Run, (chrono::DateTime<chrono::Utc>, chrono::NaiveDateTime))],
+    utc: chrono::DateTime<chrono::Utc>,
+    local: chrono::NaiveDateTime,
+) -> (chrono::DateTime<chrono::Utc>, chrono::NaiveDateTime) {
+    let Some((_, (utc0, local0))) = runs.first() else {
+        return (utc, local);
+    };
+    let days = i64::try_from(runs.len()).unwrap_or(0);
+    let day = local0.date() + chrono::Days::new(days.unsigned_abs());
+    let local_here = day.and_time(local.time());
+    (*utc0 + (local_here - *local0), local_here)
+}
 
 /// The log time of a day's t_s = 0 when its first hour begins at `utc`
 /// and its samples are offset by `t0_s` in the run's series.
