@@ -16,12 +16,17 @@
 //!   setpoint to hold, on grid power.
 //! - [`year`]: a weather year of service days per policy against the
 //!   steady state's prediction for the same hours.
+//! - [`candump`]: a run's CAN traffic as a `candump -L` log.
+//! - [`plot`]: a run's figure (temperatures, setpoints, PMV, power,
+//!   ambient and doors) as SVG.
 //!
 //! The capacities and the controller's settings are the bus file's
 //! `[dynamic]` section ([`crate::physics::dynamics`]).
 
+pub mod candump;
 pub mod controller;
 pub mod integrate;
+pub mod plot;
 pub mod policy;
 pub mod precondition;
 pub mod reservoirs;
