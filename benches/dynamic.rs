@@ -4,10 +4,18 @@
 //! changing every 10 min, the ambient temperature changing hourly as the
 //! weather files give it; with a fixed setpoint and with the daemon's own
 //! pipeline on the shipped table as the policy. Target: ≤ 20 ms a day.
+//! Also a year of the bundled weather year's service days (365 days,
+//! closed loop, one baseline curve; target ≤ 10 s) and a depot
+//! preconditioning plan (departure in 2 h at 0 °C; target ≤ 1 s).
 //! Run with `cargo bench --bench dynamic`.
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use hvac_setpoint::baseline::BaselinesConfig;
 use hvac_setpoint::daemon::config::DaemonConfig;
+use hvac_setpoint::dynamic::precondition::{DepotConfig, Request, plan};
+use hvac_setpoint::dynamic::year::{YearPolicy, YearPolicyKind, run_year};
+use hvac_setpoint::study::StudyOptions;
+use hvac_setpoint::study::config::StudyConfig;
 use hvac_setpoint::dynamic::policy::{Daemon, Fixed, Panels};
 use hvac_setpoint::dynamic::run::{Conditions, DynamicBus, Moment, Policy, RunOptions, Start, simulate};
 use hvac_setpoint::hvac::HvacSystem;
@@ -85,6 +93,45 @@ fn benches(c: &mut Criterion) {
             let mut p = Daemon::new(cfg.clone(), table.clone()).unwrap();
             black_box(day(&bus, &mut p))
         })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("dynamic_long");
+    g.sample_size(10);
+    let depot = DepotConfig::bundled();
+    let req = Request {
+        t_amb_c: 0.0,
+        dni_w_m2: 0.0,
+        dhi_w_m2: 0.0,
+        sun_altitude_deg: 0.0,
+        ghi_w_m2: 0.0,
+        zeta_sh: 0.5,
+        departure_in_min: 120.0,
+        grid_kw: 20.0,
+        service_heat_c: 21.0,
+        service_cool_c: 27.0,
+    };
+    g.bench_function("precondition_plan_2h_0c", |b| {
+        b.iter(|| black_box(plan(&bus, &depot, &req).unwrap().best.objective_kwh))
+    });
+    let study = StudyConfig::load("config/study.toml").unwrap();
+    let opts = StudyOptions {
+        study_file: "config/study.toml".into(),
+        bus_file: "config/bus.toml".into(),
+        ..Default::default()
+    };
+    let (set, _, _) = hvac_setpoint::study::scenarios(&opts, &study, &model).unwrap();
+    let baselines = BaselinesConfig::load("config/baselines.toml").unwrap();
+    let b0 = &baselines.baselines[0];
+    let policies = [YearPolicy {
+        name: b0.name.clone(),
+        kind: YearPolicyKind::Curve {
+            curve: b0.curve.clone(),
+            panels: b0.radiant_panels.into(),
+        },
+    }];
+    g.bench_function("year_of_service_days_one_baseline", |b| {
+        b.iter(|| black_box(run_year(&bus, &set.scenarios, &policies, None, 1).unwrap()[0].dynamic.energy_kwh))
     });
     g.finish();
 }

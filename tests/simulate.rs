@@ -172,3 +172,22 @@ fn bad_input_is_refused_with_what_to_change() {
     fails_with(&["--hours=-1", "--policy", "fixed:20"], "--hours");
     fails_with(&["--door", "1.5", "--policy", "fixed:20"], "door_open_frac");
 }
+
+#[test]
+fn a_weather_file_without_the_date_is_refused_naming_what_it_covers() {
+    // January of the Chicago TMY3 year only; July asked for.
+    let full = std::fs::read_to_string(format!(
+        "{ROOT}/data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw"
+    ))
+    .unwrap();
+    let mut jan: Vec<&str> = full.lines().take(8).collect();
+    jan.extend(full.lines().skip(8).filter(|l| l.split(',').nth(1) == Some("1")));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("january.epw");
+    std::fs::write(&path, jan.join("\n") + "\n").unwrap();
+    let o = simulate(&["--weather", path.to_str().unwrap(), "--date", "2023-07-01", "--policy", "fixed:20"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no service hours on 2023-07-01"), "{err}");
+    assert!(err.contains("Jan"), "{err}");
+}

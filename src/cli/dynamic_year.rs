@@ -236,18 +236,15 @@ fn summary_md(r: &[ClimateYear], quick: bool, runtime_s: f64) -> String {
             String::new()
         }
     );
-    s.push_str("| climate | policy | days | steady kWh/day | dynamic kWh/day | excess | of it in the first hour | PMV outside h/day steady / dynamic | time to window |\n");
+    s.push_str("| climate | policy | days | steady kWh/day | dynamic kWh/day | excess | first hour's extra kWh/day | PMV outside h/day steady / dynamic | time to window |\n");
     s.push_str("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for c in r {
         for p in &c.policies {
             let d = p.days;
-            let extra = p.dynamic.energy_kwh - p.steady.energy_kwh;
-            let first = p.dynamic_first_hour_kwh - p.steady_first_hour_kwh;
-            let share = if extra.abs() > 1e-6 {
-                format!("{:.0} %", 100.0 * first / extra)
-            } else {
-                "–".into()
-            };
+            let first = format!(
+                "{:+.2}",
+                per_day(p.dynamic_first_hour_kwh - p.steady_first_hour_kwh, d)
+            );
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {:.1} | {:.1} | {:+.1} % | {} | {:.2} / {:.2} | {} |",
@@ -257,7 +254,7 @@ fn summary_md(r: &[ClimateYear], quick: bool, runtime_s: f64) -> String {
                 per_day(p.steady.energy_kwh, d),
                 per_day(p.dynamic.energy_kwh, d),
                 p.dynamic_excess_pct(),
-                share,
+                first,
                 per_day(p.steady.outside_window_h, d),
                 per_day(p.dynamic.outside_window_h, d),
                 p.mean_time_to_window_min

@@ -30,7 +30,7 @@ Examples:
   hvac-setpoint simulate --ambient -10 --passengers 40 --door 0.1 --hours 3 --policy fixed:20 --json
   hvac-setpoint simulate --ambient 32 --ghi 700 --hours 2 --policy daemon --out run.csv
   hvac-setpoint simulate --date 2023-01-16 --policy baseline:'VDV 236 (heating 20 °C)' --json
-  hvac-setpoint simulate --weather data/weather/miami.tmy3 --date 2023-07-01 --days 7 --policy daemon
+  hvac-setpoint simulate --weather data/weather/12839.tm2 --date 2023-07-01 --days 7 --policy daemon
   hvac-setpoint simulate --date 2023-01-16 --policy daemon --candump day.log --plot day.svg
 
 Policies: fixed:T_CAB_C (heating and cooling setpoint T), curve:FILE (a CSV
@@ -291,6 +291,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             .take_while(|d| *d < to)
             .map(|d| (d.month(), d.day()))
             .collect();
+        let covers = match (set.scenarios.first(), set.scenarios.last()) {
+            (Some(a), Some(b)) => format!(
+                "its service hours run from {} to {}",
+                a.local.format("%d %b"),
+                b.local.format("%d %b")
+            ),
+            _ => "it has no service hours at all".to_string(),
+        };
         let mut hours: Vec<_> = set
             .scenarios
             .into_iter()
@@ -306,7 +314,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             .map_or(study.location.weather_file.clone(), |w| w.clone());
         if hours.is_empty() {
             bail!(
-                "{}: no service hours on {from}{}; the file's year is the one its rows carry (see `hvac-setpoint study --scenarios-only`)",
+                "{}: no service hours on {from}{} (days are matched by month and day); {covers}: give a --date inside it, or a weather file for the whole year",
                 weather.display(),
                 if a.days > 1 {
                     format!(" … {to}")

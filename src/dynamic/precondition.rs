@@ -384,7 +384,7 @@ pub fn better(a: &Outcome, b: &Outcome, window_min: f64, window_max: f64) -> boo
         (true, false) => true,
         (false, true) => false,
         (true, true) => a.objective_kwh < b.objective_kwh,
-        (false, false) => dist(a) < dist(b),
+        (false, false) => dist(a) < dist(b) || (dist(a) == dist(b) && a.objective_kwh < b.objective_kwh),
     }
 }
 

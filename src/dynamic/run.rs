@@ -244,9 +244,10 @@ pub struct RunOptions {
 /// The summary's comfort sample (s). The PMV of every passenger under the
 /// panels costs more than the step itself; the cabin air, which the PMV
 /// follows, settles in about a minute (its time constant, 52 s on the
-/// default bus), so 10 s resolves it: on the bundled winter and summer
-/// days the comfort hours differ from a 1 s count by less than the
-/// tests' bound (`tests.rs`, `comfort_sampled_every_10_s_counts_as_every_second`).
+/// default bus), so 10 s resolves it: on a winter and a summer route with
+/// a stop every 2 min the hours outside the window differ from a 1 s
+/// count by 2.7 % and 0.3 %, the PMV·h outside by 1.5 % and 1.6 %
+/// (`tests.rs`, `comfort_sampled_every_10_s_counts_as_every_second`).
 pub const COMFORT_SAMPLE_S: f64 = 10.0;
 
 /// The comfort evaluator of one (passengers, ambient, panels) context,

@@ -386,3 +386,56 @@ fn the_dominant_time_constant_is_tens_of_minutes() {
     let t63 = t63.unwrap();
     assert!((5.0..120.0).contains(&t63), "{t63} min");
 }
+
+#[test]
+fn comfort_sampled_every_10_s_counts_as_every_second() {
+    // A winter and a summer route, stops every 2 min: the summary's
+    // comfort figures from a PMV every 10 s against one every second.
+    let bus = BusModel::bundled();
+    let hvac = HvacSystem::from_bus(&bus.config, bus.config.hvac.heating);
+    let dynbus = DynamicBus::new(&bus, &hvac, PmvWindow::DEFAULT).unwrap();
+    for (t_amb, dni, setpoint) in [(-5.0, 100.0, 21.0), (30.0, 600.0, 25.0)] {
+        let run = |comfort_s: f64| {
+            let mut route = super::service::Stops {
+                moment: Moment {
+                    scenario: scenario(t_amb, dni, 40.0, 0.0),
+                    ghi_w_m2: 300.0,
+                },
+                door_open_frac: 0.2,
+            };
+            let mut policy = super::policy::Fixed {
+                t_cab_c: setpoint,
+                panels: super::policy::Panels::WhenHeating,
+            };
+            simulate(
+                &dynbus,
+                &mut route,
+                &mut policy,
+                Start::Soaked,
+                RunOptions {
+                    duration_s: 6.0 * 3600.0,
+                    comfort_sample_s: Some(comfort_s),
+                    ..RunOptions::default()
+                },
+            )
+            .unwrap()
+            .summary
+        };
+        let (every_s, every_10_s) = (run(1.0), run(10.0));
+        let d_h = (every_s.outside_window_h - every_10_s.outside_window_h).abs();
+        let d_pmv_h = (every_s.pmv_hours_outside - every_10_s.pmv_hours_outside).abs();
+        eprintln!(
+            "{t_amb} °C: outside {:.4} h vs {:.4} h, {:.4} vs {:.4} PMV·h, to the window {:?} vs {:?}",
+            every_s.outside_window_h,
+            every_10_s.outside_window_h,
+            every_s.pmv_hours_outside,
+            every_10_s.pmv_hours_outside,
+            every_s.time_to_window_min,
+            every_10_s.time_to_window_min
+        );
+        // The hours outside within 3 %, the PMV·h within 2 %.
+        assert!(d_h <= 0.03 * every_s.outside_window_h.max(0.1), "{d_h} h");
+        assert!(d_pmv_h <= 0.02 * every_s.pmv_hours_outside.max(0.05), "{d_pmv_h} PMV·h");
+        assert_eq!(every_s.energy_kwh, every_10_s.energy_kwh);
+    }
+}
