@@ -12,15 +12,15 @@
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use hvac_setpoint::baseline::BaselinesConfig;
 use hvac_setpoint::daemon::config::DaemonConfig;
-use hvac_setpoint::dynamic::precondition::{DepotConfig, Request, plan};
-use hvac_setpoint::dynamic::year::{YearPolicy, YearPolicyKind, run_year};
-use hvac_setpoint::study::StudyOptions;
-use hvac_setpoint::study::config::StudyConfig;
 use hvac_setpoint::dynamic::policy::{Daemon, Fixed, Panels};
+use hvac_setpoint::dynamic::precondition::{DepotConfig, Request, plan};
 use hvac_setpoint::dynamic::run::{Conditions, DynamicBus, Moment, Policy, RunOptions, Start, simulate};
+use hvac_setpoint::dynamic::year::{YearPolicy, YearPolicyKind, run_year};
 use hvac_setpoint::hvac::HvacSystem;
 use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::PmvWindow;
+use hvac_setpoint::study::StudyOptions;
+use hvac_setpoint::study::config::StudyConfig;
 use hvac_setpoint::table::Table;
 
 struct Route;
@@ -131,7 +131,13 @@ fn benches(c: &mut Criterion) {
         },
     }];
     g.bench_function("year_of_service_days_one_baseline", |b| {
-        b.iter(|| black_box(run_year(&bus, &set.scenarios, &policies, None, 1).unwrap()[0].dynamic.energy_kwh))
+        b.iter(|| {
+            black_box(
+                run_year(&bus, &set.scenarios, &policies, None, 1).unwrap()[0]
+                    .dynamic
+                    .energy_kwh,
+            )
+        })
     });
     g.finish();
 }

@@ -69,7 +69,10 @@ pub const SHIPPED: &[Shipped] = &[
     shipped!("bus.toml", "the bus: every parameter of the model"),
     shipped!("grid.toml", "the setpoint table's axes and comfort windows"),
     shipped!("study.toml", "the year-round study: place, service, passengers"),
-    shipped!("depot.toml", "depot preconditioning: the charger's limit, the service block, the grid's weight"),
+    shipped!(
+        "depot.toml",
+        "depot preconditioning: the charger's limit, the service block, the grid's weight"
+    ),
     shipped!(
         "baselines.toml",
         "today's setpoint curves the savings are measured against"

@@ -25,7 +25,12 @@ fn the_dynamic_year_stays_near_the_steady_state_and_writes_its_tables() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["dynamic_year.csv", "dynamic_savings.csv", "dynamic_summary.md", "dynamic_summary.json"] {
+    for f in [
+        "dynamic_year.csv",
+        "dynamic_savings.csv",
+        "dynamic_summary.md",
+        "dynamic_summary.json",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
     let v: serde_json::Value =
@@ -41,7 +46,11 @@ fn the_dynamic_year_stays_near_the_steady_state_and_writes_its_tables() {
         let dynamic = p["dynamic"]["energy_kwh"].as_f64().unwrap();
         assert!(steady > 0.0 && dynamic > 0.0, "{p}");
         let excess = (dynamic - steady) / steady;
-        assert!(excess.abs() < 0.10, "{}: dynamic {dynamic:.1} kWh against steady {steady:.1}", p["policy"]);
+        assert!(
+            excess.abs() < 0.10,
+            "{}: dynamic {dynamic:.1} kWh against steady {steady:.1}",
+            p["policy"]
+        );
         assert!(p["days"].as_u64().unwrap() >= 15, "{p}");
         assert_eq!(p["failed_hours"], 0, "{p}");
     }

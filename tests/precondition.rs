@@ -43,7 +43,10 @@ fn a_cold_depot_plan_reaches_the_window_and_saves_battery() {
     // the practice reaches the window too.
     for p in ["practice_fixed_power", "practice_setpoint_hour"] {
         if v[p]["in_window"] == true {
-            assert!(f(&v, "objective_kwh") <= v[p]["objective_kwh"].as_f64().unwrap() + 1e-9, "{p}: {v}");
+            assert!(
+                f(&v, "objective_kwh") <= v[p]["objective_kwh"].as_f64().unwrap() + 1e-9,
+                "{p}: {v}"
+            );
         }
     }
 }
@@ -58,7 +61,10 @@ fn fails_with(args: &[&str], needle: &str) {
 #[test]
 fn bad_input_is_refused_with_what_to_change() {
     fails_with(&["--ambient", "0", "--departure-in", "-5"], "must be in the future");
-    fails_with(&["--ambient", "0", "--departure-in", "60", "--grid-kw", "0"], "--grid-kw 0");
+    fails_with(
+        &["--ambient", "0", "--departure-in", "60", "--grid-kw", "0"],
+        "--grid-kw 0",
+    );
     fails_with(&["--ambient", "0", "--departure", "25:99"], "HH:MM");
     fails_with(&["--ambient", "99", "--departure-in", "60"], "--ambient 99");
     let dir = tempfile::tempdir().unwrap();
@@ -66,14 +72,28 @@ fn bad_input_is_refused_with_what_to_change() {
     let bad = dir.path().join("depot.toml");
     std::fs::write(&bad, depot.replace("limit_kw = 20.0", "limit_kw = -1.0")).unwrap();
     fails_with(
-        &["--ambient", "0", "--departure-in", "60", "--depot", bad.to_str().unwrap()],
+        &[
+            "--ambient",
+            "0",
+            "--departure-in",
+            "60",
+            "--depot",
+            bad.to_str().unwrap(),
+        ],
         "grid.limit_kw",
     );
     let bus = std::fs::read_to_string(format!("{ROOT}/config/bus.toml")).unwrap();
     let zero = dir.path().join("bus.toml");
     std::fs::write(&zero, bus.replace("c_int_j_per_k = 1200000.0", "c_int_j_per_k = 0.0")).unwrap();
     fails_with(
-        &["--ambient", "0", "--departure-in", "60", "--bus", zero.to_str().unwrap()],
+        &[
+            "--ambient",
+            "0",
+            "--departure-in",
+            "60",
+            "--bus",
+            zero.to_str().unwrap(),
+        ],
         "dynamic.c_int_j_per_k",
     );
 }

@@ -185,7 +185,14 @@ fn a_weather_file_without_the_date_is_refused_naming_what_it_covers() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("january.epw");
     std::fs::write(&path, jan.join("\n") + "\n").unwrap();
-    let o = simulate(&["--weather", path.to_str().unwrap(), "--date", "2023-07-01", "--policy", "fixed:20"]);
+    let o = simulate(&[
+        "--weather",
+        path.to_str().unwrap(),
+        "--date",
+        "2023-07-01",
+        "--policy",
+        "fixed:20",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("no service hours on 2023-07-01"), "{err}");

@@ -95,9 +95,7 @@ pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
         anyhow::ensure!(n > 0, "--threads must be at least 1");
         pool = pool.num_threads(n);
     }
-    let pool = pool
-        .build()
-        .map_err(|e| anyhow!("cannot start worker threads: {e}"))?;
+    let pool = pool.build().map_err(|e| anyhow!("cannot start worker threads: {e}"))?;
     let mut results = Vec::new();
     let mut w = super::stdout();
     for spec in &specs {
@@ -241,10 +239,7 @@ fn summary_md(r: &[ClimateYear], quick: bool, runtime_s: f64) -> String {
     for c in r {
         for p in &c.policies {
             let d = p.days;
-            let first = format!(
-                "{:+.2}",
-                per_day(p.dynamic_first_hour_kwh - p.steady_first_hour_kwh, d)
-            );
+            let first = format!("{:+.2}", per_day(p.dynamic_first_hour_kwh - p.steady_first_hour_kwh, d));
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {:.1} | {:.1} | {:+.1} % | {} | {:.2} / {:.2} | {} |",

@@ -12,15 +12,15 @@
 pub mod bench;
 mod curve;
 mod defaults;
+mod dynamic_year;
 mod fleet;
 mod generate;
 mod outputs;
 mod pmv;
+mod precondition;
 mod replay;
 mod serve;
 mod simulate;
-mod precondition;
-mod dynamic_year;
 mod solve;
 mod study;
 mod table;

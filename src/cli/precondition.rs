@@ -52,7 +52,12 @@ pub struct PreconditionArgs {
     #[arg(long, default_value_t = 0.0)]
     pub ghi: f64,
     /// Minutes until departure.
-    #[arg(long, allow_hyphen_values = true, required_unless_present = "departure", conflicts_with = "departure")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        required_unless_present = "departure",
+        conflicts_with = "departure"
+    )]
     pub departure_in: Option<f64>,
     /// Departure time today (HH:MM, local clock); it must be later than now.
     #[arg(long)]
@@ -144,12 +149,7 @@ pub fn run(a: PreconditionArgs) -> anyhow::Result<()> {
     let grid = crate::table::grid::GridConfig::load(&grid_file.path)?;
     let irr = grid.grid.ghi.decompose(a.ghi, None);
     let sp = table.query(
-        &TableInputs::new(
-            a.ambient,
-            a.ghi,
-            depot.service.passengers,
-            depot.service.door_open_frac,
-        ),
+        &TableInputs::new(a.ambient, a.ghi, depot.service.passengers, depot.service.door_open_frac),
         window,
     );
     let req = Request {
@@ -196,7 +196,11 @@ pub fn run(a: PreconditionArgs) -> anyhow::Result<()> {
             b.battery_kwh,
             b.battery_kwh_saved,
             b.pmv_at_departure,
-            if b.in_window { "" } else { " (outside the window: no plan reaches it)" }
+            if b.in_window {
+                ""
+            } else {
+                " (outside the window: no plan reaches it)"
+            }
         )?;
         writeln!(
             out,

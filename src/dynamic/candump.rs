@@ -113,39 +113,38 @@ pub enum TrafficError {
     Io(#[from] io::Error),
 }
 
-/// The signals written, looked up once.
-struct Ids {
-    amb: MessageIndex,
-    pressure: SignalId,
-    cabin: SignalId,
-    ambient: SignalId,
-    air_inlet: SignalId,
-    road: SignalId,
-    amb2: MessageIndex,
-    intensity: SignalId,
-    sensor_max: SignalId,
-    dc1: MessageIndex,
-    position: SignalId,
-    ramp: SignalId,
-    status2: SignalId,
-    dc2: MessageIndex,
+/// The signals a bus's HVAC traffic carries (here and in the bundled
+/// service day, `crate::sim::service_day`), looked up once.
+pub(crate) struct TrafficSignals {
+    pub(crate) amb: MessageIndex,
+    pub(crate) pressure: SignalId,
+    pub(crate) cabin: SignalId,
+    pub(crate) ambient: SignalId,
+    pub(crate) air_inlet: SignalId,
+    pub(crate) road: SignalId,
+    pub(crate) amb2: MessageIndex,
+    pub(crate) intensity: SignalId,
+    pub(crate) sensor_max: SignalId,
+    pub(crate) dc1: MessageIndex,
+    pub(crate) position: SignalId,
+    pub(crate) ramp: SignalId,
+    pub(crate) status2: SignalId,
+    pub(crate) dc2: MessageIndex,
     /// Per door 1..=10: (lock, open, enable).
-    doors: Vec<(SignalId, SignalId, SignalId)>,
-    pc: MessageIndex,
-    count_type: SignalId,
-    patrons: SignalId,
-    power: MessageIndex,
-    p_hvac: SignalId,
-    p_rh: SignalId,
-    mode: SignalId,
+    pub(crate) doors: Vec<(SignalId, SignalId, SignalId)>,
+    pub(crate) pc: MessageIndex,
+    pub(crate) count_type: SignalId,
+    pub(crate) patrons: SignalId,
+    pub(crate) power: MessageIndex,
+    pub(crate) p_hvac: SignalId,
+    pub(crate) p_rh: SignalId,
+    pub(crate) mode: SignalId,
 }
 
-impl Ids {
-    fn find(decoder: &Decoder) -> Result<Ids, TrafficError> {
-        let missing = |what: String| TrafficError::MissingSignal {
-            dbc: decoder.source().to_owned(),
-            what,
-        };
+impl TrafficSignals {
+    /// `Err` names what the DBC lacks (`message X`, `signal X.Y`).
+    pub(crate) fn find(decoder: &Decoder) -> Result<TrafficSignals, String> {
+        let missing = |what: String| what;
         let msg = |name: &str| decoder.message(name).ok_or_else(|| missing(format!("message {name}")));
         let sig = |m: &str, s: &str| decoder.signal(m, s).ok_or_else(|| missing(format!("signal {m}.{s}")));
         let mut doors = Vec::with_capacity(10);
@@ -156,7 +155,7 @@ impl Ids {
                 sig("DC2", &format!("EnableStatusDoor{d}"))?,
             ));
         }
-        Ok(Ids {
+        Ok(TrafficSignals {
             amb: msg("AMB")?,
             pressure: sig("AMB", "BarometricPressure")?,
             cabin: sig("AMB", "CabInteriorTemp")?,
@@ -282,7 +281,10 @@ pub fn write_traffic<W: Write>(
             opts.solar_sensor_max_mw_per_cm2
         )));
     }
-    let ids = Ids::find(decoder)?;
+    let ids = TrafficSignals::find(decoder).map_err(|what| TrafficError::MissingSignal {
+        dbc: decoder.source().to_owned(),
+        what,
+    })?;
     let mut out = Out {
         w,
         interface: &opts.interface,
@@ -304,7 +306,7 @@ fn us_of(t_s: f64) -> u64 {
 fn write_segment<W: Write>(
     out: &mut Out<W>,
     decoder: &Decoder,
-    ids: &Ids,
+    ids: &TrafficSignals,
     opts: &TrafficOptions,
     seg: &Segment,
 ) -> Result<(), TrafficError> {

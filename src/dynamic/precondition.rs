@@ -109,7 +109,12 @@ impl DepotConfig {
             problem: problem.into(),
         };
         let checks: [(&str, f64, bool, &str); 10] = [
-            ("grid.limit_kw", self.grid.limit_kw, self.grid.limit_kw > 0.0, "must be > 0"),
+            (
+                "grid.limit_kw",
+                self.grid.limit_kw,
+                self.grid.limit_kw > 0.0,
+                "must be > 0",
+            ),
             ("grid.weight", self.grid.weight, self.grid.weight >= 0.0, "must be ≥ 0"),
             (
                 "service.block_h",
@@ -274,7 +279,12 @@ struct Planner<'a> {
 }
 
 impl<'a> Planner<'a> {
-    fn depot_track(&self, setpoint_c: Option<f64>, minutes: usize, limit_w: f64) -> Result<DepotTrack, PreconditionError> {
+    fn depot_track(
+        &self,
+        setpoint_c: Option<f64>,
+        minutes: usize,
+        limit_w: f64,
+    ) -> Result<DepotTrack, PreconditionError> {
         // Fixed power: a setpoint the unit cannot reach, so that it runs
         // at its (capped) capacity throughout.
         let t_c = setpoint_c.unwrap_or(if self.req.service_heat_c > self.req.t_amb_c {
@@ -379,7 +389,11 @@ impl<'a> Planner<'a> {
 /// Which of two outcomes is better: feasible first, then the lower J;
 /// among infeasible ones the one nearer the window.
 pub fn better(a: &Outcome, b: &Outcome, window_min: f64, window_max: f64) -> bool {
-    let dist = |o: &Outcome| (window_min - o.pmv_at_departure).max(o.pmv_at_departure - window_max).max(0.0);
+    let dist = |o: &Outcome| {
+        (window_min - o.pmv_at_departure)
+            .max(o.pmv_at_departure - window_max)
+            .max(0.0)
+    };
     match (a.in_window, b.in_window) {
         (true, false) => true,
         (false, true) => false,
@@ -444,7 +458,11 @@ pub fn plan(bus: &DynamicBus, cfg: &DepotConfig, req: &Request) -> Result<Plan, 
     let limit_w = req.grid_kw * 1000.0;
     // Heating or cooling: the preheat setpoints about the service's.
     let heating = planner.service_needs_heat(soaked);
-    let base_c = if heating { req.service_heat_c } else { req.service_cool_c };
+    let base_c = if heating {
+        req.service_heat_c
+    } else {
+        req.service_cool_c
+    };
     let [lo_k, hi_k] = cfg.search.setpoint_span_k;
     let step = cfg.search.setpoint_step_k;
     let n = ((hi_k - lo_k) / step).round() as i64;
@@ -536,7 +554,12 @@ impl Planner<'_> {
     /// coarse grid of `start_step_min`, then a pattern search to the
     /// minute (J is smooth in the start). If none reaches the window,
     /// the start that ends nearest to it.
-    fn best_start(&self, track: &DepotTrack, max_min: usize, without_kwh: f64) -> Result<(Outcome, usize), PreconditionError> {
+    fn best_start(
+        &self,
+        track: &DepotTrack,
+        max_min: usize,
+        without_kwh: f64,
+    ) -> Result<(Outcome, usize), PreconditionError> {
         let w = self.bus.window;
         let pmv = self.departure_pmv(track);
         let dist = |p: f64| (w.min - p).max(p - w.max).max(0.0);

@@ -76,9 +76,13 @@ fn the_charger_s_limit_holds_for_the_plan_and_the_practice() {
         let cfg = DepotConfig::bundled();
         let strong = plan(bus, &cfg, &request(-5.0, 240.0, 20.0)).unwrap();
         let weak = plan(bus, &cfg, &request(-5.0, 240.0, 4.0)).unwrap();
-        for o in [Some(&weak.best), weak.practice_fixed_power.as_ref(), weak.practice_setpoint_hour.as_ref()]
-            .into_iter()
-            .flatten()
+        for o in [
+            Some(&weak.best),
+            weak.practice_fixed_power.as_ref(),
+            weak.practice_setpoint_hour.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
         {
             assert!(o.peak_grid_w <= 4_000.0 + 1e-6, "{o:?}");
         }

@@ -309,7 +309,9 @@ pub fn simulate(
     let steps = (opts.duration_s / h).round() as usize;
     let comfort_s = opts.comfort_sample_s.unwrap_or(COMFORT_SAMPLE_S);
     if !(comfort_s.is_finite() && comfort_s > 0.0) {
-        return Err(SimError::Input(format!("comfort sample {comfort_s} s must be a number > 0")));
+        return Err(SimError::Input(format!(
+            "comfort sample {comfort_s} s must be a number > 0"
+        )));
     }
     let comfort_every = ((comfort_s / h).round() as usize).max(1);
     let mut comfort_done = 0usize;

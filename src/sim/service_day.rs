@@ -54,9 +54,11 @@ use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 use crate::can::candump::{LogFrame, Timestamp, write_record};
+// The signals the generator writes: the dynamic bus's traffic's own.
 use crate::can::decode::{Decoder, MessageIndex, SignalId};
 use crate::can::encode::EncodeError;
 use crate::can::frame::RawFrame;
+use crate::dynamic::candump::TrafficSignals as Signals;
 
 pub use super::block::BlockSpec;
 use super::cabin::{BlockSecond, CabinSecond, DynamicCabin};
@@ -156,76 +158,6 @@ pub enum ServiceDayError {
     Encode(#[from] EncodeError),
 }
 
-/// The signals the generator writes.
-struct Signals {
-    amb: MessageIndex,
-    pressure: SignalId,
-    cabin: SignalId,
-    ambient: SignalId,
-    air_inlet: SignalId,
-    road: SignalId,
-    amb2: MessageIndex,
-    intensity: SignalId,
-    sensor_max: SignalId,
-    dc1: MessageIndex,
-    position: SignalId,
-    ramp: SignalId,
-    status2: SignalId,
-    dc2: MessageIndex,
-    /// Per door: (lock, open, enable).
-    doors: Vec<(SignalId, SignalId, SignalId)>,
-    pc: MessageIndex,
-    count_type: SignalId,
-    patrons: SignalId,
-    power: MessageIndex,
-    p_hvac: SignalId,
-    p_rh: SignalId,
-    unit_mode: SignalId,
-}
-
-impl Signals {
-    fn find(decoder: &Decoder) -> Result<Signals, ServiceDayError> {
-        let missing = |what: String| ServiceDayError::MissingSignal {
-            dbc: decoder.source().to_owned(),
-            what,
-        };
-        let msg = |name: &str| decoder.message(name).ok_or_else(|| missing(format!("message {name}")));
-        let sig = |m: &str, s: &str| decoder.signal(m, s).ok_or_else(|| missing(format!("signal {m}.{s}")));
-        let mut doors = Vec::new();
-        for d in 1..=10 {
-            doors.push((
-                sig("DC2", &format!("LockStatusDoor{d}"))?,
-                sig("DC2", &format!("OpenStatusDoor{d}"))?,
-                sig("DC2", &format!("EnableStatusDoor{d}"))?,
-            ));
-        }
-        Ok(Signals {
-            amb: msg("AMB")?,
-            pressure: sig("AMB", "BarometricPressure")?,
-            cabin: sig("AMB", "CabInteriorTemp")?,
-            ambient: sig("AMB", "AmbientAirTemp")?,
-            air_inlet: sig("AMB", "AirInletTemp")?,
-            road: sig("AMB", "RoadSurfaceTemp")?,
-            amb2: msg("AMB2")?,
-            intensity: sig("AMB2", "SolarIntensity")?,
-            sensor_max: sig("AMB2", "SolarSensorMax")?,
-            dc1: msg("DC1")?,
-            position: sig("DC1", "PositionOfDoors")?,
-            ramp: sig("DC1", "RampWheelchairLiftPosition")?,
-            status2: sig("DC1", "Status2OfDoors")?,
-            dc2: msg("DC2")?,
-            doors,
-            pc: msg("PC")?,
-            count_type: sig("PC", "PassengerCountType")?,
-            patrons: sig("PC", "PatronCount")?,
-            power: msg("HVAC_POWER")?,
-            p_hvac: sig("HVAC_POWER", "HvacElectricPower")?,
-            p_rh: sig("HVAC_POWER", "PanelElectricPower")?,
-            unit_mode: sig("HVAC_POWER", "UnitMode")?,
-        })
-    }
-}
-
 /// PGN 64960 SPN 3043, Type of Passenger Count: what its count counts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PassengerCountType {
@@ -272,7 +204,10 @@ fn build(
 
 /// Generate the whole day, in time order.
 pub fn generate(decoder: &Decoder, config: &ServiceDayConfig) -> Result<Vec<GeneratedFrame>, ServiceDayError> {
-    let sig = Signals::find(decoder)?;
+    let sig = Signals::find(decoder).map_err(|what| ServiceDayError::MissingSignal {
+        dbc: decoder.source().to_owned(),
+        what,
+    })?;
     let cabin = DynamicCabin::load(&config.table).map_err(ServiceDayError::Cabin)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut out = Out {
@@ -431,7 +366,7 @@ impl BlockFrames<'_> {
             let values = [
                 (sig.p_hvac, Expected::Value(c.p_hvac_w.clamp(0.0, 64_255.0))),
                 (sig.p_rh, Expected::Value(c.p_rh_w.clamp(0.0, 64_255.0))),
-                (sig.unit_mode, Expected::Value(f64::from(c.mode))),
+                (sig.mode, Expected::Value(f64::from(c.mode))),
             ];
             self.push(out, k as Micros * S + 250 * MS, sig.power, &values)?;
             let t = k as Micros * S + 500 * MS + rng.next_u32() as Micros % (2 * MS);
