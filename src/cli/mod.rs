@@ -18,7 +18,7 @@ mod outputs;
 mod pmv;
 mod replay;
 mod serve;
-mod simulate;
+pub(crate) mod simulate;
 mod precondition;
 mod dynamic_year;
 mod solve;

@@ -37,7 +37,7 @@ Output (--json): start_before_departure_min, setpoint_c, grid_kwh,
 battery_kwh, battery_kwh_saved (against no preconditioning),
 pmv_at_departure, t_cab_at_departure_c, t_int_at_departure_c, peak_grid_w,
 objective_kwh, in_window, battery_kwh_without, practice_fixed_power,
-practice_setpoint_hour, evaluations.
+practice_setpoint_hour, heating (a preheat or a precool), evaluations.
 
 Examples:
   hvac-setpoint precondition --ambient -10 --departure-in 120 --json

@@ -65,6 +65,11 @@ counters! {
     guard_evicted: "Pending connections closed to make room for a newer one (zenoh.guard.max_pending).",
     guard_refused: "Connections closed at once: zenoh.guard.max_connections were open.",
     guard_accept_errors: "Failed accepts (e.g. out of file descriptors), each answered by closing one waiting connection.",
+    depot_bad_payload: "Depot samples (departure, plugged in) that were no RFC 3339 time / no JSON bool: logged, not used.",
+    depot_past_departures: "Departures received that were already in the past: logged, ignored.",
+    depot_plans: "Depot preconditioning plans computed.",
+    depot_plan_errors: "Depot plans the planner could not make (state infeasible, the table's setpoints kept).",
+    depot_publishes: "Plan messages published on the precondition key.",
 }
 
 impl CounterSnapshot {
@@ -115,6 +120,11 @@ impl CounterSnapshot {
             guard_evicted = self.guard_evicted,
             guard_refused = self.guard_refused,
             guard_accept_errors = self.guard_accept_errors,
+            depot_bad_payload = self.depot_bad_payload,
+            depot_past_departures = self.depot_past_departures,
+            depot_plans = self.depot_plans,
+            depot_plan_errors = self.depot_plan_errors,
+            depot_publishes = self.depot_publishes,
             "stopped: outputs"
         );
     }

@@ -28,6 +28,9 @@ pub enum DaemonError {
         config: PathBuf,
         source: crate::daemon::pipeline::baseline::BaselineError,
     },
+    /// `[depot]`: a planner file that cannot be read or used.
+    #[error("{config}: {message}")]
+    Depot { config: PathBuf, message: String },
     #[error("cannot read zenoh.config_file {path}: {source}")]
     ZenohFile { path: PathBuf, source: std::io::Error },
     #[error("Zenoh setting {key}: {message}")]

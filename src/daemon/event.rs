@@ -72,6 +72,9 @@ pub enum InputId {
     Doors,
     CabTemperature,
     CabHumidity,
+    /// The depot's plugged-in signal on CAN (`[depot.plugged_in]`, its raw
+    /// value, compared with `values`): for `daemon::depot`, never the table.
+    PluggedIn,
 }
 
 impl InputId {
@@ -82,7 +85,7 @@ impl InputId {
             InputId::Irradiance | InputId::IrradianceMax => Some(InputName::Irradiance),
             InputId::Passengers(_) => Some(InputName::Passengers),
             InputId::Doors => Some(InputName::Doors),
-            InputId::CabTemperature | InputId::CabHumidity => None,
+            InputId::CabTemperature | InputId::CabHumidity | InputId::PluggedIn => None,
         }
     }
 

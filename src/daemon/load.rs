@@ -1,8 +1,8 @@
 //! Loading what a daemon config brings, all of it checked together so that
 //! a start or a reload (SIGHUP) is all or nothing: the config file, the
 //! table it names (its bytes and its data, see `Table::load`), the window
-//! it serves, the CAN mapping through the DBC, and the baseline it compares
-//! with. Used by `serve` and by `replay`.
+//! it serves, the CAN mapping through the DBC, the baseline it compares
+//! with, and the depot planner's files. Used by `serve` and by `replay`.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -10,6 +10,7 @@ use std::sync::Arc;
 use crate::bounded_io::{caps, read_text_capped};
 use crate::daemon::can_mapping::{CanMapping, MappingError};
 use crate::daemon::config::DaemonConfig;
+use crate::daemon::depot::planner::DepotAssets;
 use crate::daemon::error::DaemonError;
 use crate::daemon::pipeline::baseline::LiveBaseline;
 use crate::table::Table;
@@ -24,6 +25,8 @@ pub struct Loaded {
     pub zenoh_file: Option<String>,
     /// The baseline of `[baseline]`, on the table's model.
     pub baseline: Option<Arc<LiveBaseline>>,
+    /// The planner's files of `[depot]`, when it is enabled.
+    pub depot: Option<Arc<DepotAssets>>,
 }
 
 /// Load and check the daemon config at `path` with everything it names.
@@ -66,7 +69,17 @@ pub fn load_all(path: &Path) -> Result<Loaded, DaemonError> {
         )?)),
         None => None,
     };
+    let depot = match cfg.depot.enabled {
+        true => Some(Arc::new(DepotAssets::load(&cfg.depot).map_err(|message| {
+            DaemonError::Depot {
+                config: config(),
+                message,
+            }
+        })?)),
+        false => None,
+    };
     Ok(Loaded {
+        depot,
         cfg: Arc::new(cfg),
         table: Arc::new(table),
         mapping: Arc::new(mapping),

@@ -17,7 +17,9 @@
 //! - [`counters`]: everything accounted for; [`status`]: what the status
 //!   queryable answers;
 //! - [`can_mapping`]: DBC signals → inputs, every frame in one bucket, the
-//!   output frames (HVAC_SETPOINT, CM1).
+//!   output frames (HVAC_SETPOINT, CM1);
+//! - [`depot`]: depot preconditioning: plugged in, the next departure,
+//!   when to plan, when the plan's setpoint is held.
 //!
 //! I/O and the running daemon:
 //! - [`load`]: a config with its table, mapping and baseline, all or
@@ -34,6 +36,7 @@ pub mod clock;
 pub mod condition;
 pub mod config;
 pub mod counters;
+pub mod depot;
 pub mod error;
 pub mod event;
 pub mod io;

@@ -15,6 +15,9 @@
 //!   through the CAN writer;
 //! - a supervised task that ended → [`Daemon::on_task_exit`] (the tasks
 //!   are started and restarted in `server/spawn.rs`);
+//! - a depot sample (departure, plugged in) → [`Daemon::on_depot_sample`],
+//!   a plan made on a blocking thread → [`Daemon::on_plan_done`]
+//!   (`server/depot.rs`);
 //! - the watchdog and the log-summary timers;
 //! - shutdown → [`Daemon::shutdown`]: a final "stopped" message (and CAN
 //!   frame, and a CM1 saying "not available": the controller goes back to
@@ -34,23 +37,29 @@ use crate::daemon::can_mapping::{SharedMapping, current};
 use crate::daemon::clock::{Clock, unix_now_s};
 use crate::daemon::counters::Counters;
 use crate::daemon::error::DaemonError;
+use crate::daemon::depot::{Depot, LocalClock};
 use crate::daemon::event::Event;
 use crate::daemon::io::can_socket::OutFrame;
 use crate::daemon::io::fd_limit;
 use crate::daemon::io::guard::{self, GuardedEndpoint};
 use crate::daemon::io::notify::{Note, Notifier};
-use crate::daemon::io::zenoh_io::{self, Latest};
+use crate::daemon::io::zenoh_io::{self, DepotSample, Latest};
 use crate::daemon::load::{Loaded, load_all};
 use crate::daemon::pipeline::Pipeline;
 use crate::daemon::shutdown::CancellationToken;
 use crate::daemon::tasks::{TaskKind, Tasks};
+use crate::wire::Template;
 use crate::wire::setpoint::{SetpointMessage, Status};
 
+mod depot;
 mod reload;
 mod spawn;
 
 /// Queued input events at most (a burst of about 1 s of a saturated bus).
 const EVENT_QUEUE: usize = 8192;
+/// Queued depot samples at most (departures and plugged-in states come
+/// a few a day; more is a flood, dropped and counted).
+const DEPOT_QUEUE: usize = 64;
 /// Events taken from the queue before the pipeline is evaluated once.
 const DRAIN_MAX: usize = 4096;
 /// How long the tasks get to stop after the final message.
@@ -89,6 +98,16 @@ pub struct Daemon {
     /// meanwhile.
     reloading: Option<tokio::task::JoinHandle<Result<Loaded, DaemonError>>>,
     reload_again: bool,
+    /// Depot preconditioning (`[depot]` enabled): the state machine, the
+    /// plan's publisher, its sequence number, its samples, a plan being
+    /// made.
+    depot: Option<Depot>,
+    depot_publisher: Option<zenoh::pubsub::Publisher<'static>>,
+    depot_seq: u64,
+    /// Held so that the depot queue stays open (its receiver never ends).
+    _depot_tx: mpsc::Sender<DepotSample>,
+    depot_rx: mpsc::Receiver<DepotSample>,
+    planning: Option<depot::Planning>,
 }
 
 /// Run the daemon for the config at `config_path` until `shutdown`
@@ -122,6 +141,11 @@ pub async fn run(config_path: PathBuf, shutdown: impl Future<Output = ()>) -> Re
                 }
             }
             _ = d.cm1_timer.tick(), if d.loaded.cfg.output.cm1.enabled => d.on_cm1_tick(),
+            done = async { (&mut d.planning.as_mut().expect("guarded by the condition").1).await }, if d.planning.is_some() => {
+                let (departure, _) = d.planning.take().expect("guarded by the condition");
+                d.on_plan_done(departure, done).await;
+            }
+            Some(s) = d.depot_rx.recv() => d.on_depot_sample(s).await,
             Some((kind, exit)) = d.tasks.next_exit() => d.on_task_exit(kind, exit),
             _ = log_flush.tick() => {
                 crate::logging::flush_suppressed();
@@ -184,7 +208,20 @@ impl Daemon {
             .await
             .map_err(zenoh_err("cannot declare the liveliness token".into()))?;
         let (events_tx, events_rx) = mpsc::channel(EVENT_QUEUE);
-        let subscribers = zenoh_io::subscribe_inputs(&session, &cfg, &events_tx, &counters, clock).await?;
+        let mut subscribers = zenoh_io::subscribe_inputs(&session, &cfg, &events_tx, &counters, clock).await?;
+        let (depot_tx, depot_rx) = mpsc::channel(DEPOT_QUEUE);
+        let (depot, depot_publisher) = if cfg.depot.enabled {
+            subscribers.extend(zenoh_io::subscribe_depot(&session, &cfg, &depot_tx, &counters).await?);
+            let key = Template::PRECONDITION.key(&cfg.vehicle);
+            let publisher = session
+                .declare_publisher(key.clone())
+                .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+                .await
+                .map_err(zenoh_err(format!("cannot declare the publisher on {key}")))?;
+            (Some(Depot::new(&cfg.depot, LocalClock::System)), Some(publisher))
+        } else {
+            (None, None)
+        };
 
         let mut d = Daemon {
             mapping: Arc::new(std::sync::RwLock::new(loaded.mapping.clone())),
@@ -210,6 +247,12 @@ impl Daemon {
             last_status: None,
             reloading: None,
             reload_again: false,
+            depot,
+            depot_publisher,
+            depot_seq: 0,
+            _depot_tx: depot_tx,
+            depot_rx,
+            planning: None,
         };
         for i in 0..d.guarded.len() {
             let ep = d.guarded[i].clone();
@@ -240,12 +283,17 @@ impl Daemon {
     /// a message if one is due.
     pub async fn on_input(&mut self, ev: Event) {
         self.pipeline.on_arrival(&ev);
+        self.depot_readings(&ev);
         for _ in 0..DRAIN_MAX {
             match self.events_rx.try_recv() {
-                Ok(ev) => self.pipeline.on_arrival(&ev),
+                Ok(ev) => {
+                    self.pipeline.on_arrival(&ev);
+                    self.depot_readings(&ev);
+                }
                 Err(_) => break,
             }
         }
+        self.depot_step().await;
         if let Some(msg) = self.pipeline.poll(self.clock.now_s(), unix_now_s()) {
             self.publish(msg).await;
         }
@@ -255,6 +303,7 @@ impl Daemon {
     pub async fn on_tick(&mut self) {
         // The timer fires at or after the deadline; never judge it early.
         let now_s = self.clock.now_s().max(self.pipeline.next_due_s());
+        self.depot_step().await;
         if let Some(msg) = self.pipeline.poll(now_s, unix_now_s()) {
             self.publish(msg).await;
         }

@@ -230,6 +230,9 @@ pub struct Plan {
     /// The service setpoint from `practice_minutes` before departure
     /// (Solaris); `None` above `practice_below_c`.
     pub practice_setpoint_hour: Option<Outcome>,
+    /// A preheat (the setpoint is a heating setpoint) or a precool (a
+    /// cooling setpoint): whether the block from a soaked bus needs heat.
+    pub heating: bool,
     /// Candidate plans evaluated (service blocks run).
     pub evaluations: usize,
 }
@@ -508,6 +511,7 @@ pub fn plan(bus: &DynamicBus, cfg: &DepotConfig, req: &Request) -> Result<Plan, 
         block_h: cfg.service.block_h,
         practice_fixed_power,
         practice_setpoint_hour,
+        heating,
         evaluations: evaluations + 3,
     })
 }

@@ -38,6 +38,16 @@ impl Template {
     /// The daemon's `[inputs.*] key` may name any key; this is the
     /// recommended one.
     pub const INPUT: Template = Template("bus/{vehicle}/in/{input}");
+    /// Depot preconditioning, read by the daemon: whether the bus is
+    /// plugged in (JSON `true` / `false`), the default source of
+    /// `[depot.plugged_in]`.
+    pub const PLUGGED_IN: Template = Template("bus/{vehicle}/hvac/plugged_in");
+    /// Depot preconditioning, read by the daemon: the next departure, an
+    /// RFC 3339 time as a JSON string (`"2026-12-24T05:10:00+01:00"`).
+    pub const DEPARTURE: Template = Template("bus/{vehicle}/hvac/departure");
+    /// Depot preconditioning, published by the daemon: the plan
+    /// ([`crate::wire::precondition::PreconditionMessage`]).
+    pub const PRECONDITION: Template = Template("bus/{vehicle}/hvac/precondition");
 
     /// The daemon's own keys, with the name of the `[output]` key of
     /// `config/daemon.toml` that may repeat each.
@@ -192,6 +202,12 @@ mod tests {
         assert_eq!(Template::ALIVE.vehicle_of("bus/b/hvac/alive"), Ok("b"));
         assert_eq!(Template::DOOR_COUNTS.vehicle_of("bus/b/apc/door/2"), Ok("b"));
         assert!(Template::DOOR_COUNTS.vehicle_of("bus/b/apc/door/").is_err());
+        for t in [Template::PLUGGED_IN, Template::DEPARTURE, Template::PRECONDITION] {
+            assert_eq!(t.vehicle_of(&t.key("b")), Ok("b"));
+            assert!(t.as_str().starts_with("bus/{vehicle}/hvac/"));
+        }
+        assert_eq!(Template::PRECONDITION.all(), "bus/*/hvac/precondition");
+        assert!(Template::PRECONDITION.vehicle_of("bus/b/hvac/setpoint").is_err());
         for (name, t) in Template::DAEMON_OUTPUTS {
             assert!(name.starts_with("output."));
             assert_eq!(t.vehicle_of(&t.key("v")), Ok("v"));

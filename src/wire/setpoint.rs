@@ -174,4 +174,9 @@ pub struct SetpointMessage {
     pub passenger_count: PassengerCountUsed,
     pub inputs: InputsUsed,
     pub table: TableId,
+    /// Depot preconditioning: the plan's setpoint replaces the table's
+    /// (heating or cooling setpoint, and the mode with it) between the
+    /// plan's start and the departure; null otherwise. `status` keeps its
+    /// meaning (the inputs' health).
+    pub precondition: Option<super::precondition::PreconditionUsed>,
 }

@@ -6,7 +6,8 @@ use serde::Serialize;
 use serde_json::Value;
 
 use super::setpoint::*;
-use super::views::{RowView, StoredView, View};
+use super::precondition::*;
+use super::views::{PreconditionView, RowView, StoredView, View};
 use super::{SCHEMA, Template};
 use crate::solver::Mode;
 
@@ -66,6 +67,42 @@ fn full_message() -> SetpointMessage {
             pmv_min: -0.5,
             pmv_max: 0.5,
         },
+        precondition: Some(PreconditionUsed {
+            state: PreconditionState::Preconditioning,
+            setpoint_c: 23.5,
+            heating: true,
+            departure_unix_s: 1_766_003_000.0,
+        }),
+    }
+}
+
+/// A full plan message, every field set and distinct.
+fn full_plan() -> PreconditionMessage {
+    PreconditionMessage {
+        schema: super::schema::PRECONDITION_SCHEMA.into(),
+        vehicle: "bus-4201".into(),
+        seq: 17,
+        time_unix_s: 1_766_000_000.5,
+        state: PreconditionState::Preconditioning,
+        plugged_in: true,
+        departure_unix_s: Some(1_766_003_000.0),
+        departure: Some("2025-12-17T20:36:40Z".into()),
+        departure_source: Some(DepartureSource::Received),
+        start_unix_s: Some(1_766_001_200.0),
+        start: Some("2025-12-17T20:06:40Z".into()),
+        start_before_departure_min: Some(30.0),
+        setpoint_c: Some(23.25),
+        heating: Some(true),
+        grid_kwh: Some(4.75),
+        battery_kwh_saved: Some(2.125),
+        pmv_at_departure: Some(-0.375),
+        in_window: Some(true),
+        t_amb_c: Some(-4.0),
+        ghi_w_m2: Some(12.0),
+        service_heat_c: Some(20.5),
+        service_cool_c: Some(27.0),
+        planned_unix_s: Some(1_765_999_990.0),
+        error: Some("none really".into()),
     }
 }
 
@@ -97,6 +134,8 @@ fn every_reader_reads_what_the_writer_writes() {
     let written: Value = serde_json::from_slice(&payload).unwrap();
     assert_eq!(agrees::<RowView>(&written, &payload), 10);
     assert_eq!(agrees::<StoredView>(&written, &payload), 15);
+    assert_eq!(written["precondition"]["state"], "preconditioning");
+    assert_eq!(written["precondition"]["setpoint_c"], 23.5);
     // And the fleet's own parsers of a key and its payload.
     let key = Template::SETPOINT.key(&m.vehicle);
     let mut fleet = crate::fleet::row::Fleet::default();
@@ -127,4 +166,35 @@ fn another_major_version_is_refused_by_every_reader() {
         .replacen('{', r#"{"added_later":[1,2],"#, 1);
     assert!(RowView::parse(more.as_bytes()).is_ok());
     assert!(StoredView::parse(more.as_bytes()).is_ok());
+}
+
+#[test]
+fn the_plan_reads_back_and_other_schemas_are_refused() {
+    let m = full_plan();
+    let payload = serde_json::to_vec(&m).unwrap();
+    let written: Value = serde_json::from_slice(&payload).unwrap();
+    assert_eq!(agrees::<PreconditionView>(&written, &payload), 11);
+    // The writer's own type reads it back whole.
+    let back: PreconditionMessage = serde_json::from_slice(&payload).unwrap();
+    assert_eq!(back, m);
+    for (state, name) in [
+        (PreconditionState::Waiting, "waiting"),
+        (PreconditionState::Preconditioning, "preconditioning"),
+        (PreconditionState::Departed, "departed"),
+        (PreconditionState::Unplugged, "unplugged"),
+        (PreconditionState::Infeasible, "infeasible"),
+    ] {
+        assert_eq!(serde_json::to_value(state).unwrap(), name);
+        assert_eq!(state.to_string(), name);
+    }
+    let key = Template::PRECONDITION.key(&m.vehicle);
+    assert_eq!(Template::PRECONDITION.vehicle_of(&key), Ok("bus-4201"));
+    // A setpoint message is no plan, and a plan no setpoint message.
+    let sp = serde_json::to_vec(&full_message()).unwrap();
+    assert!(PreconditionView::parse(&sp).is_err());
+    assert!(RowView::parse(&payload).is_err());
+    let v2 = String::from_utf8(payload.clone())
+        .unwrap()
+        .replace("hvac-setpoint/precondition/1", "hvac-setpoint/precondition/2");
+    assert!(PreconditionView::parse(v2.as_bytes()).is_err());
 }

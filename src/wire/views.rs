@@ -15,7 +15,7 @@ use super::schema::{self, SchemaError};
 /// Why a payload is not a message this build reads.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ViewError {
-    #[error("payload is not a setpoint message: {0}")]
+    #[error("payload is not a message of this schema: {0}")]
     Payload(String),
     #[error(transparent)]
     Schema(#[from] SchemaError),
@@ -25,10 +25,17 @@ pub enum ViewError {
 pub trait View: DeserializeOwned {
     fn schema(&self) -> &str;
 
+    /// The schema's family, major version and full string this view reads
+    /// (the setpoint message's unless the view says otherwise).
+    fn family() -> (&'static str, u32, &'static str) {
+        (schema::FAMILY, schema::MAJOR, schema::SCHEMA)
+    }
+
     /// The view of a JSON payload, if its schema is this build's.
     fn parse(payload: &[u8]) -> Result<Self, ViewError> {
         let v: Self = serde_json::from_slice(payload).map_err(|e| ViewError::Payload(e.to_string()))?;
-        schema::check(v.schema())?;
+        let (family, major, expected) = Self::family();
+        schema::check_family(v.schema(), family, major, expected)?;
         Ok(v)
     }
 }
@@ -78,5 +85,36 @@ pub struct StoredView {
 impl View for StoredView {
     fn schema(&self) -> &str {
         &self.schema
+    }
+}
+
+/// What a depot or fleet reader needs of a preconditioning plan
+/// ([`super::precondition::PreconditionMessage`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PreconditionView {
+    pub schema: String,
+    pub vehicle: String,
+    pub time_unix_s: f64,
+    pub state: String,
+    pub departure_unix_s: Option<f64>,
+    pub start_unix_s: Option<f64>,
+    pub setpoint_c: Option<f64>,
+    pub grid_kwh: Option<f64>,
+    pub battery_kwh_saved: Option<f64>,
+    pub pmv_at_departure: Option<f64>,
+    pub in_window: Option<bool>,
+}
+
+impl View for PreconditionView {
+    fn schema(&self) -> &str {
+        &self.schema
+    }
+
+    fn family() -> (&'static str, u32, &'static str) {
+        (
+            schema::PRECONDITION_FAMILY,
+            schema::PRECONDITION_MAJOR,
+            schema::PRECONDITION_SCHEMA,
+        )
     }
 }

@@ -81,7 +81,8 @@ impl CanMapping {
                 .feedback
                 .all()
                 .iter()
-                .any(|(_, s)| s.enabled && s.source == Source::Can);
+                .any(|(_, s)| s.enabled && s.source == Source::Can)
+            || (cfg.depot.enabled && cfg.depot.plugged_in.source == Source::Can);
         if !cfg.can.enabled && !uses_can {
             return Ok(CanMapping {
                 decoder: None,
@@ -133,6 +134,15 @@ impl CanMapping {
             if spec.enabled && spec.source == Source::Can {
                 add(&format!("feedback.{name}"), &spec.message, &spec.signal, input)?;
             }
+        }
+        let plugged = &cfg.depot.plugged_in;
+        if cfg.depot.enabled && plugged.source == Source::Can {
+            add(
+                "depot.plugged_in",
+                &Some(plugged.message.clone()),
+                &Some(plugged.signal.clone()),
+                InputId::PluggedIn,
+            )?;
         }
         let p = &cfg.inputs.passengers;
         let type_signal = cfg.passenger_count.type_signal.as_str();

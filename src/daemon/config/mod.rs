@@ -3,8 +3,9 @@
 //! fallback. Strict parsing; every error names the file and the key.
 //! Its `[inputs.*]` sections are [`inputs`], the sections of the bus's
 //! standard interfaces (CM1, passenger counting, cabin feedback)
-//! [`interfaces`].
+//! [`interfaces`], depot preconditioning [`depot`].
 
+pub mod depot;
 pub mod inputs;
 pub mod interfaces;
 
@@ -15,6 +16,7 @@ use thiserror::Error;
 
 use crate::wire::{self, Template};
 
+pub use depot::{DepotDaemonConfig, PluggedInConfig};
 pub use inputs::{InputSpec, Inputs, Source};
 pub use interfaces::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
 
@@ -226,6 +228,9 @@ pub struct DaemonConfig {
     pub passenger_count: PassengerCountConfig,
     #[serde(default)]
     pub feedback: FeedbackConfig,
+    /// Optional: without it (or with `enabled = false`) no preconditioning.
+    #[serde(default)]
+    pub depot: DepotDaemonConfig,
 }
 
 impl DaemonConfig {
@@ -246,6 +251,8 @@ impl DaemonConfig {
         if let Some(b) = &mut cfg.baseline {
             b.file = dir.join(&b.file);
         }
+        cfg.depot.depot_file = dir.join(&cfg.depot.depot_file);
+        cfg.depot.bus_file = dir.join(&cfg.depot.bus_file);
         Ok(cfg)
     }
 
@@ -375,6 +382,7 @@ impl DaemonConfig {
             ));
         }
         interfaces::validate(&cfg.output.cm1, &cfg.passenger_count, &cfg.feedback).map_err(invalid)?;
+        depot::validate(&cfg.depot).map_err(invalid)?;
         Ok(cfg)
     }
 
@@ -449,6 +457,7 @@ impl DaemonConfig {
             (&b.passenger_count, &b.feedback),
             &mut check,
         );
+        depot::restart_only_changes(&a.depot, &b.depot, &mut check);
         changed
     }
 }

@@ -213,3 +213,53 @@ fn vehicle_ids_the_fleet_cannot_carry_are_refused_at_load() {
         assert!(e.contains("daemon.toml") && e.contains("vehicle ="), "{bad}: {e}");
     }
 }
+
+#[test]
+fn the_depot_section_defaults_to_its_shipped_values_and_names_bad_keys() {
+    let shipped = parse(BUNDLED);
+    assert_eq!(shipped.depot, DepotDaemonConfig::default());
+    assert!(!shipped.depot.enabled);
+    let without = &BUNDLED[..BUNDLED.find("\n# Depot preconditioning").unwrap()];
+    assert_eq!(parse(without).depot, shipped.depot);
+    let on = parse(&edited("timetable = []", "timetable = [\"05:10\", \"13:40\"]"));
+    assert_eq!(on.depot.timetable_times().len(), 2);
+    for (from, to, key) in [
+        ("timetable = []", "timetable = [\"5h10\"]", "depot.timetable"),
+        ("timetable = []", "timetable = [\"25:00\"]", "depot.timetable"),
+        ("replan_every_s = 300.0", "replan_every_s = 0.0", "depot.replan_every_s"),
+        ("replan_every_s = 300.0", "replan_every_s = nan", "depot.replan_every_s"),
+        ("replan_every_s = 300.0", "replan_every_s = 300.0\nreplan = 1", "replan"),
+        ("values = [1.0]", "values = [1.0]\nvalue = 1", "value"),
+        (
+            "departure_key = \"bus/{vehicle}/hvac/departure\"",
+            "departure_key = \"bus/*/hvac/departure\"",
+            "depot.departure_key",
+        ),
+        (
+            "key = \"bus/{vehicle}/hvac/plugged_in\"",
+            "key = \"\"",
+            "depot.plugged_in.key",
+        ),
+        ("source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"", "source = \"j1939\"\nkey = \"x\"", "source"),
+    ] {
+        let e = DaemonConfig::from_toml_str(&edited(from, to), Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains("d.toml"), "{key}: {e}");
+    }
+    // A CAN plugged-in signal needs the DBC's message and signal.
+    let e = refused(&edit_bundled(&[
+        ("enabled = false\n# The planner", "enabled = true\n# The planner"),
+        ("source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"", "source = \"can\"\nkey = \"\""),
+    ]));
+    assert!(e.contains("depot.plugged_in.source") && e.contains("DBC"), "{e}");
+    // The subscriptions need a restart; the timetable does not.
+    let a = parse(BUNDLED);
+    let b = parse(&edited("timetable = []", "timetable = [\"05:10\"]"));
+    assert!(a.restart_only_changes(&b).is_empty());
+    let c = parse(&edited(
+        "departure_key = \"bus/{vehicle}/hvac/departure\"",
+        "departure_key = \"depot/{vehicle}/departure\"",
+    ));
+    assert_eq!(a.restart_only_changes(&c), ["depot.departure_key"]);
+}

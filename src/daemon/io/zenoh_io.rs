@@ -203,6 +203,79 @@ pub async fn subscribe_inputs(
     Ok(subscribers)
 }
 
+/// Which depot key a sample came on (`[depot]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DepotKey {
+    PluggedIn,
+    Departure,
+}
+
+impl DepotKey {
+    /// Its key's name in `daemon.toml`.
+    pub fn config_name(self) -> &'static str {
+        match self {
+            DepotKey::PluggedIn => "depot.plugged_in.key",
+            DepotKey::Departure => "depot.departure_key",
+        }
+    }
+}
+
+/// One depot sample, its payload as it came (parsed by `daemon::depot`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepotSample {
+    pub key: DepotKey,
+    pub payload: Vec<u8>,
+}
+
+/// The longest depot payload taken (bytes): an RFC 3339 time or a bool
+/// is some 30; anything longer is counted as bad unread.
+pub const DEPOT_PAYLOAD_MAX: usize = 256;
+
+/// Subscribe to the depot's Zenoh keys (the departure, and plugged in when
+/// it comes over Zenoh); samples go to `tx`, a full queue drops and counts.
+pub async fn subscribe_depot(
+    session: &zenoh::Session,
+    cfg: &DaemonConfig,
+    tx: &mpsc::Sender<DepotSample>,
+    counters: &Arc<Counters>,
+) -> Result<Vec<zenoh::pubsub::Subscriber<()>>, DaemonError> {
+    let d = &cfg.depot;
+    let mut wanted = vec![(DepotKey::Departure, cfg.key(&d.departure_key))];
+    if d.plugged_in.source == Source::Zenoh {
+        wanted.push((DepotKey::PluggedIn, cfg.key(&d.plugged_in.key)));
+    }
+    let mut subscribers = Vec::new();
+    for (which, key) in wanted {
+        let (tx, c) = (tx.clone(), counters.clone());
+        let sub = session
+            .declare_subscriber(key.clone())
+            .callback(move |sample| {
+                Counters::inc(&c.zenoh_samples);
+                let payload = sample.payload().to_bytes();
+                if payload.len() > DEPOT_PAYLOAD_MAX {
+                    Counters::inc(&c.depot_bad_payload);
+                    warn!(key = which.config_name(), bytes = payload.len(), "depot payload too long: not used (depot_bad_payload)");
+                    return;
+                }
+                let s = DepotSample {
+                    key: which,
+                    payload: payload.into_owned(),
+                };
+                if tx.try_send(s).is_err() {
+                    Counters::inc(&c.zenoh_queue_full);
+                }
+            })
+            .await
+            .map_err(|e| DaemonError::Zenoh {
+                what: format!("cannot subscribe to {key}"),
+                message: e.to_string(),
+            })?;
+        info!(%key, input = which.config_name(), "zenoh depot input");
+        subscribers.push(sub);
+    }
+    Ok(subscribers)
+}
+
 /// Answer the status queryable (latest setpoint and counters) until
 /// `cancel` fires or the session closes.
 pub async fn run_status_queryable(

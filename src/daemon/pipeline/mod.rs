@@ -32,6 +32,7 @@ use crate::daemon::status::EnergyTally;
 use crate::table::grid::AxisName;
 use crate::table::{Table, TableError, TableInputs};
 use crate::wire::SCHEMA;
+use crate::wire::precondition::PreconditionUsed;
 use crate::wire::setpoint::{InputUsed, InputsUsed, SetpointMessage, Status, TableId};
 use baseline::LiveBaseline;
 use cab_feedback::{CabFeedback, table_rh_pct};
@@ -74,6 +75,8 @@ pub struct Pipeline {
     seq: u64,
     baseline: Option<Arc<LiveBaseline>>,
     energy: EnergyTally,
+    /// The depot plan's setpoint, while it is held.
+    precondition: Option<PreconditionUsed>,
 }
 
 impl Pipeline {
@@ -105,6 +108,7 @@ impl Pipeline {
             seq: 0,
             baseline: None,
             energy: EnergyTally::default(),
+            precondition: None,
             cfg,
             table,
             counters,
@@ -185,6 +189,8 @@ impl Pipeline {
             return;
         };
         let outcome = match input {
+            // The daemon's depot state machine reads it, not the pipeline.
+            InputId::PluggedIn => return,
             InputId::Ambient => self.ambient.sample(t_s, v),
             InputId::Passengers(kind) => self.passenger_count(t_s, kind, v),
             InputId::CabTemperature => self.feedback.sample_temperature(t_s, v),
@@ -328,14 +334,42 @@ impl Pipeline {
         let (heat, cool) = self.rate_limited(now_s, target_heat, target_cool);
         msg.heating_setpoint_c = heat;
         msg.cooling_setpoint_c = cool;
-        self.cabin(now_s, &mut msg);
         if required_stale_since.is_none() {
             let mut good = msg.clone();
             good.heating_setpoint_c = target_heat;
             good.cooling_setpoint_c = target_cool;
             self.last_good = Some(good);
         }
+        self.apply_precondition(&mut msg);
+        self.cabin(now_s, &mut msg);
         msg
+    }
+
+    /// The depot plan's setpoint while it is held (`daemon::depot`; None:
+    /// the table's, as always).
+    pub fn set_precondition(&mut self, p: Option<PreconditionUsed>) {
+        self.precondition = p.filter(|p| p.setpoint_c.is_finite());
+    }
+
+    /// Depot preconditioning: the plan's setpoint replaces the heating
+    /// setpoint (preheat) or the cooling setpoint (precool), the mode with
+    /// it, so that the controller's target is the plan's; the other
+    /// setpoint moves aside only as far as keeps heating ≤ cooling. After
+    /// the rate limit, so the held setpoint is the plan's from the start;
+    /// at the end the rate limit brings the table's back from it. Never
+    /// the table's record (`last_good`): the table's optimum is unchanged.
+    fn apply_precondition(&self, msg: &mut SetpointMessage) {
+        let Some(p) = self.precondition else { return };
+        if p.heating {
+            msg.heating_setpoint_c = p.setpoint_c;
+            msg.cooling_setpoint_c = msg.cooling_setpoint_c.max(p.setpoint_c);
+            msg.mode = Some(crate::solver::Mode::Heating);
+        } else {
+            msg.cooling_setpoint_c = p.setpoint_c;
+            msg.heating_setpoint_c = msg.heating_setpoint_c.min(p.setpoint_c);
+            msg.mode = Some(crate::solver::Mode::Cooling);
+        }
+        msg.precondition = Some(p);
     }
 
     /// The controller's target and the cabin feedback against it, into
@@ -393,6 +427,7 @@ impl Pipeline {
                 pmv_min: win.pmv_min,
                 pmv_max: win.pmv_max,
             },
+            precondition: None,
         }
     }
 

@@ -343,3 +343,53 @@ fn messages_carry_the_baselines_power_and_the_energy_adds_up() {
     );
     assert!(e.saving_pct().unwrap() > 0.0);
 }
+
+#[test]
+fn a_depot_plan_replaces_the_setpoint_only_while_it_is_held() {
+    use crate::wire::precondition::{PreconditionState, PreconditionUsed};
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+    feed(&mut p, 0.0, -5.0);
+    let normal = p.poll(0.0, 0.0).unwrap();
+    assert_eq!(normal.precondition, None);
+    let held = PreconditionUsed {
+        state: PreconditionState::Preconditioning,
+        setpoint_c: normal.heating_setpoint_c + 3.0,
+        heating: true,
+        departure_unix_s: 1800.0,
+    };
+    p.set_precondition(Some(held));
+    feed(&mut p, 0.5, -5.0);
+    // Published at once (the setpoint moved), the plan's, not rate-limited.
+    let m = p.poll(0.5, 0.5).expect("a message at once");
+    assert_eq!(m.heating_setpoint_c, held.setpoint_c);
+    assert!(m.cooling_setpoint_c >= m.heating_setpoint_c);
+    assert_eq!(m.mode, Some(crate::solver::Mode::Heating));
+    assert_eq!(m.t_cab_target_c, held.setpoint_c, "the controller's target is the plan's");
+    assert_eq!(m.precondition, Some(held));
+    assert_eq!(m.status, normal.status);
+    // A precool holds the cooling setpoint.
+    let cool = PreconditionUsed {
+        setpoint_c: 18.0,
+        heating: false,
+        ..held
+    };
+    p.set_precondition(Some(cool));
+    let m = p.poll(1.0, 1.0).unwrap();
+    assert_eq!((m.cooling_setpoint_c, m.mode), (18.0, Some(crate::solver::Mode::Cooling)));
+    assert!(m.heating_setpoint_c <= 18.0);
+    // Released: the table's again, ramped by the rate limit from the
+    // plan's.
+    p.set_precondition(None);
+    let m = p.poll(2.0, 2.0).unwrap();
+    assert_eq!(m.precondition, None);
+    assert_eq!(m.mode, normal.mode);
+    let later = (0..1200).find_map(|i| {
+        let t = 3.0 + f64::from(i);
+        feed(&mut p, t, -5.0);
+        p.poll(t, t).filter(|m| (m.heating_setpoint_c - normal.heating_setpoint_c).abs() < 1e-9)
+    });
+    assert!(later.is_some(), "the table's setpoint comes back");
+    // A NaN setpoint is never held.
+    p.set_precondition(Some(PreconditionUsed { setpoint_c: f64::NAN, ..held }));
+    assert_eq!(p.poll(5000.0, 5000.0).unwrap().precondition, None);
+}

@@ -45,6 +45,9 @@ impl Daemon {
             Ok(new) => {
                 *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
                 self.pipeline.set_baseline(new.baseline.clone());
+                if let Some(depot) = &mut self.depot {
+                    depot.reconfigure(&new.cfg.depot);
+                }
                 Counters::inc(&self.counters.reloads_ok);
                 info!(identity = %new.table.identity, window = %new.cfg.window, "reloaded configuration and table");
                 if new.cfg.output.cm1.period_ms != self.cm1_period_ms {
