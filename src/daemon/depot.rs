@@ -42,7 +42,9 @@ pub enum LocalClock {
 /// Why a departure sample was not taken.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DepartureError {
-    #[error("departure payload {payload:?}: {why}; send an RFC 3339 time as a JSON string, e.g. \"2026-12-24T05:10:00+01:00\"")]
+    #[error(
+        "departure payload {payload:?}: {why}; send an RFC 3339 time as a JSON string, e.g. \"2026-12-24T05:10:00+01:00\""
+    )]
     Payload { payload: String, why: String },
     #[error("departure {departure} is {ago_s:.0} s in the past: ignored")]
     Past { departure: String, ago_s: f64 },
@@ -73,7 +75,8 @@ pub fn parse_plugged_in(bytes: &[u8]) -> Option<bool> {
 
 /// Unix seconds as RFC 3339 (UTC, to the second).
 pub fn rfc3339(unix_s: f64) -> Option<String> {
-    DateTime::<Utc>::from_timestamp(unix_s.floor() as i64, 0).map(|t| t.to_rfc3339_opts(chrono::SecondsFormat::Secs, true))
+    DateTime::<Utc>::from_timestamp(unix_s.floor() as i64, 0)
+        .map(|t| t.to_rfc3339_opts(chrono::SecondsFormat::Secs, true))
 }
 
 /// The next timetable departure after `unix_s` (today's or tomorrow's).
@@ -355,7 +358,10 @@ impl Depot {
         let departure_source = next
             .filter(|(d, _)| Some(*d) == departure_unix_s)
             .map(|(_, s)| s)
-            .or(self.departed.filter(|_| state == PreconditionState::Departed).map(|_| DepartureSource::Received));
+            .or(self
+                .departed
+                .filter(|_| state == PreconditionState::Departed)
+                .map(|_| DepartureSource::Received));
         PreconditionMessage {
             schema: PRECONDITION_SCHEMA.into(),
             vehicle: vehicle.to_owned(),

@@ -63,7 +63,10 @@ mod tests {
         ] {
             assert!(check(bad).is_err(), "{bad}");
         }
-        assert_eq!(PRECONDITION_SCHEMA, format!("{PRECONDITION_FAMILY}{PRECONDITION_MAJOR}"));
+        assert_eq!(
+            PRECONDITION_SCHEMA,
+            format!("{PRECONDITION_FAMILY}{PRECONDITION_MAJOR}")
+        );
         let pre = |s| check_family(s, PRECONDITION_FAMILY, PRECONDITION_MAJOR, PRECONDITION_SCHEMA);
         assert_eq!(pre(PRECONDITION_SCHEMA), Ok(()));
         assert!(pre(SCHEMA).is_err() && pre("hvac-setpoint/precondition/2").is_err());

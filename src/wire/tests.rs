@@ -5,8 +5,8 @@
 use serde::Serialize;
 use serde_json::Value;
 
-use super::setpoint::*;
 use super::precondition::*;
+use super::setpoint::*;
 use super::views::{PreconditionView, RowView, StoredView, View};
 use super::{SCHEMA, Template};
 use crate::solver::Mode;

@@ -240,7 +240,11 @@ fn the_depot_section_defaults_to_its_shipped_values_and_names_bad_keys() {
             "key = \"\"",
             "depot.plugged_in.key",
         ),
-        ("source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"", "source = \"j1939\"\nkey = \"x\"", "source"),
+        (
+            "source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"",
+            "source = \"j1939\"\nkey = \"x\"",
+            "source",
+        ),
     ] {
         let e = DaemonConfig::from_toml_str(&edited(from, to), Path::new("d.toml"))
             .unwrap_err()
@@ -250,7 +254,10 @@ fn the_depot_section_defaults_to_its_shipped_values_and_names_bad_keys() {
     // A CAN plugged-in signal needs the DBC's message and signal.
     let e = refused(&edit_bundled(&[
         ("enabled = false\n# The planner", "enabled = true\n# The planner"),
-        ("source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"", "source = \"can\"\nkey = \"\""),
+        (
+            "source = \"zenoh\"\nkey = \"bus/{vehicle}/hvac/plugged_in\"",
+            "source = \"can\"\nkey = \"\"",
+        ),
     ]));
     assert!(e.contains("depot.plugged_in.source") && e.contains("DBC"), "{e}");
     // The subscriptions need a restart; the timetable does not.

@@ -34,7 +34,9 @@ impl DepotAssets {
         let bus_err = |e: &dyn std::fmt::Display| format!("depot.bus_file {}: {e}", cfg.bus_file.display());
         let bus = BusConfig::load(&cfg.bus_file).map_err(|e| bus_err(&e))?;
         let hvac = crate::cli::simulate::hvac_system(&bus, None).map_err(|e| bus_err(&e))?;
-        let model = BusModel::new(bus).map_err(|e| bus_err(&e))?.with_heating(hvac.cop.heating);
+        let model = BusModel::new(bus)
+            .map_err(|e| bus_err(&e))?
+            .with_heating(hvac.cop.heating);
         let assets = DepotAssets { depot, model, hvac };
         DynamicBus::new(&assets.model, &assets.hvac, PmvWindow::DEFAULT)
             .map_err(|e| bus_err(&format!("{e} (the planner needs the bus file's [dynamic] section)")))?;
@@ -63,7 +65,10 @@ impl DepotAssets {
         };
         let bus = DynamicBus::new(&self.model, &self.hvac, pmv).map_err(|e| e.to_string())?;
         let s = &self.depot.service;
-        let sp = table.query(&TableInputs::new(t_amb_c, ghi_w_m2, s.passengers, s.door_open_frac), window);
+        let sp = table.query(
+            &TableInputs::new(t_amb_c, ghi_w_m2, s.passengers, s.door_open_frac),
+            window,
+        );
         let irr = table.header.ghi.decompose(ghi_w_m2, None);
         let request = Request {
             t_amb_c,

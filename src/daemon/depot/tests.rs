@@ -43,8 +43,14 @@ fn plan_for(req: PlanRequest, now: f64, start_min: f64) -> DepotPlan {
 
 #[test]
 fn payloads_parse_strictly() {
-    assert_eq!(parse_departure(b"\"2026-12-24T05:10:00+01:00\""), Ok(MIDNIGHT + 4.0 * 3600.0 + 600.0));
-    assert_eq!(parse_departure(b" 2026-12-24T04:10:00Z\n"), Ok(MIDNIGHT + 4.0 * 3600.0 + 600.0));
+    assert_eq!(
+        parse_departure(b"\"2026-12-24T05:10:00+01:00\""),
+        Ok(MIDNIGHT + 4.0 * 3600.0 + 600.0)
+    );
+    assert_eq!(
+        parse_departure(b" 2026-12-24T04:10:00Z\n"),
+        Ok(MIDNIGHT + 4.0 * 3600.0 + 600.0)
+    );
     for bad in [
         &b"05:10"[..],
         b"\"2026-12-24T05:10:00\"",
@@ -70,7 +76,10 @@ fn timetable_gives_the_next_departure_on_the_local_clock() {
     let times = cfg(&["05:10", "13:40"]).timetable_times();
     // 03:00 local → 05:10 local (04:10 UTC) today.
     let now = MIDNIGHT + 2.0 * 3600.0;
-    assert_eq!(next_in_timetable(now, &times, tz), Some(MIDNIGHT + 4.0 * 3600.0 + 600.0));
+    assert_eq!(
+        next_in_timetable(now, &times, tz),
+        Some(MIDNIGHT + 4.0 * 3600.0 + 600.0)
+    );
     // 20:00 local → tomorrow's 05:10.
     let now = MIDNIGHT + 19.0 * 3600.0;
     assert_eq!(
@@ -108,7 +117,11 @@ fn plans_at_plug_in_and_on_a_new_departure_only() {
     assert!(d.plan().is_none());
     // Periodic replanning while waiting.
     let req3 = d.poll(now + 7.0 + 300.0).expect("replanned after replan_every_s");
-    d.on_plan(now + 308.0, req3.departure_unix_s, Ok(plan_for(req3, now + 308.0, 30.0)));
+    d.on_plan(
+        now + 308.0,
+        req3.departure_unix_s,
+        Ok(plan_for(req3, now + 308.0, 30.0)),
+    );
     assert!(d.poll(now + 400.0).is_none());
     assert!(d.poll(now + 608.0).is_some());
 }
@@ -197,18 +210,27 @@ fn the_timetable_is_used_when_no_departure_was_received() {
     let req = d.poll(now).expect("a plan for the timetable's departure");
     assert_eq!(req.departure_unix_s, dep);
     d.on_plan(now, dep, Ok(plan_for(req, now, 30.0)));
-    assert_eq!(d.message(now, "b", 1).departure_source, Some(DepartureSource::Timetable));
+    assert_eq!(
+        d.message(now, "b", 1).departure_source,
+        Some(DepartureSource::Timetable)
+    );
     // A received departure takes over …
     d.on_departure_payload(now + 1.0, &at(now + 1800.0)).unwrap();
     let req = d.poll(now + 2.0).unwrap();
     assert_eq!(req.departure_unix_s, now + 1800.0);
     d.on_plan(now + 2.0, req.departure_unix_s, Ok(plan_for(req, now + 2.0, 10.0)));
-    assert_eq!(d.message(now + 3.0, "b", 2).departure_source, Some(DepartureSource::Received));
+    assert_eq!(
+        d.message(now + 3.0, "b", 2).departure_source,
+        Some(DepartureSource::Received)
+    );
     // … and once it has passed, the timetable's next is planned at once.
-    assert_eq!(d.poll(now + 1800.0), Some(PlanRequest {
-        departure_unix_s: dep,
-        departure_in_min: (dep - now - 1800.0) / 60.0,
-    }));
+    assert_eq!(
+        d.poll(now + 1800.0),
+        Some(PlanRequest {
+            departure_unix_s: dep,
+            departure_in_min: (dep - now - 1800.0) / 60.0,
+        })
+    );
 }
 
 #[test]
@@ -218,7 +240,11 @@ fn a_planner_error_is_infeasible_with_the_tables_setpoints() {
     d.on_plugged_in(true);
     d.on_departure_payload(now, &at(now + 600.0)).unwrap();
     let req = d.poll(now).unwrap();
-    d.on_plan(now, req.departure_unix_s, Err("the bus file has no [dynamic] section".into()));
+    d.on_plan(
+        now,
+        req.departure_unix_s,
+        Err("the bus file has no [dynamic] section".into()),
+    );
     assert_eq!(d.state(now + 1.0), PreconditionState::Infeasible);
     assert_eq!(d.override_at(now + 1.0), None);
     let m = d.message(now + 1.0, "b", 1);
@@ -230,7 +256,10 @@ fn a_planner_error_is_infeasible_with_the_tables_setpoints() {
     let req = d.poll(now + 300.0).unwrap();
     d.cannot_plan(now + 300.0, "no ambient temperature yet".into());
     assert_eq!(d.poll(now + 305.0), None);
-    assert_eq!(d.poll(now + 300.0 + RETRY_S).map(|r| r.departure_unix_s), Some(req.departure_unix_s));
+    assert_eq!(
+        d.poll(now + 300.0 + RETRY_S).map(|r| r.departure_unix_s),
+        Some(req.departure_unix_s)
+    );
 }
 
 #[test]

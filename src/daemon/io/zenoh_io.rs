@@ -254,7 +254,11 @@ pub async fn subscribe_depot(
                 let payload = sample.payload().to_bytes();
                 if payload.len() > DEPOT_PAYLOAD_MAX {
                     Counters::inc(&c.depot_bad_payload);
-                    warn!(key = which.config_name(), bytes = payload.len(), "depot payload too long: not used (depot_bad_payload)");
+                    warn!(
+                        key = which.config_name(),
+                        bytes = payload.len(),
+                        "depot payload too long: not used (depot_bad_payload)"
+                    );
                     return;
                 }
                 let s = DepotSample {

@@ -364,7 +364,10 @@ fn a_depot_plan_replaces_the_setpoint_only_while_it_is_held() {
     assert_eq!(m.heating_setpoint_c, held.setpoint_c);
     assert!(m.cooling_setpoint_c >= m.heating_setpoint_c);
     assert_eq!(m.mode, Some(crate::solver::Mode::Heating));
-    assert_eq!(m.t_cab_target_c, held.setpoint_c, "the controller's target is the plan's");
+    assert_eq!(
+        m.t_cab_target_c, held.setpoint_c,
+        "the controller's target is the plan's"
+    );
     assert_eq!(m.precondition, Some(held));
     assert_eq!(m.status, normal.status);
     // A precool holds the cooling setpoint.
@@ -375,7 +378,10 @@ fn a_depot_plan_replaces_the_setpoint_only_while_it_is_held() {
     };
     p.set_precondition(Some(cool));
     let m = p.poll(1.0, 1.0).unwrap();
-    assert_eq!((m.cooling_setpoint_c, m.mode), (18.0, Some(crate::solver::Mode::Cooling)));
+    assert_eq!(
+        (m.cooling_setpoint_c, m.mode),
+        (18.0, Some(crate::solver::Mode::Cooling))
+    );
     assert!(m.heating_setpoint_c <= 18.0);
     // Released: the table's again, ramped by the rate limit from the
     // plan's.
@@ -386,10 +392,14 @@ fn a_depot_plan_replaces_the_setpoint_only_while_it_is_held() {
     let later = (0..1200).find_map(|i| {
         let t = 3.0 + f64::from(i);
         feed(&mut p, t, -5.0);
-        p.poll(t, t).filter(|m| (m.heating_setpoint_c - normal.heating_setpoint_c).abs() < 1e-9)
+        p.poll(t, t)
+            .filter(|m| (m.heating_setpoint_c - normal.heating_setpoint_c).abs() < 1e-9)
     });
     assert!(later.is_some(), "the table's setpoint comes back");
     // A NaN setpoint is never held.
-    p.set_precondition(Some(PreconditionUsed { setpoint_c: f64::NAN, ..held }));
+    p.set_precondition(Some(PreconditionUsed {
+        setpoint_c: f64::NAN,
+        ..held
+    }));
     assert_eq!(p.poll(5000.0, 5000.0).unwrap().precondition, None);
 }
