@@ -355,13 +355,9 @@ impl Depot {
             (None, PreconditionState::Departed) => self.departed,
             (None, _) => next.map(|(d, _)| d),
         };
-        let departure_source = next
-            .filter(|(d, _)| Some(*d) == departure_unix_s)
-            .map(|(_, s)| s)
-            .or(self
-                .departed
-                .filter(|_| state == PreconditionState::Departed)
-                .map(|_| DepartureSource::Received));
+        // (A departure that has passed is no longer the next one: its
+        // source is not kept, and reported as null.)
+        let departure_source = next.filter(|(d, _)| Some(*d) == departure_unix_s).map(|(_, s)| s);
         PreconditionMessage {
             schema: PRECONDITION_SCHEMA.into(),
             vehicle: vehicle.to_owned(),

@@ -154,6 +154,7 @@ fn setpoints_are_overridden_only_inside_the_window_and_resume_at_departure() {
     assert!(d.message_due(dep));
     let m = d.message(dep, "b", 2);
     assert_eq!((m.state, m.departure_unix_s), (PreconditionState::Departed, Some(dep)));
+    assert_eq!(m.departure_source, None, "a passed departure is no longer the next");
     assert!(!d.message_due(dep + 1.0));
 }
 
