@@ -20,7 +20,7 @@ mod pmv;
 mod precondition;
 mod replay;
 mod serve;
-pub(crate) mod simulate;
+mod simulate;
 mod solve;
 mod study;
 mod table;

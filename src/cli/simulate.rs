@@ -147,22 +147,16 @@ struct Report {
 /// The HVAC system of the run: today's unit, or the PTC heater with
 /// today's AC.
 pub(crate) fn hvac_system(bus: &BusConfig, hvac: Option<HvacArg>) -> anyhow::Result<HvacSystem> {
-    let load = |name: &str| -> anyhow::Result<HvacUnit> {
-        let f = crate::defaults::find(name, None, "--hvac");
-        Ok(HvacUnit::load(&f.path, bus)?)
-    };
-    let today = load("hvac/today.toml")?;
     let heating = match hvac {
         Some(HvacArg::Ptc) => Heating::Ptc,
         Some(HvacArg::Hp) => Heating::Hp,
         None => bus.hvac.heating,
     };
-    let heater = if heating == Heating::Ptc {
-        load("hvac/ptc.toml")?
-    } else {
-        today.clone()
-    };
-    HvacSystem::from_units(&heater, None, &today).map_err(|e| anyhow!(e))
+    HvacSystem::todays(heating, |name| {
+        let f = crate::defaults::find(name, None, "--hvac");
+        HvacUnit::load(&f.path, bus).map_err(|e| e.to_string())
+    })
+    .map_err(|e| anyhow!(e))
 }
 
 fn read_curve_csv(path: &Path) -> anyhow::Result<SetpointCurve> {

@@ -401,7 +401,7 @@ pub fn better(a: &Outcome, b: &Outcome, window_min: f64, window_max: f64) -> boo
         (true, false) => true,
         (false, true) => false,
         (true, true) => a.objective_kwh < b.objective_kwh,
-        (false, false) => dist(a) < dist(b) || (dist(a) == dist(b) && a.objective_kwh < b.objective_kwh),
+        (false, false) => dist(a) < dist(b),
     }
 }
 
@@ -494,7 +494,11 @@ pub fn plan(bus: &DynamicBus, cfg: &DepotConfig, req: &Request) -> Result<Plan, 
         Ok(())
     };
     // The span on its grid, then half a step either side of the best.
-    try_all((0..=n).map(|i| lo_k + i as f64 * step).collect(), &mut best)?;
+    // From the strongest preheat down: where no plan reaches the window
+    // and several end equally near it (the unit at its capacity
+    // throughout), the strongest is kept, not one below the service
+    // setpoint that ends as near.
+    try_all((0..=n).rev().map(|i| lo_k + i as f64 * step).collect(), &mut best)?;
     if let Some((k, _)) = best {
         let half: Vec<f64> = [k - 0.5 * step, k + 0.5 * step]
             .into_iter()

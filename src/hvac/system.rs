@@ -232,6 +232,23 @@ fn cool_cop_placeholder(c: &crate::physics::config::AirConditionerCurve) -> crat
     }
 }
 
+impl HvacSystem {
+    /// The unit the dynamic bus and the depot planner run: today's heat
+    /// pump and AC (`hvac/today.toml`), or with `Heating::Ptc` the PTC
+    /// heater (`hvac/ptc.toml`) with today's AC; no backup. `load` reads a
+    /// unit file by its name below `config/` (from the working folder or
+    /// built in, as the caller decides).
+    pub fn todays(heating: Heating, load: impl Fn(&str) -> Result<HvacUnit, String>) -> Result<HvacSystem, String> {
+        let today = load("hvac/today.toml")?;
+        let heater = if heating == Heating::Ptc {
+            load("hvac/ptc.toml")?
+        } else {
+            today.clone()
+        };
+        HvacSystem::from_units(&heater, None, &today)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

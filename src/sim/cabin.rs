@@ -39,7 +39,7 @@ use crate::dynamic::policy::Daemon;
 use crate::dynamic::run::{Conditions, DynamicBus, Moment, RunOptions, Start, simulate};
 use crate::dynamic::service::STOP_PERIOD_S;
 use crate::hvac::{HvacSystem, HvacUnit};
-use crate::physics::config::{BusConfig, Heating};
+use crate::physics::config::BusConfig;
 use crate::physics::ghi::GhiDecomposition;
 use crate::physics::model::{BusModel, Scenario};
 use crate::solver::PmvWindow;
@@ -89,14 +89,9 @@ impl DynamicCabin {
     pub(super) fn load(table: &Path) -> Result<DynamicCabin, String> {
         let bus_path = embedded("bus.toml");
         let cfg = BusConfig::load(&bus_path).map_err(|e| e.to_string())?;
-        let unit = |name: &str| HvacUnit::load(embedded(name), &cfg).map_err(|e| e.to_string());
-        let today = unit("hvac/today.toml")?;
-        let heater = if cfg.hvac.heating == Heating::Ptc {
-            unit("hvac/ptc.toml")?
-        } else {
-            today.clone()
-        };
-        let hvac = HvacSystem::from_units(&heater, None, &today)?;
+        let hvac = HvacSystem::todays(cfg.hvac.heating, |name| {
+            HvacUnit::load(embedded(name), &cfg).map_err(|e| e.to_string())
+        })?;
         let model = BusModel::new(cfg)
             .map_err(|e| e.to_string())?
             .with_heating(hvac.cop.heating);

@@ -33,7 +33,11 @@ impl DepotAssets {
         let depot = DepotConfig::load(&cfg.depot_file).map_err(|e| format!("depot.depot_file: {e}"))?;
         let bus_err = |e: &dyn std::fmt::Display| format!("depot.bus_file {}: {e}", cfg.bus_file.display());
         let bus = BusConfig::load(&cfg.bus_file).map_err(|e| bus_err(&e))?;
-        let hvac = crate::cli::simulate::hvac_system(&bus, None).map_err(|e| bus_err(&e))?;
+        let hvac = HvacSystem::todays(bus.hvac.heating, |name| {
+            let f = crate::defaults::find(name, None, "--hvac");
+            crate::hvac::HvacUnit::load(&f.path, &bus).map_err(|e| e.to_string())
+        })
+        .map_err(|e| bus_err(&e))?;
         let model = BusModel::new(bus)
             .map_err(|e| bus_err(&e))?
             .with_heating(hvac.cop.heating);
