@@ -11,8 +11,8 @@
 #      bus_interfaces, soak) and the
 #      daemon's vcan bench (daemon_vcan: latency, and 8,000 frames/s for
 #      60 s without loss): directly where the kernel has vcan, otherwise
-#      inside a small QEMU VM that tests/vm/ boots; first the Python venv
-#      their end-to-end test needs;
+#      inside a small QEMU VM that tests/vm/ boots (the Python venv of
+#      tests/python/venv.sh, made before step 2, serves both);
 #   4. the systemd unit under a real systemd: a Debian root (debootstrap,
 #      cached in .cache/vm) booted with systemd as PID 1 in the test VM, the
 #      README's install steps run there as written, then
@@ -29,6 +29,15 @@ cargo fmt --all -- --check
 step "lint (cargo clippy --all-targets -- -D warnings)"
 cargo clippy --all-targets --features vcan-tests -- -D warnings
 
+# The Python venv (tests/python/venv.sh, .cache/venv) of the tests that
+# check against an independent implementation: PsychroLib for the
+# psychrometrics here, eclipse-zenoh and cantools for the CAN end-to-end
+# tests below (made on the host: the VM has no network; passed into the VM
+# by name, VM_ENV).
+step "Python venv for the cross-checks (tests/python/venv.sh)"
+HVAC_TEST_PYTHON=$(bash tests/python/venv.sh)
+export HVAC_TEST_PYTHON VM_ENV="${VM_ENV:-} HVAC_TEST_PYTHON"
+
 step "unit, integration and property tests (cargo test --release)"
 cargo test --release
 
@@ -39,12 +48,6 @@ cargo test --release --features fleet-tests --test fleet_record --test fleet_ser
 if [[ "${SKIP_CAN_TESTS:-0}" == 1 ]]; then
     step "SocketCAN tests skipped (SKIP_CAN_TESTS=1)"
 else
-    # The Python eclipse-zenoh subscriber of tests/daemon_can/: a venv in
-    # .cache/venv, made here on the host (the VM has no network) if missing,
-    # passed into the VM by name (VM_ENV).
-    step "Python venv for the end-to-end test (tests/python/venv.sh)"
-    HVAC_TEST_PYTHON=$(bash tests/python/venv.sh)
-    export HVAC_TEST_PYTHON VM_ENV="${VM_ENV:-} HVAC_TEST_PYTHON"
     # Then the short version of the daemon's vcan bench
     # (benches/daemon_vcan.rs): latency, and 2,000 frames/s for 20 s with no
     # delivered frame lost (it fails if one is). The full figure, 8,000

@@ -9,6 +9,7 @@
 //!   the balance of eq. (16).
 //! - [`solar`]: sun position and solar gains (eqs. 7–12); [`ghi`]: a
 //!   roof sensor's global irradiance split into direct and diffuse.
+//! - [`psychro`]: moist-air psychrometrics (ASHRAE Fundamentals ch. 1).
 //! - [`cop`]: the HVAC unit's COP against the temperature lift (eq. 15).
 //! - [`dynamics`]: the bus file's optional `[dynamic]` section, heat
 //!   capacities and the unit's controller for [`crate::dynamic`].
@@ -25,4 +26,5 @@ pub mod geometry;
 pub mod ghi;
 pub mod heat;
 pub mod model;
+pub mod psychro;
 pub mod solar;

@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# The Python venv of the CAN end-to-end tests (tests/daemon_can/,
-# tests/bus_interfaces.rs): the `eclipse-zenoh` package, an independent Zenoh
-# client (its 1.10 wheels talk to the daemon's Rust zenoh 1.10), and
-# `cantools`, an independent DBC decoder for the frames the daemon writes, in
-# .cache/venv of the project.
+# The Python venv of the tests that check against an independent
+# implementation: the `eclipse-zenoh` package, an independent Zenoh client
+# (its 1.10 wheels talk to the daemon's Rust zenoh 1.10; tests/daemon_can/,
+# tests/bus_interfaces/), `cantools`, an independent DBC decoder for the
+# frames the daemon writes, `PsychroLib`, ASHRAE Fundamentals ch. 1 in
+# Python (tests/psychrometrics.rs), and `ladybug-comfort`, whose
+# radiant-asymmetry PD checks the local-discomfort equations
+# (tests/local_comfort.rs), in .cache/venv of the project.
 #
 #   bash tests/python/venv.sh     # prints the venv's python on stdout
 #
@@ -17,10 +20,14 @@ cd "$(dirname -- "${BASH_SOURCE[0]}")/../.."
 venv=${HVAC_VENV:-$PWD/.cache/venv}
 want=1.10.2
 want_cantools=45.1.0
+want_psychrolib=2.5.0
+want_ladybug_comfort=0.19.12
 py=$venv/bin/python
 check() {
-    "$py" -c "import importlib.metadata as m, zenoh, cantools
-assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'" 2>/dev/null
+    "$py" -c "import importlib.metadata as m, zenoh, cantools, psychrolib, ladybug_comfort.local
+assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'
+assert m.version('psychrolib') == '$want_psychrolib'
+assert m.version('ladybug-comfort') == '$want_ladybug_comfort'" 2>/dev/null
 }
 if ! check; then
     base=${PYTHON:-python3}
@@ -30,9 +37,11 @@ if ! check; then
         "$base" -m venv --clear "$venv" >&2 ||
             { echo "venv: '$base -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
     fi
-    echo "venv: installing eclipse-zenoh==$want cantools==$want_cantools into $venv" >&2
-    "$py" -m pip install --quiet --disable-pip-version-check "eclipse-zenoh==$want" "cantools==$want_cantools" >&2 ||
-        { echo "venv: pip install eclipse-zenoh==$want cantools==$want_cantools failed (needs PyPI)" >&2; exit 1; }
-    check || { echo "venv: $py cannot import zenoh $want and cantools $want_cantools after installing them" >&2; exit 1; }
+    pkgs=("eclipse-zenoh==$want" "cantools==$want_cantools" "psychrolib==$want_psychrolib"
+        "ladybug-comfort==$want_ladybug_comfort")
+    echo "venv: installing ${pkgs[*]} into $venv" >&2
+    "$py" -m pip install --quiet --disable-pip-version-check "${pkgs[@]}" >&2 ||
+        { echo "venv: pip install ${pkgs[*]} failed (needs PyPI)" >&2; exit 1; }
+    check || { echo "venv: $py cannot import ${pkgs[*]} after installing them" >&2; exit 1; }
 fi
 printf '%s\n' "$py"
