@@ -9,7 +9,9 @@
 //!   the balance of eq. (16).
 //! - [`solar`]: sun position and solar gains (eqs. 7–12); [`ghi`]: a
 //!   roof sensor's global irradiance split into direct and diffuse.
-//! - [`psychro`]: moist-air psychrometrics (ASHRAE Fundamentals ch. 1).
+//! - [`psychro`]: moist-air psychrometrics (ASHRAE Fundamentals ch. 1);
+//!   [`cabin_air`]: the cabin's water and CO2 balances, fresh air and the
+//!   evaporator coil's dehumidification.
 //! - [`cop`]: the HVAC unit's COP against the temperature lift (eq. 15).
 //! - [`dynamics`]: the bus file's optional `[dynamic]` section, heat
 //!   capacities and the unit's controller for [`crate::dynamic`].
@@ -19,6 +21,7 @@
 //! Comfort (EN ISO 7730) is [`crate::comfort`], the minimum-power solvers
 //! [`crate::solver`]; neither is needed to change a heat flow here.
 
+pub mod cabin_air;
 pub mod config;
 pub mod cop;
 pub mod dynamics;

@@ -1,0 +1,423 @@
+//! The cabin air as moist air with CO2: the steady-state water and CO2
+//! balances of the cabin, with outdoor air entering through the unit
+//! (fresh air), through the shell (leakage) and through the doors (the
+//! exchange of eq. 6), the passengers' vapour from the evaporative terms
+//! of Fanger's heat balance (EN ISO 7730:2005 clause 4, eq. 1), and the
+//! evaporator coil's dehumidification by the bypass-factor /
+//! apparatus-dew-point model (ASHRAE Fundamentals; EnergyPlus's DX coil,
+//! Engineering Reference "Single-speed electric DX air cooling coil").
+//!
+//! What the paper's model leaves out, and what this adds on top of the
+//! same heat balance (eq. 16):
+//! - the fresh and leakage air's sensible load, ρ∞·c_p·V·(T_cab − T∞), a
+//!   term of the cabin row like the door loss ([`ventilation_w_per_k`]);
+//! - the passengers' latent heat: Fanger's diffusion through the skin,
+//!   E_d = 3.05e-3·(5733 − 6.99·(M − W) − p_a), regulatory sweating at
+//!   comfort, E_sw = 0.42·((M − W) − 58.15), and latent respiration,
+//!   E_re = 1.7e-5·M·(5867 − p_a) (W/m², p_a in Pa), times the DuBois area
+//!   that the bus file's q_met and met imply; this part of q_met leaves as
+//!   vapour, the rest stays sensible;
+//! - the coil's latent load, the condensed water times h_fg, which the
+//!   unit's COP applies to with the sensible (the total coil load).
+//!
+//! The water balance of the cabin (kg/s, dry-air mass flows ṁ),
+//! m_pass(p_a) + (ṁ_fresh + ṁ_leak + ṁ_door)·(w∞ − w_cab) − m_coil = 0,
+//! has one root in w_cab (the left side falls as w_cab rises) and is solved
+//! to machine precision; the CO2 balance,
+//! G·N + (V_fresh + V_leak + V_door)·(C∞ − C_cab) = 0, is linear.
+//! Cabin air above saturation cannot be a steady state: where no air
+//! exchange takes the water away, the excess condenses on the windows and
+//! is reported as such ([`AirState::m_window_kg_s`]), so the balance still
+//! closes.
+//!
+//! Latent heats use one h_fg ([`H_FG_J_PER_KG`]) for evaporation and
+//! condensation alike, so the energy balance with latent terms closes
+//! exactly when the water balance does.
+
+use serde::Serialize;
+
+use crate::physics::psychro;
+
+/// Latent heat of water (J/kg) at 20 °C (ASHRAE 2017 Fundamentals ch. 1
+/// Table 3: h_g − h_f = 2,453.5 kJ/kg), for every latent term here.
+pub const H_FG_J_PER_KG: f64 = 2_453_500.0;
+
+/// One met (W/m²), EN ISO 7730:2005 clause 3.
+pub const MET_W_PER_M2: f64 = 58.15;
+
+/// The passengers' latent heat per person (W) at cabin vapour pressure
+/// `p_a_pa`, metabolic rate `met`, and DuBois area `a_du_m2`: Fanger's
+/// E_d + E_sw + E_re of EN ISO 7730:2005 eq. (1), with no mechanical work.
+/// E_sw is the comfort sweat rate and only counts above 1 met; E_d and
+/// E_re fall with the cabin's humidity and are floored at 0.
+///
+/// ```
+/// use hvac_setpoint::physics::cabin_air::latent_heat_per_passenger_w;
+///
+/// // 1.2 met, 1.79 m², p_a = 1,000 Pa: (12.95 + 4.88 + 5.77) W/m² · 1.79 m² = 42.3 W,
+/// // ASHRAE's 45 W latent for seated, very light work (Fundamentals ch. 18 Table 1).
+/// let q = latent_heat_per_passenger_w(1000.0, 1.2, 1.79);
+/// assert!((q - 42.3).abs() < 0.1, "{q}");
+/// ```
+pub fn latent_heat_per_passenger_w(p_a_pa: f64, met: f64, a_du_m2: f64) -> f64 {
+    let m = met * MET_W_PER_M2;
+    let e_d = (3.05e-3 * (5733.0 - 6.99 * m - p_a_pa)).max(0.0);
+    let e_sw = (0.42 * (m - MET_W_PER_M2)).max(0.0);
+    let e_re = (1.7e-5 * m * (5867.0 - p_a_pa)).max(0.0);
+    (e_d + e_sw + e_re) * a_du_m2
+}
+
+/// d(latent per passenger)/d p_a (W/Pa), where the terms are not floored.
+fn latent_slope_w_per_pa(p_a_pa: f64, met: f64, a_du_m2: f64) -> f64 {
+    let m = met * MET_W_PER_M2;
+    let mut s = 0.0;
+    if 5733.0 - 6.99 * m - p_a_pa > 0.0 {
+        s -= 3.05e-3;
+    }
+    if 5867.0 - p_a_pa > 0.0 {
+        s -= 1.7e-5 * m;
+    }
+    s * a_du_m2
+}
+
+/// The fresh air and leakage's sensible conductance (W/K):
+/// ρ∞·c_p·(V_fresh + V_leak)/3600, the same air properties as eq. (6).
+pub fn ventilation_w_per_k(rho_kg_per_m3: f64, c_p_j_per_kgk: f64, v_m3_h: f64) -> f64 {
+    rho_kg_per_m3 * c_p_j_per_kgk * v_m3_h / 3600.0
+}
+
+/// What the balances need (flows in m³/h of outdoor air at ρ∞).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirInputs {
+    pub t_amb_c: f64,
+    /// Ambient relative humidity (0…1).
+    pub rh_amb: f64,
+    pub p_pa: f64,
+    pub t_cab_c: f64,
+    pub passengers: f64,
+    pub met: f64,
+    pub a_du_m2: f64,
+    /// Outdoor air through the unit, mixed with the return air before the
+    /// coil.
+    pub v_fresh_m3_h: f64,
+    /// Outdoor air through the shell with the doors closed.
+    pub v_leak_m3_h: f64,
+    /// The door exchange of eq. (6) as an air flow.
+    pub v_door_m3_h: f64,
+    /// Air through the coil (return plus fresh).
+    pub v_coil_m3_h: f64,
+    /// The unit's sensible heat into the air it treats, Q_hvac (W): < 0
+    /// cools (and may condense), ≥ 0 heats or idles (no condensation).
+    pub q_hvac_w: f64,
+    /// Coil bypass factor (0…1).
+    pub bypass_factor: f64,
+    /// Air density ρ∞ (kg/m³) and specific heat (J/kg·K) of eq. (6).
+    pub rho_kg_per_m3: f64,
+    pub c_p_j_per_kgk: f64,
+    /// CO2 per passenger (L/h) and outdoors (ppm).
+    pub co2_l_h_per_passenger: f64,
+    pub co2_outdoor_ppm: f64,
+}
+
+/// The coil's air states and loads, when it cools.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CoilState {
+    pub t_in_c: f64,
+    pub w_in: f64,
+    pub t_out_c: f64,
+    pub w_out: f64,
+    /// Apparatus dew point (°C): where the coil line meets saturation.
+    pub t_adp_c: f64,
+    /// Whether water condenses (w at the ADP below the inlet's).
+    pub wet: bool,
+    /// Sensible heat ratio: sensible / (sensible + latent).
+    pub shr: f64,
+}
+
+/// The solved cabin air.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AirState {
+    /// Humidity ratio of the cabin air (kg/kg).
+    pub w_cab: f64,
+    pub rh_cab_pct: f64,
+    pub p_a_pa: f64,
+    pub t_dew_c: Option<f64>,
+    /// Ambient humidity ratio (kg/kg).
+    pub w_amb: f64,
+    /// CO2 in the cabin (ppm); `None` when no outdoor air enters at all.
+    pub co2_ppm: Option<f64>,
+    /// Vapour from the passengers (kg/s) and its heat (W).
+    pub m_pass_kg_s: f64,
+    pub q_latent_pass_w: f64,
+    /// Water condensed on the coil (kg/s) and the latent load it adds to
+    /// the unit (W).
+    pub m_coil_kg_s: f64,
+    pub q_latent_coil_w: f64,
+    /// Water condensing on the windows (kg/s): > 0 only where the cabin
+    /// would otherwise be supersaturated.
+    pub m_window_kg_s: f64,
+    /// Water carried out by the air exchange (kg/s; < 0 brings water in).
+    pub m_exchange_kg_s: f64,
+    /// The water balance's residual (kg/s): generation − exchange − coil −
+    /// windows.
+    pub water_residual_kg_s: f64,
+    /// The CO2 balance's residual (m³/h).
+    pub co2_residual_m3_h: f64,
+    pub coil: Option<CoilState>,
+}
+
+/// The coil at cabin humidity `w_cab`: inlet mixed from return and fresh
+/// air, outlet from the unit's sensible heat, the ADP on the coil line
+/// (T_out = BF·T_in + (1 − BF)·T_adp), and the outlet humidity by the same
+/// bypass factor where the ADP is below the inlet's dew point.
+fn coil(inp: &AirInputs, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
+    if inp.q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0 {
+        return (0.0, None);
+    }
+    let fresh = (inp.v_fresh_m3_h / inp.v_coil_m3_h).clamp(0.0, 1.0);
+    let t_in = fresh * inp.t_amb_c + (1.0 - fresh) * inp.t_cab_c;
+    let w_in = fresh * w_amb + (1.0 - fresh) * w_cab;
+    let m_coil = inp.rho_kg_per_m3 * inp.v_coil_m3_h / 3600.0;
+    let t_out = t_in + inp.q_hvac_w / (m_coil * inp.c_p_j_per_kgk);
+    let bf = inp.bypass_factor;
+    let t_adp = (t_out - bf * t_in) / (1.0 - bf);
+    let w_adp = psychro::saturation_humidity_ratio(t_adp.max(psychro::T_MIN_C), inp.p_pa);
+    let (wet, w_out) = if w_adp < w_in {
+        (true, bf * w_in + (1.0 - bf) * w_adp)
+    } else {
+        (false, w_in)
+    };
+    let m_cond = m_coil * (w_in - w_out);
+    let q_lat = m_cond * H_FG_J_PER_KG;
+    let q_sens = -inp.q_hvac_w;
+    let state = CoilState {
+        t_in_c: t_in,
+        w_in,
+        t_out_c: t_out,
+        w_out,
+        t_adp_c: t_adp,
+        wet,
+        shr: q_sens / (q_sens + q_lat),
+    };
+    (m_cond, Some(state))
+}
+
+/// Solve the cabin's water and CO2 balances.
+///
+/// A summer hour: 30 °C and 60 % outside, 50 passengers, 15 m³/h fresh
+/// air each, the unit removing 12 kW sensible: the coil condenses, the
+/// cabin stays below the outdoor humidity, and both balances close.
+///
+/// ```
+/// use hvac_setpoint::physics::cabin_air::{AirInputs, solve};
+///
+/// let inp = AirInputs {
+///     t_amb_c: 30.0, rh_amb: 0.6, p_pa: 101_325.0, t_cab_c: 24.0,
+///     passengers: 50.0, met: 1.2, a_du_m2: 1.79,
+///     v_fresh_m3_h: 750.0, v_leak_m3_h: 50.0, v_door_m3_h: 300.0,
+///     v_coil_m3_h: 6000.0, q_hvac_w: -12_000.0, bypass_factor: 0.1,
+///     rho_kg_per_m3: 1.25, c_p_j_per_kgk: 1005.0,
+///     co2_l_h_per_passenger: 17.0, co2_outdoor_ppm: 420.0,
+/// };
+/// let a = solve(&inp);
+/// assert!(a.coil.unwrap().wet && a.w_cab < a.w_amb);
+/// assert!(a.water_residual_kg_s.abs() < 1e-9 * a.m_pass_kg_s);
+/// // 50 · 17 L/h over 1,100 m³/h of outdoor air: +773 ppm.
+/// assert!((a.co2_ppm.unwrap() - (420.0 + 1e6 * 0.85 / 1100.0)).abs() < 1e-6);
+/// ```
+pub fn solve(inp: &AirInputs) -> AirState {
+    let p = inp.p_pa;
+    let w_amb = psychro::humidity_ratio(inp.t_amb_c, inp.rh_amb.clamp(0.0, 1.0), p);
+    let v_out = inp.v_fresh_m3_h + inp.v_leak_m3_h + inp.v_door_m3_h;
+    let m_ex = inp.rho_kg_per_m3 * v_out / 3600.0;
+    let n = inp.passengers.max(0.0);
+    let vapour = |w: f64| {
+        let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
+        n * latent_heat_per_passenger_w(p_a, inp.met, inp.a_du_m2) / H_FG_J_PER_KG
+    };
+    // f(w) = generation + exchange − coil: decreasing in w.
+    let f = |w: f64| vapour(w) + m_ex * (w_amb - w) - coil(inp, w, w_amb).0;
+    let w_sat = psychro::saturation_humidity_ratio(inp.t_cab_c.clamp(psychro::T_MIN_C, psychro::T_MAX_C), p);
+    let (w_cab, m_window) = if f(w_sat) >= 0.0 {
+        // Even saturated air cannot carry the water away: the rest
+        // condenses on the windows.
+        (w_sat, f(w_sat))
+    } else {
+        (root_decreasing(&f, 0.0, w_sat, inp, w_amb, m_ex, n), 0.0)
+    };
+    let (m_coil, coil_state) = coil(inp, w_cab, w_amb);
+    let m_pass = vapour(w_cab);
+    let m_exchange = m_ex * (w_cab - w_amb);
+    let p_a = psychro::vapour_pressure_from_humidity_ratio(w_cab, p);
+    let g_m3_h = n * inp.co2_l_h_per_passenger / 1000.0;
+    let co2 = (v_out > 0.0).then(|| inp.co2_outdoor_ppm + 1e6 * g_m3_h / v_out);
+    let co2_residual = match co2 {
+        Some(c) => g_m3_h + v_out * (inp.co2_outdoor_ppm - c) * 1e-6,
+        None => 0.0,
+    };
+    AirState {
+        w_cab,
+        rh_cab_pct: 100.0 * psychro::relative_humidity(inp.t_cab_c, w_cab, p),
+        p_a_pa: p_a,
+        t_dew_c: psychro::dew_point_c(p_a),
+        w_amb,
+        co2_ppm: co2,
+        m_pass_kg_s: m_pass,
+        q_latent_pass_w: m_pass * H_FG_J_PER_KG,
+        m_coil_kg_s: m_coil,
+        q_latent_coil_w: m_coil * H_FG_J_PER_KG,
+        m_window_kg_s: m_window,
+        m_exchange_kg_s: m_exchange,
+        water_residual_kg_s: m_pass - m_exchange - m_coil - m_window,
+        co2_residual_m3_h: co2_residual,
+        coil: coil_state,
+    }
+}
+
+/// The root of a decreasing `f` on [lo, hi] with f(lo) > 0 > f(hi):
+/// Newton steps on the smooth parts (the coil's wet/dry switch is a kink),
+/// kept inside a shrinking bracket, to the last bit.
+fn root_decreasing(
+    f: &dyn Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    inp: &AirInputs,
+    w_amb: f64,
+    m_ex: f64,
+    n: f64,
+) -> f64 {
+    // Start from the balance linearised at the outdoor humidity:
+    // f(w) ≈ f(w∞) − ṁ_ex·(w − w∞).
+    let mut w = if m_ex > 0.0 {
+        (w_amb + f(w_amb) / m_ex).clamp(lo, hi)
+    } else {
+        0.5 * (lo + hi)
+    };
+    for _ in 0..200 {
+        let fw = f(w);
+        if fw == 0.0 {
+            return w;
+        }
+        if fw > 0.0 {
+            lo = w;
+        } else {
+            hi = w;
+        }
+        // Slope: generation (via p_a), exchange, and the coil by a
+        // difference (it has no closed form across the wet/dry switch).
+        let p = inp.p_pa;
+        let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
+        let dpa_dw = p * psychro::MOLAR_RATIO / (psychro::MOLAR_RATIO + w).powi(2);
+        let d_gen = n * latent_slope_w_per_pa(p_a, inp.met, inp.a_du_m2) * dpa_dw / H_FG_J_PER_KG;
+        let h = 1e-9_f64.max(w * 1e-7);
+        let d_coil = (coil(inp, w + h, w_amb).0 - coil(inp, w, w_amb).0) / h;
+        let slope = d_gen - m_ex - d_coil;
+        let mut next = if slope < 0.0 { w - fw / slope } else { f64::NAN };
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        if (next - w).abs() <= 4.0 * f64::EPSILON * w.abs().max(1e-12) || hi - lo <= f64::EPSILON * hi {
+            return next;
+        }
+        w = next;
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn base() -> AirInputs {
+        AirInputs {
+            t_amb_c: -10.0,
+            rh_amb: 0.8,
+            p_pa: psychro::P_STD_PA,
+            t_cab_c: 20.0,
+            passengers: 80.0,
+            met: 1.2,
+            a_du_m2: 1.79,
+            v_fresh_m3_h: 80.0 * 15.0,
+            v_leak_m3_h: 0.0,
+            v_door_m3_h: 0.0,
+            v_coil_m3_h: 6000.0,
+            q_hvac_w: 10_000.0,
+            bypass_factor: 0.1,
+            rho_kg_per_m3: 1.25,
+            c_p_j_per_kgk: 1005.0,
+            co2_l_h_per_passenger: 17.0,
+            co2_outdoor_ppm: 420.0,
+        }
+    }
+
+    #[test]
+    fn winter_cabin_humidity_falls_with_fresh_air() {
+        // −10 °C / 80 %, 80 passengers: 10 → 20 m³/h each takes the cabin
+        // from about 43 % to 26 % RH at 20 °C.
+        let rh = |per: f64| {
+            solve(&AirInputs {
+                v_fresh_m3_h: 80.0 * per,
+                ..base()
+            })
+            .rh_cab_pct
+        };
+        let (ten, twenty) = (rh(10.0), rh(20.0));
+        assert!(ten > twenty, "{ten} {twenty}");
+        assert!((35.0..50.0).contains(&ten), "{ten}");
+        assert!((20.0..32.0).contains(&twenty), "{twenty}");
+    }
+
+    #[test]
+    fn no_air_exchange_condenses_on_the_windows() {
+        let a = solve(&AirInputs {
+            v_fresh_m3_h: 0.0,
+            ..base()
+        });
+        assert!(a.m_window_kg_s > 0.0);
+        assert!((a.rh_cab_pct - 100.0).abs() < 1e-9);
+        assert_eq!(a.co2_ppm, None);
+        assert!(a.water_residual_kg_s.abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_dry_coil_condenses_nothing() {
+        // Cooling a dry desert cabin only a little: the ADP stays above the
+        // inlet's dew point.
+        let a = solve(&AirInputs {
+            t_amb_c: 40.0,
+            rh_amb: 0.1,
+            t_cab_c: 26.0,
+            passengers: 10.0,
+            q_hvac_w: -3000.0,
+            ..base()
+        });
+        let c = a.coil.unwrap();
+        assert!(!c.wet && a.m_coil_kg_s == 0.0 && c.shr == 1.0, "{c:?}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        #[test]
+        fn balances_close(
+            t_amb in -30.0..45.0f64, rh_amb in 0.0..1.0f64, t_cab in 10.0..32.0f64,
+            n in 0.0..160.0f64, fresh in 0.0..3000.0f64, leak in 0.0..200.0f64,
+            door in 0.0..2000.0f64, q in -40_000.0..30_000.0f64, bf in 0.02..0.3f64,
+        ) {
+            let a = solve(&AirInputs {
+                t_amb_c: t_amb, rh_amb, t_cab_c: t_cab, passengers: n,
+                v_fresh_m3_h: fresh, v_leak_m3_h: leak, v_door_m3_h: door,
+                q_hvac_w: q, bypass_factor: bf, ..base()
+            });
+            let scale = a.m_pass_kg_s.abs() + a.m_exchange_kg_s.abs() + a.m_coil_kg_s + a.m_window_kg_s;
+            prop_assert!(a.water_residual_kg_s.abs() <= 1e-9 * scale.max(1e-12),
+                "water residual {} of {scale}: {a:?}", a.water_residual_kg_s);
+            prop_assert!(a.co2_residual_m3_h.abs() <= 1e-9 * (n * 0.017).max(1e-12));
+            prop_assert!(a.w_cab >= 0.0 && a.rh_cab_pct <= 100.0 + 1e-9);
+            prop_assert!(a.m_coil_kg_s >= 0.0 && a.m_window_kg_s >= 0.0);
+            if let Some(c) = a.coil {
+                prop_assert!(c.shr > 0.0 && c.shr <= 1.0);
+            }
+        }
+    }
+}
