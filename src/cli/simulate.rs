@@ -275,6 +275,8 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             study_file: study_file.path.clone(),
             bus_file: bus_file.path.clone(),
             weather_file: a.weather.clone(),
+            // Only the days asked for are used: a file of some months serves.
+            partial_year: true,
             ..Default::default()
         };
         let (set, _, _) = crate::study::scenarios(&opts, &study, &model)?;

@@ -37,6 +37,11 @@ pub struct YearArgs {
     /// /etc/hvac-setpoint/bus.toml, the built-in copy).
     #[arg(long)]
     pub bus: Option<PathBuf>,
+    /// Use a weather file that is not a whole year as it is. Without it, a
+    /// file of other than 8,760 hourly rows (8,784 with a 29 February) is
+    /// refused: a half year would be reported as the year.
+    #[arg(long)]
+    pub partial_year: bool,
 }
 
 impl YearArgs {
@@ -85,6 +90,7 @@ impl YearArgs {
             lon_deg: self.lon,
             utc_offset_h: self.utc_offset,
             dst: self.dst,
+            partial_year: self.partial_year,
             ..StudyOptions::default()
         }
     }

@@ -102,6 +102,9 @@ pub struct StudyOptions {
     /// it out.
     pub climates: Option<climates::ClimateOptions>,
     pub progress: bool,
+    /// Use a weather file that is not a whole year (8,760 or 8,784
+    /// rows) as it is; otherwise it is refused.
+    pub partial_year: bool,
 }
 
 impl Default for StudyOptions {
@@ -119,6 +122,7 @@ impl Default for StudyOptions {
             baselines_file: Some(crate::baseline::DEFAULT_BASELINES_FILE.into()),
             climates: None,
             progress: false,
+            partial_year: false,
         }
     }
 }
@@ -174,6 +178,12 @@ pub fn scenarios(
     let loc = &study.location;
     let weather_file = opts.weather_file.clone().unwrap_or_else(|| loc.weather_file.clone());
     let w = weather::load(&weather_file)?;
+    if !opts.partial_year {
+        w.check_year(
+            &weather_file,
+            "Complete the file, or pass --partial-year to use its rows as they are",
+        )?;
+    }
     let (lat, lon) = if opts.weather_file.is_some() {
         match (opts.lat_deg.or(w.lat_deg), opts.lon_deg.or(w.lon_deg)) {
             (Some(a), Some(b)) => (a, b),

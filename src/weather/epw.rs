@@ -5,9 +5,13 @@
 //! `DATA PERIODS,…`), then one comma-separated row per hour: year, month,
 //! day, hour 1–24 (in local standard time, stamped at the end of the hour),
 //! minute, the data source flags, dry-bulb temperature (field 7, °C), …,
-//! global, direct normal and diffuse horizontal radiation (fields 14–16,
-//! Wh/m² over the hour). Missing-value codes (99.9 °C, 9999 Wh/m²) are
-//! errors naming the line. Only hourly files (one record per hour in
+//! dew point, relative humidity and station pressure (fields 8–10, °C, %,
+//! Pa), global, direct normal and diffuse horizontal radiation (fields
+//! 14–16, Wh/m² over the hour); every row has the definition's 35 fields.
+//! Missing-value codes of the temperature and radiation (99.9 °C, 9999
+//! Wh/m²) are errors naming the line; those of the humidity (dew point
+//! 99.9 °C, RH 999 %, pressure 999999 Pa) leave the hour's humidity or
+//! pressure unknown. Only hourly files (one record per hour in
 //! `DATA PERIODS`) are read. Rows contain no quoted fields, so they are
 //! split on commas; the comment lines, which may quote, are skipped.
 
@@ -16,17 +20,22 @@ use std::path::Path;
 use chrono::NaiveDate;
 
 use super::{
-    Format, Weather, WeatherError, WeatherHour, checked_place, checked_utc_offset, checked_values, hour_ending_to_utc,
-    row_error,
+    Format, Weather, WeatherError, WeatherHour, checked_air, checked_place, checked_utc_offset, checked_values,
+    hour_ending_to_utc, row_error,
 };
 
 /// Fields of a data row (0-based) that are used.
 const DRY_BULB: usize = 6;
+const DEW_POINT: usize = 7;
+const RH: usize = 8;
+const PRESSURE: usize = 9;
 const GHI: usize = 13;
 const DNI: usize = 14;
 const DHI: usize = 15;
-/// A data row has at least this many fields (the EPW definition has 35).
-const MIN_FIELDS: usize = 22;
+/// A data row's fields, as the EPW definition has them: a row with fewer
+/// or more has lost or gained a field, and every value after it would be
+/// read from its neighbour's place.
+const FIELDS: usize = 35;
 /// Header lines searched for `DATA PERIODS` (the definition has eight).
 const MAX_HEADER_LINES: usize = 32;
 
@@ -104,12 +113,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             continue;
         }
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() < MIN_FIELDS {
+        if f.len() != FIELDS {
             return Err(row_error(
                 path,
                 n,
                 format!(
-                    "{} fields; an EPW data row has 35 (at least {MIN_FIELDS} are read)",
+                    "{} fields; an EPW data row has {FIELDS} (a field lost or added would shift every value after it)",
                     f.len()
                 ),
             ));
@@ -131,20 +140,51 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             .ok_or_else(|| row_error(path, n, format!("hour {hour} is not an hour ending 1 … 24")))?;
         let t = number(f[DRY_BULB], n, "dry-bulb temperature")?;
         if t >= 99.9 {
+            let what = if t == 99.9 {
+                "is the missing-value code 99.9"
+            } else {
+                "is above the missing-value code 99.9 and no air temperature"
+            };
             return Err(row_error(
                 path,
                 n,
-                format!("dry-bulb temperature {t} is the missing-value code 99.9"),
+                format!("dry-bulb temperature {} °C {what}", f[DRY_BULB]),
             ));
         }
         let rad = |i: usize, what: &str| -> Result<f64, WeatherError> {
             let v = number(f[i], n, what)?;
-            if v >= 9999.0 {
-                Err(row_error(path, n, format!("{what} {v} is the missing-value code 9999")))
+            if v == 9999.0 {
+                Err(row_error(
+                    path,
+                    n,
+                    format!("{what} {} is the missing-value code 9999", f[i]),
+                ))
+            } else if v > 9999.0 {
+                Err(row_error(
+                    path,
+                    n,
+                    format!(
+                        "{what} {} Wh/m² is above the missing-value code 9999 and no irradiance",
+                        f[i]
+                    ),
+                ))
             } else {
                 Ok(v)
             }
         };
+        // Humidity fields at their missing-value codes are unknown.
+        let known = |i: usize, what: &str, code: f64| -> Result<Option<f64>, WeatherError> {
+            let v = number(f[i], n, what)?;
+            Ok((v < code).then_some(v))
+        };
+        let air = checked_air(
+            path,
+            n,
+            t,
+            known(RH, "relative humidity", 999.0)?,
+            known(DEW_POINT, "dew point", 99.9)?,
+            known(PRESSURE, "station pressure", 999_999.0)?,
+        )?;
         let ghi = rad(GHI, "global horizontal radiation")?;
         let (t_amb_c, dni_w_m2, dhi_w_m2) = checked_values(
             path,
@@ -157,6 +197,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             (time_utc, sun_time_utc),
             (t_amb_c, dni_w_m2, dhi_w_m2),
             ghi,
+            air,
         ));
     }
     Weather::parsed_typical(Format::Epw, hours, site, (lat, lon, utc_offset_h), path)

@@ -84,6 +84,16 @@ pub enum WeatherError {
     },
     #[error("{path}: no data rows after the header")]
     Empty { path: PathBuf },
+    #[error(
+        "{path}: {rows} hourly rows{detail}; a year has 8,760 (8,784 with a leap day), so the \
+         results would not be a year's. {hint}"
+    )]
+    NotAYear {
+        path: PathBuf,
+        rows: usize,
+        detail: String,
+        hint: &'static str,
+    },
 }
 
 /// A weather file's format.
@@ -124,16 +134,23 @@ pub struct WeatherHour {
     pub dhi_w_m2: f64,
     /// Global horizontal irradiance as the file gives it (W/m²), if it does.
     pub ghi_w_m2: Option<f64>,
+    /// Relative humidity (%): the file's own, or from its dew point;
+    /// `None` where the file has neither (or its missing-value code).
+    pub rh_pct: Option<f64>,
+    /// Station pressure (Pa), where the file gives it.
+    pub p_pa: Option<f64>,
 }
 
 impl WeatherHour {
     /// An hour-ending row of a typical-year file: its (start, sun) times
     /// ([`hour_ending_to_utc`]), its values as [`checked_values`] passed
-    /// them (T∞, I_dni, I_dhi), and its GHI clipped at 0 (a −0 as +0).
+    /// them (T∞, I_dni, I_dhi), its GHI clipped at 0 (a −0 as +0), and its
+    /// humidity and pressure as [`checked_air`] passed them.
     pub(crate) fn of_row(
         (time_utc, sun_time_utc): (DateTime<Utc>, DateTime<Utc>),
         (t_amb_c, dni_w_m2, dhi_w_m2): (f64, f64, f64),
         ghi_w_m2: f64,
+        (rh_pct, p_pa): (Option<f64>, Option<f64>),
     ) -> WeatherHour {
         WeatherHour {
             time_utc,
@@ -142,6 +159,8 @@ impl WeatherHour {
             dni_w_m2,
             dhi_w_m2,
             ghi_w_m2: Some(ghi_w_m2.max(0.0) + 0.0),
+            rh_pct,
+            p_pa,
         }
     }
 }
@@ -361,6 +380,89 @@ pub(crate) fn checked_values(
     }
     // `+ 0.0` turns −0.0 into +0.0.
     Ok((t_amb_c, dni_w_m2.max(0.0) + 0.0, dhi_w_m2.max(0.0) + 0.0))
+}
+
+/// Relative humidity (%) and station pressure (Pa) of a row, checked:
+/// the RH the file gives (0 … 100 %), else the one its dew point implies
+/// at T∞ (ASHRAE Fundamentals ch. 1, [`crate::physics::psychro`]; a dew
+/// point up to 0.5 K above T∞ is rounding and gives 100 %), and a pressure
+/// between [`P_RANGE_PA`]. Missing-value codes are the reader's to turn
+/// into `None` before this.
+pub(crate) fn checked_air(
+    path: &Path,
+    line: usize,
+    t_amb_c: f64,
+    rh_pct: Option<f64>,
+    dew_point_c: Option<f64>,
+    p_pa: Option<f64>,
+) -> Result<(Option<f64>, Option<f64>), WeatherError> {
+    use crate::physics::psychro::saturation_pressure_pa;
+    let rh = match (rh_pct, dew_point_c) {
+        (Some(rh), _) if !(0.0..=100.0).contains(&rh) => {
+            return Err(row_error(
+                path,
+                line,
+                format!("relative humidity {rh} % is outside 0 … 100 % (a missing-value code?)"),
+            ));
+        }
+        (Some(rh), _) => Some(rh),
+        (None, Some(td)) if !(td.is_finite() && td <= t_amb_c + 0.5 && td >= T_AMB_RANGE_C.0) => {
+            return Err(row_error(
+                path,
+                line,
+                format!("dew point {td} °C is above the air temperature {t_amb_c} °C or beyond any weather"),
+            ));
+        }
+        (None, Some(td)) => Some((100.0 * saturation_pressure_pa(td) / saturation_pressure_pa(t_amb_c)).min(100.0)),
+        (None, None) => None,
+    };
+    if let Some(p) = p_pa
+        && !(P_RANGE_PA.0..=P_RANGE_PA.1).contains(&p)
+    {
+        return Err(row_error(
+            path,
+            line,
+            format!(
+                "station pressure {p} Pa is outside {} … {} Pa (a missing-value code, or not in Pa?)",
+                P_RANGE_PA.0, P_RANGE_PA.1
+            ),
+        ));
+    }
+    Ok((rh, p_pa))
+}
+
+/// Station pressures a weather file may give (Pa): above the highest
+/// sea-level pressure ever measured (108.4 kPa) and below the pressure at
+/// 7,000 m, higher than any town.
+pub const P_RANGE_PA: (f64, f64) = (40_000.0, 110_000.0);
+
+impl Weather {
+    /// Whether the rows make a year: 8,760 hours, or 8,784 with a 29
+    /// February among them. A typical year's months come from different
+    /// years, so the rows are counted, not their dates compared. `hint`
+    /// ends the error: what the user can do.
+    pub fn check_year(&self, path: &Path, hint: &'static str) -> Result<(), WeatherError> {
+        use chrono::Datelike;
+        let rows = self.hours.len();
+        let leap_days = self
+            .hours
+            .iter()
+            .filter(|h| h.time_utc.month() == 2 && h.time_utc.day() == 29)
+            .count();
+        let detail = match rows {
+            8760 => return Ok(()),
+            8784 if leap_days > 0 => return Ok(()),
+            8784 => " with no 29 February among them".to_string(),
+            n if n < 8760 => format!(", {} short of a year", 8760 - n),
+            n => format!(", {} more than a year", n - 8760),
+        };
+        Err(WeatherError::NotAYear {
+            path: path.to_owned(),
+            rows,
+            detail,
+            hint,
+        })
+    }
 }
 
 /// The hour that a local-standard-time row stamped at the end of hour

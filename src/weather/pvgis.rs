@@ -4,7 +4,8 @@
 //! line starting with `time(UTC)` naming at least `T2m`, `Gb(n)` and
 //! `Gd(h)` (and usually `G(h)`), data rows `20090101:0000,2.29,…` stamped in
 //! UTC, and free footer lines after the first blank line. Negative
-//! irradiances (PVGIS writes `-0.0`) are read as 0.
+//! irradiances (PVGIS writes `-0.0`) are read as 0. The TMY's `RH` (%)
+//! and `SP` (station pressure, Pa) are read where the header names them.
 
 use std::path::Path;
 
@@ -53,6 +54,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
     };
     let (i_t, i_dni, i_dhi) = (col("T2m")?, col("Gb(n)")?, col("Gd(h)")?);
     let i_ghi = columns.iter().position(|c| c == "G(h)");
+    let (i_rh, i_sp) = (
+        columns.iter().position(|c| c == "RH"),
+        columns.iter().position(|c| c == "SP"),
+    );
     let mut hours = Vec::with_capacity(8784);
     for (idx, line) in lines {
         let line = line.trim();
@@ -100,6 +105,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             Some(i) => Some(number(i)?.max(0.0) + 0.0),
             None => None,
         };
+        let optional = |i: Option<usize>| i.map(number).transpose();
+        let (rh_pct, p_pa) = super::checked_air(path, n, t_amb_c, optional(i_rh)?, None, optional(i_sp)?)?;
         hours.push(WeatherHour {
             time_utc: time,
             sun_time_utc: time,
@@ -107,6 +114,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             dni_w_m2,
             dhi_w_m2,
             ghi_w_m2,
+            rh_pct,
+            p_pa,
         });
     }
     Weather::parsed(Format::Pvgis, hours, None, (lat, lon), None, path)

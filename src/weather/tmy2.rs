@@ -5,7 +5,10 @@
 //! line per hour in local standard time, stamped at the end of the hour
 //! (hour 1–24), with a two-digit year (the data are 1961–1990). Used
 //! fields: global, direct normal and diffuse horizontal radiation (Wh/m²
-//! over the hour, i.e. hourly mean W/m²) and dry-bulb temperature (0.1 °C).
+//! over the hour, i.e. hourly mean W/m²), dry-bulb temperature (0.1 °C),
+//! and dew point (0.1 °C), relative humidity (%) and station pressure
+//! (mbar), whose missing-value codes (9999 / 999 / 9999) leave them
+//! unknown.
 //! Columns are those of the manual's Table 3-2 (1-based there, 0-based
 //! byte ranges here).
 
@@ -30,6 +33,9 @@ const GHI: Range<usize> = 17..21;
 const DNI: Range<usize> = 23..27;
 const DHI: Range<usize> = 29..33;
 const DRY_BULB: Range<usize> = 67..71;
+const DEW_POINT: Range<usize> = 73..77;
+const RH: Range<usize> = 79..82;
+const PRESSURE: Range<usize> = 84..88;
 
 /// Whether two first lines look like TMY2 (a site line and a data line).
 pub fn looks_like(first: &str, second: &str) -> bool {
@@ -117,10 +123,22 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             field(line, DNI, n, "direct normal radiation")? as f64,
             field(line, DHI, n, "diffuse horizontal radiation")? as f64,
         )?;
+        let known = |r: Range<usize>, what: &str, code: i64| -> Result<Option<f64>, WeatherError> {
+            Ok(Some(field(line, r, n, what)?).filter(|v| *v != code).map(|v| v as f64))
+        };
+        let air = super::checked_air(
+            path,
+            n,
+            t_amb_c,
+            known(RH, "relative humidity", 999)?,
+            known(DEW_POINT, "dew point", 9999)?.map(|t| t / 10.0),
+            known(PRESSURE, "station pressure", 9999)?.map(|mbar| mbar * 100.0),
+        )?;
         hours.push(WeatherHour::of_row(
             (time_utc, sun_time_utc),
             (t_amb_c, dni_w_m2, dhi_w_m2),
             ghi,
+            air,
         ));
     }
     Weather::parsed_typical(Format::Tmy2, hours, name, (lat, lon, utc_offset_h), path)

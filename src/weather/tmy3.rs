@@ -4,15 +4,16 @@
 //! one row per hour in local standard time, stamped at the end of the hour
 //! (`01:00` … `24:00`). Used columns: `Dry-bulb (C)`, `GHI (W/m^2)`,
 //! `DNI (W/m^2)`, `DHI (W/m^2)` (hourly sums in Wh/m², i.e. hourly mean
-//! W/m²). Fields are split by the `csv` crate (the site name is quoted).
+//! W/m²), and where present `RHum (%)`, `Dew-point (C)` and
+//! `Pressure (mbar)` (−9900, the missing-value code, leaves them unknown). Fields are split by the `csv` crate (the site name is quoted).
 
 use std::path::Path;
 
 use chrono::NaiveDate;
 
 use super::{
-    Format, Weather, WeatherError, WeatherHour, checked_place, checked_utc_offset, checked_values, hour_ending_to_utc,
-    row_error,
+    Format, Weather, WeatherError, WeatherHour, checked_air, checked_place, checked_utc_offset, checked_values,
+    hour_ending_to_utc, row_error,
 };
 
 const HINT: &str = "TMY3 files name Date (MM/DD/YYYY), Time (HH:MM), Dry-bulb (C), GHI, DNI and DHI (W/m^2)";
@@ -78,6 +79,14 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
         col("DNI (W/m^2)")?,
         col("DHI (W/m^2)")?,
     );
+    // Humidity and pressure are read where the file has the columns
+    // (-9900 is TMY3's missing-value code: unknown for that hour).
+    let opt_col = |name: &str| header.iter().position(|c| c.trim() == name);
+    let (i_dew, i_rh, i_p) = (
+        opt_col("Dew-point (C)"),
+        opt_col("RHum (%)"),
+        opt_col("Pressure (mbar)"),
+    );
     let mut hours = Vec::with_capacity(8760);
     while let Some((n, r)) = next("data row")? {
         if r.iter().all(|f| f.trim().is_empty()) {
@@ -120,10 +129,19 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             hour_ending_to_utc(date, hour, utc_offset_h).ok_or_else(|| row_error(path, n, "time out of range"))?;
         let (t_amb_c, dni_w_m2, dhi_w_m2) = checked_values(path, n, number(i_t)?, number(i_dni)?, number(i_dhi)?)?;
         let ghi = number(i_ghi)?;
+        let known = |i: Option<usize>| -> Result<Option<f64>, WeatherError> {
+            match i {
+                Some(i) => number(i).map(|v| (v > -9900.0).then_some(v)),
+                None => Ok(None),
+            }
+        };
+        let p_pa = known(i_p)?.map(|mbar| mbar * 100.0);
+        let air = checked_air(path, n, t_amb_c, known(i_rh)?, known(i_dew)?, p_pa)?;
         hours.push(WeatherHour::of_row(
             (time_utc, sun_time_utc),
             (t_amb_c, dni_w_m2, dhi_w_m2),
             ghi,
+            air,
         ));
     }
     Weather::parsed_typical(Format::Tmy3, hours, name, (lat, lon, utc_offset_h), path)

@@ -198,6 +198,10 @@ pub(crate) fn climate_scenarios(
     quick: bool,
 ) -> Result<ClimateScenarios, StudyError> {
     let w = weather::load(&spec.weather_file)?;
+    w.check_year(
+        &spec.weather_file,
+        "A climate of the study is a whole year: complete the file or give the climate another",
+    )?;
     let (lat, lon) = match (spec.lat_deg.or(w.lat_deg), spec.lon_deg.or(w.lon_deg)) {
         (Some(a), Some(b)) => (a, b),
         _ => return Err(StudyError::NoPlace(spec.weather_file.clone())),
