@@ -18,6 +18,7 @@
 //! Time is a plain `f64` in seconds on any monotonic clock (the daemon's
 //! clock, or a log's own clock in replay), so the same code runs both.
 
+use std::cell::Cell;
 use std::collections::VecDeque;
 
 /// What happened to a sample.
@@ -145,15 +146,40 @@ impl ScalarInput {
 }
 
 /// Door events → open fraction over a sliding window.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct DoorInput {
     pub window_s: f64,
     pub stale_after_s: f64,
-    /// State changes (time, open), oldest first; the first entry is the
-    /// state at the start of the kept history.
-    changes: VecDeque<(f64, bool)>,
+    /// State changes, oldest first; the first entry is the state at the
+    /// start of the kept history.
+    changes: VecDeque<DoorChange>,
     first_s: f64,
     last_sample_s: f64,
+    /// Steps of work done so far (a change kept or dropped, a probe of the
+    /// history's search), for tests that the cost per sample stays bounded.
+    work_steps: Cell<u64>,
+}
+
+/// A door state change, and the open time before it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DoorChange {
+    t_s: f64,
+    open: bool,
+    /// Seconds open from the start of the history to `t_s`: the open time
+    /// over any interval is a difference of two of these, so an evaluation
+    /// costs a binary search, not a walk over every change in the window.
+    open_before_s: f64,
+}
+
+/// Equal histories and settings (the work counter is no part of the state).
+impl PartialEq for DoorInput {
+    fn eq(&self, other: &Self) -> bool {
+        self.window_s == other.window_s
+            && self.stale_after_s == other.stale_after_s
+            && self.changes == other.changes
+            && self.first_s.to_bits() == other.first_s.to_bits()
+            && self.last_sample_s == other.last_sample_s
+    }
 }
 
 impl DoorInput {
@@ -164,7 +190,12 @@ impl DoorInput {
             changes: VecDeque::new(),
             first_s: f64::NAN,
             last_sample_s: f64::NEG_INFINITY,
+            work_steps: Cell::new(0),
         }
+    }
+
+    fn work(&self, steps: u64) {
+        self.work_steps.set(self.work_steps.get() + steps);
     }
 
     /// Feed one door state report at `t_s` (reports may repeat the state).
@@ -175,17 +206,44 @@ impl DoorInput {
         if self.changes.is_empty() {
             self.first_s = t_s;
         }
-        if self.changes.back().is_none_or(|&(_, o)| o != open) {
-            self.changes.push_back((t_s, open));
+        self.work(1);
+        match self.changes.back() {
+            None => self.changes.push_back(DoorChange {
+                t_s,
+                open,
+                open_before_s: 0.0,
+            }),
+            Some(last) if last.open != open => {
+                let open_before_s = last.open_before_s + if last.open { t_s - last.t_s } else { 0.0 };
+                self.changes.push_back(DoorChange {
+                    t_s,
+                    open,
+                    open_before_s,
+                });
+            }
+            Some(_) => {}
         }
         self.last_sample_s = t_s;
         // Forget changes that ended before the window, keeping the state
         // that held at the window's start.
         let start = t_s - self.window_s;
-        while self.changes.len() >= 2 && self.changes[1].0 <= start {
+        while self.changes.len() >= 2 && self.changes[1].t_s <= start {
+            self.work(1);
             self.changes.pop_front();
         }
         SampleOutcome::Accepted
+    }
+
+    /// Seconds open from the history's start to `t_s`.
+    fn open_until(&self, t_s: f64) -> f64 {
+        // The last change at or before `t_s` (binary search: O(log n)).
+        let n = self.changes.len();
+        self.work(u64::from(usize::BITS - n.leading_zeros()) + 1);
+        let i = self.changes.partition_point(|c| c.t_s <= t_s);
+        match i.checked_sub(1).and_then(|i| self.changes.get(i)) {
+            Some(c) => c.open_before_s + if c.open { t_s - c.t_s } else { 0.0 },
+            None => self.changes.front().map_or(0.0, |c| c.open_before_s),
+        }
     }
 
     /// Fraction of the window (or of the history, while it is shorter) in
@@ -197,21 +255,20 @@ impl DoorInput {
         let start = (now_s - self.window_s).max(self.first_s);
         let span = now_s - start;
         if span <= 0.0 {
-            return Some(if self.changes.back().is_some_and(|c| c.1) {
+            return Some(if self.changes.back().is_some_and(|c| c.open) {
                 1.0
             } else {
                 0.0
             });
         }
-        let mut open_s = 0.0;
-        for (i, &(t, open)) in self.changes.iter().enumerate() {
-            let from = t.max(start);
-            let to = self.changes.get(i + 1).map_or(now_s, |n| n.0).min(now_s);
-            if open && to > from {
-                open_s += to - from;
-            }
-        }
+        let open_s = self.open_until(now_s) - self.open_until(start);
         Some((open_s / span).clamp(0.0, 1.0))
+    }
+
+    /// The kept changes visited so far: a measure of the work done (it
+    /// grows by a bounded amount per call whatever the history's length).
+    pub fn work_steps(&self) -> u64 {
+        self.work_steps.get()
     }
 
     pub fn age_s(&self, now_s: f64) -> f64 {
