@@ -19,6 +19,9 @@
 //! - [`decode`]: the per-frame, allocation-free decoding path.
 //! - [`encode`]: physical values to frames (logs, the CAN setpoint output).
 //! - [`candump`]: reading and writing `candump -L` logs, streaming.
+//! - [`logformat`]: the other text logs (candump's screen format, Vector
+//!   ASC, PCAN TRC, CSV), detected from the content, read into the same
+//!   records.
 //!
 //! The synthetic service day that `data/service-day.log` holds is made by
 //! [`crate::sim::service_day`], beside this module: it is test and
@@ -35,12 +38,14 @@ pub mod encode;
 pub mod frame;
 pub mod j1939;
 pub mod layout;
+pub mod logformat;
 
 pub use candump::{CandumpError, CandumpReader, CandumpRecord, FdFrame, LogFrame, Timestamp};
 pub use dbc::DbcError;
 pub use decode::{DecodeOutcome, Decoder, MessageIndex, MessageInfo, SignalId, SignalInfo, SignalReading};
 pub use encode::{EncodeError, EncodedValue, MessageEncoder};
 pub use frame::{FrameError, RawFrame};
+pub use logformat::{LogFormat, LogReader};
 
 /// The text of the default CAN database, `config/bus.dbc`, built into the
 /// binary so that tests, the fuzz targets and the service-day generator

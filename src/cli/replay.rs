@@ -1,5 +1,6 @@
-//! `hvac-setpoint replay`: the daemon's pipeline over a candump log.
+//! `hvac-setpoint replay`: the daemon's pipeline over a CAN log.
 
+use std::cell::RefCell;
 use std::io::{BufReader, Write};
 use std::path::PathBuf;
 
@@ -7,6 +8,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::Incomplete;
+use crate::can::LogFormat;
 use crate::daemon::replay::day_plot::day_svg;
 use crate::daemon::replay::digest::Digest;
 use crate::daemon::replay::{LogProblem, ReplayOptions, Speed, replay, timeline_line};
@@ -16,9 +18,13 @@ const SHOWN_PROBLEMS: u64 = 20;
 
 #[derive(Debug, Args)]
 #[command(after_long_help = "\
-The log is what `candump -L` writes: `(sec.usec) iface ID#DATA` per line.
-Frames go through the DBC and the pipeline of the daemon config, and the
-daemon's publish deadline runs on the log's own clock.
+The log's format is detected from its content: `candump -L`
+(`(sec.usec) iface ID#DATA`), candump's screen format (with -ta, -tA, -tz
+or -td timestamps), Vector ASC, PCAN TRC (1.0 to 2.1) and CSV (python-can,
+SavvyCAN); --format forces one. BLF and MF4 files: convert them first
+(docs/daemon.md, \"Log formats\"). Frames go through the DBC and the
+pipeline of the daemon config, and the daemon's publish deadline runs on
+the log's own clock.
 
 Output: a summary of the day (hours by mode and status, the setpoint
 range, the energy the optimal setpoints drew against the configured
@@ -29,9 +35,13 @@ instead (the summary then goes to stderr); --plot FILE.svg draws the day.
 Problems of the log are reported with their line numbers (the first 20,
 then counted): a malformed line (too long, not UTF-8, not a frame) is
 skipped; a timestamp that goes back is taken at the previous time; a gap
-longer than --max-gap-s is bridged without period ticks.
+longer than --max-gap-s is bridged without period ticks and is not
+service time (the summary gives its length apart). Frames from the
+daemon's own source address (output.cm1.source_address) are reported as
+an address conflict.
 
-Exit status: 0; 1 if lines were skipped or timestamps went back (the
+Exit status: 0; 1 if lines were skipped, timestamps went back, frames
+came from the daemon's own address or the log has no timestamps (the
 timeline is complete for the rest); 2 if the config or the log cannot be
 used.
 
@@ -39,8 +49,13 @@ Examples:
   hvac-setpoint replay data/service-day.log
   hvac-setpoint replay data/service-day.log --timeline --plot day.svg")]
 pub struct ReplayArgs {
-    /// The candump log.
+    /// The CAN log (candump, ASC, TRC or CSV).
     pub log: PathBuf,
+    /// The log's format, instead of detecting it: candump-l, candump
+    /// (screen format), candump-delta (screen format with -td), asc, trc,
+    /// csv.
+    #[arg(long, value_name = "NAME")]
+    pub format: Option<LogFormat>,
     /// Daemon config: DBC, inputs, conditioning, table, outputs (default:
     /// the first of config/daemon.toml, /etc/hvac-setpoint/daemon.toml).
     #[arg(long)]
@@ -49,8 +64,8 @@ pub struct ReplayArgs {
     #[arg(long, default_value = "max")]
     pub speed: Speed,
     /// A step between frames longer than this (s) is a gap in the log:
-    /// reported, and not filled with period ticks.
-    #[arg(long, default_value_t = 600.0)]
+    /// reported, not filled with period ticks, not counted as service time.
+    #[arg(long, default_value_t = crate::daemon::replay::DEFAULT_MAX_GAP_S)]
     pub max_gap_s: f64,
     /// Also print the timeline: one line per published setpoint.
     #[arg(long, conflicts_with = "json")]
@@ -76,17 +91,19 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     let mut t0 = None;
     let mut io_err = None;
     let mut problems = 0u64;
-    let mut digest = Digest::default();
+    // Both callbacks feed the summary: setpoints, and the gaps between them.
+    let digest = RefCell::new(Digest::default());
     let opts = ReplayOptions {
         speed: a.speed,
         max_gap_s: a.max_gap_s,
+        format: a.format,
     };
     let summary = replay(
         BufReader::new(file),
         &config.path,
         opts,
         |m| {
-            digest.add(m);
+            digest.borrow_mut().add(m);
             if io_err.is_some() {
                 return;
             }
@@ -105,6 +122,9 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
             }
         },
         |p: &LogProblem| {
+            if let LogProblem::Gap { gap_s, .. } = p {
+                digest.borrow_mut().gap(*gap_s);
+            }
             problems += 1;
             if problems <= SHOWN_PROBLEMS {
                 eprintln!("hvac-setpoint: warning: {name}: {p}");
@@ -114,6 +134,7 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     if let Some(e) = io_err {
         return Err(e).context("cannot write the timeline");
     }
+    let digest = digest.into_inner();
     if a.json {
         digest.write_text(&mut std::io::stderr())?;
     } else {
@@ -132,6 +153,9 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
         );
     }
     let c = &summary.counters;
+    if let Some(f) = summary.format {
+        eprintln!("hvac-setpoint: {name}: read as {} ({})", f.title(), f.name());
+    }
     eprintln!(
         "replayed {:.0} s of log: {} frames ({} decoded, {} unknown id, {} bad DLC, {} error, {} remote, {} unsupported), {} setpoints",
         summary.log_span_s,
@@ -159,14 +183,28 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     }
     if summary.gaps > 0 {
         eprintln!(
-            "hvac-setpoint: note: {name}: {} gap(s) longer than {} s",
-            summary.gaps, a.max_gap_s
+            "hvac-setpoint: note: {name}: {} gap(s) longer than {} s, {:.0} s in all, not counted as service time",
+            summary.gaps, a.max_gap_s, summary.gap_s
         );
     }
-    if summary.malformed_lines > 0 || summary.backwards > 0 {
+    if summary.own_address_frames > 0 {
+        eprintln!(
+            "hvac-setpoint: warning: {name}: address conflict: {} frame(s) from the daemon's own source address \
+             (output.cm1.source_address); give the daemon a free address, or check that the log was not recorded \
+             with this daemon on the bus",
+            summary.own_address_frames
+        );
+    }
+    if summary.untimed {
         return Err(Incomplete(format!(
-            "{name}: {} malformed line(s) skipped, {} timestamp(s) going back",
-            summary.malformed_lines, summary.backwards
+            "{name}: no timestamps in the log (candump without -t): record with `candump -L` or `candump -ta`"
+        ))
+        .into());
+    }
+    if summary.malformed_lines > 0 || summary.backwards > 0 || summary.own_address_frames > 0 {
+        return Err(Incomplete(format!(
+            "{name}: {} malformed line(s) skipped, {} timestamp(s) going back, {} frame(s) from the daemon's own address",
+            summary.malformed_lines, summary.backwards, summary.own_address_frames
         ))
         .into());
     }

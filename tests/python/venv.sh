@@ -2,8 +2,9 @@
 # The Python venv of the CAN end-to-end tests (tests/daemon_can/,
 # tests/bus_interfaces.rs): the `eclipse-zenoh` package, an independent Zenoh
 # client (its 1.10 wheels talk to the daemon's Rust zenoh 1.10), and
-# `cantools`, an independent DBC decoder for the frames the daemon writes, in
-# .cache/venv of the project.
+# `cantools`, an independent DBC decoder for the frames the daemon writes, and
+# `python-can`, whose log readers and writers (ASC, TRC, CSV, candump) cross-check
+# the project's log readers (tests/log_formats.rs), in .cache/venv of the project.
 #
 #   bash tests/python/venv.sh     # prints the venv's python on stdout
 #
@@ -17,10 +18,12 @@ cd "$(dirname -- "${BASH_SOURCE[0]}")/../.."
 venv=${HVAC_VENV:-$PWD/.cache/venv}
 want=1.10.2
 want_cantools=45.1.0
+want_can=4.6.1
 py=$venv/bin/python
 check() {
-    "$py" -c "import importlib.metadata as m, zenoh, cantools
-assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'" 2>/dev/null
+    "$py" -c "import importlib.metadata as m, zenoh, cantools, can
+assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'
+assert m.version('python-can') == '$want_can'" 2>/dev/null
 }
 if ! check; then
     base=${PYTHON:-python3}
@@ -30,9 +33,11 @@ if ! check; then
         "$base" -m venv --clear "$venv" >&2 ||
             { echo "venv: '$base -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
     fi
-    echo "venv: installing eclipse-zenoh==$want cantools==$want_cantools into $venv" >&2
-    "$py" -m pip install --quiet --disable-pip-version-check "eclipse-zenoh==$want" "cantools==$want_cantools" >&2 ||
-        { echo "venv: pip install eclipse-zenoh==$want cantools==$want_cantools failed (needs PyPI)" >&2; exit 1; }
-    check || { echo "venv: $py cannot import zenoh $want and cantools $want_cantools after installing them" >&2; exit 1; }
+    pkgs="eclipse-zenoh==$want cantools==$want_cantools python-can==$want_can"
+    echo "venv: installing $pkgs into $venv" >&2
+    # shellcheck disable=SC2086
+    "$py" -m pip install --quiet --disable-pip-version-check $pkgs >&2 ||
+        { echo "venv: pip install $pkgs failed (needs PyPI)" >&2; exit 1; }
+    check || { echo "venv: $py cannot import zenoh $want, cantools $want_cantools and python-can $want_can after installing them" >&2; exit 1; }
 fi
 printf '%s\n' "$py"

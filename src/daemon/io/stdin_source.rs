@@ -1,6 +1,10 @@
-//! `can.interface = "-"`: CAN frames as `candump -L` lines on standard
-//! input, for a host without SocketCAN (`candump -L can0 | ssh edge
-//! hvac-setpoint serve`) and for the throughput bench.
+//! `can.interface = "-"`: CAN frames as text lines on standard input, for
+//! a host without SocketCAN (`candump -L can0 | ssh edge hvac-setpoint
+//! serve`) and for the throughput bench. Any text format of
+//! [`crate::can::logformat`] is taken (`candump -L`, candump's screen
+//! format with or without timestamps, ASC, TRC, CSV), detected from the
+//! first line that tells; the frames are stamped on the daemon's clock as
+//! they arrive, whatever timestamps the lines carry.
 //!
 //! The lines are read on a thread of the daemon's own, not on tokio's
 //! blocking pool: a read from a quiet pipe can block for ever, and a
@@ -8,7 +12,7 @@
 //! for the pipe. Nothing waits for this thread: at stop the process ends
 //! with it blocked in `read`. Lines are bytes of at most a candump line's
 //! length ([`crate::bounded_io`]); a line that is too long, not UTF-8 or
-//! not a candump frame is counted (`stdin_lines_malformed`), logged
+//! not a frame of the detected format is counted (`stdin_lines_malformed`), logged
 //! (rate-limited) and skipped, and reading goes on. Only the end of the
 //! input or a read error ends it.
 
@@ -17,7 +21,7 @@ use std::sync::Arc;
 use tokio::sync::{mpsc, oneshot};
 use tracing::{info, warn};
 
-use crate::can::{CandumpError, CandumpReader, LogFrame};
+use crate::can::{CandumpError, LogFrame, LogReader};
 use crate::daemon::can_mapping::{CanMapping, SharedMapping, arrival, current};
 use crate::daemon::clock::Clock;
 use crate::daemon::counters::Counters;
@@ -58,7 +62,7 @@ pub fn spawn(
     }
 }
 
-/// Read candump lines from `input` until it ends (blocking).
+/// Read log lines from `input` until it ends (blocking).
 pub fn read_all(
     input: impl std::io::BufRead,
     mapping: &SharedMapping,
@@ -66,7 +70,7 @@ pub fn read_all(
     counters: &Counters,
     clock: Clock,
 ) -> StdinEnd {
-    for rec in CandumpReader::new(input) {
+    for rec in LogReader::live(input) {
         match rec {
             Ok(rec) => match rec.frame {
                 LogFrame::Can(raw) => {

@@ -2,8 +2,10 @@
 //! how long the HVAC heated, cooled or idled and in which status, the range
 //! of the setpoints, the energy the optimal setpoints drew against the
 //! configured baseline, and how long each input was stale or stood in for
-//! by its default. Each message's state holds until the next message; the
-//! series it keeps is what `day_plot` draws.
+//! by its default. Each message's state holds until the next message,
+//! except across a gap of the log ([`Digest::gap`]): a gap is not service
+//! time, and the summary says how long the gaps were. The series it keeps
+//! is what `day_plot` draws.
 
 use std::io::Write;
 
@@ -46,6 +48,11 @@ pub struct Digest {
     pub baseline: Option<String>,
     pub messages: u64,
     pub series: Vec<Point>,
+    /// Seconds of gaps in the log (not service time, in no other figure).
+    pub gap_s: f64,
+    /// Gap time not yet taken out of a hold (the gap lies before the next
+    /// message).
+    gap_pending_s: f64,
 }
 
 fn widen(r: &mut Option<(f64, f64)>, v: f64) {
@@ -62,8 +69,12 @@ impl Digest {
         }
         let t0 = *self.t0_unix_s.get_or_insert(m.time_unix_s);
         if let Some(prev) = self.last.take() {
-            self.hold(&prev, m.time_unix_s - prev.time_unix_s);
+            let dt_s = m.time_unix_s - prev.time_unix_s;
+            // The gap lies between these two messages: not service time.
+            let gap_s = self.gap_pending_s.clamp(0.0, dt_s.max(0.0));
+            self.hold(&prev, dt_s - gap_s);
         }
+        self.gap_pending_s = 0.0;
         self.messages += 1;
         widen(&mut self.heating_range_c, m.heating_setpoint_c);
         widen(&mut self.cooling_range_c, m.cooling_setpoint_c);
@@ -84,6 +95,15 @@ impl Digest {
             p_baseline_w: m.p_baseline_w,
         });
         self.last = Some(m.clone());
+    }
+
+    /// A gap of `gap_s` in the log before the next message (as replay
+    /// reports it): left out of the time the state before it holds.
+    pub fn gap(&mut self, gap_s: f64) {
+        if gap_s.is_finite() && gap_s > 0.0 {
+            self.gap_s += gap_s;
+            self.gap_pending_s += gap_s;
+        }
     }
 
     /// Account `dt_s` of `m`'s state.
@@ -126,7 +146,17 @@ impl Digest {
         let span = self.span_s();
         let h = |s: f64| s / 3600.0;
         let pct = |s: f64| if span > 0.0 { 100.0 * s / span } else { 0.0 };
-        writeln!(w, "summary: {:.2} h of setpoints ({} messages)", h(span), self.messages)?;
+        if self.gap_s > 0.0 {
+            writeln!(
+                w,
+                "summary: {:.2} h of setpoints ({} messages); {} of gaps in the log, not counted",
+                h(span),
+                self.messages,
+                duration(self.gap_s)
+            )?;
+        } else {
+            writeln!(w, "summary: {:.2} h of setpoints ({} messages)", h(span), self.messages)?;
+        }
         writeln!(
             w,
             "  mode      heating {:.2} h ({:.0} %), cooling {:.2} h ({:.0} %), passive {:.2} h ({:.0} %), none (fallback) {:.2} h",
@@ -195,6 +225,17 @@ impl Digest {
             writeln!(w, "  inputs    {}", notes.join(", "))?;
         }
         Ok(())
+    }
+}
+
+/// A duration for people: seconds, hours, or days beyond a year.
+fn duration(s: f64) -> String {
+    if s < 3600.0 {
+        format!("{s:.0} s")
+    } else if s < 365.0 * 86_400.0 {
+        format!("{:.2} h", s / 3600.0)
+    } else {
+        format!("{:.3e} days", s / 86_400.0)
     }
 }
 

@@ -1,5 +1,6 @@
-//! `hvac-setpoint replay`: the daemon's whole pipeline over a candump log,
-//! without a bus, on the log's own clock: the frames go through the same
+//! `hvac-setpoint replay`: the daemon's whole pipeline over a CAN log
+//! (any format [`crate::can::logformat`] reads, detected from the content
+//! or forced), without a bus, on the log's own clock: the frames go through the same
 //! DBC mapping and pipeline as in `serve`, and the publish deadline runs
 //! in log time, so the timeline is what the daemon would have published.
 //! `--speed` paces it (1 = log speed, 10 = ten times faster, max = as fast
@@ -9,7 +10,19 @@
 //! a clock set back) is reported with its line and held at the previous
 //! time; a gap longer than `max_gap_s` (a parked bus, or one absurd
 //! timestamp) is reported with its line and not filled with period ticks,
-//! so the output stays bounded by the log, never by its timestamps.
+//! so the output stays bounded by the log, never by its timestamps. A
+//! gap is not service time: its length is reported ([`ReplaySummary::gap_s`])
+//! and the summary ([`digest::Digest::gap`]) leaves it out of the hours
+//! and the energy; `--speed` does not wait it out either. A log without
+//! timestamps (candump's screen format recorded without `-t`) has no
+//! clock: it is reported, and its frames are not replayed.
+//!
+//! Frames from the daemon's own source address (`output.cm1.source_address`,
+//! 0x27 as shipped: CM1 and HVAC_SETPOINT from it) are another node on
+//! the daemon's address, an address conflict (unless the log was recorded
+//! with this daemon on the bus): they are counted
+//! ([`ReplaySummary::own_address_frames`]) and the first of each PGN is
+//! reported with its line.
 //!
 //! Its summary is [`digest`], its figure [`day_plot`].
 
@@ -21,13 +34,13 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::can::{CandumpReader, LogFrame};
+use crate::can::j1939::pgn_of;
+use crate::can::{LogFormat, LogFrame, LogReader};
 use crate::daemon::can_mapping::{CanMapping, arrival};
 use crate::daemon::counters::{CounterSnapshot, Counters};
 use crate::daemon::error::DaemonError;
 use crate::daemon::load::load_all;
 use crate::daemon::pipeline::Pipeline;
-use crate::daemon::status::EnergyTally;
 use crate::wire::setpoint::SetpointMessage;
 
 /// How fast to replay.
@@ -56,20 +69,29 @@ impl std::str::FromStr for Speed {
     }
 }
 
+/// A step between two frames longer than this (s) is a gap in the log
+/// (a parked bus, a logger restarted, a broken timestamp): the daemon's
+/// shortest staleness limit as shipped is 30 s and its longest 900 s, so 10
+/// minutes without a single frame is no service time on a live bus.
+pub const DEFAULT_MAX_GAP_S: f64 = 600.0;
+
 /// The replay's options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplayOptions {
     pub speed: Speed,
     /// A longer step between two frames is a gap: reported, and bridged
-    /// without period ticks.
+    /// without period ticks, and not counted as service time.
     pub max_gap_s: f64,
+    /// The log's format; `None` detects it from the content.
+    pub format: Option<LogFormat>,
 }
 
 impl Default for ReplayOptions {
     fn default() -> Self {
         ReplayOptions {
             speed: Speed::Max,
-            max_gap_s: 600.0,
+            max_gap_s: DEFAULT_MAX_GAP_S,
+            format: None,
         }
     }
 }
@@ -81,8 +103,13 @@ pub enum LogProblem {
     Malformed { line: usize, reason: String },
     /// A timestamp earlier than the one before (held at that time).
     Backwards { line: usize, back_s: f64 },
-    /// A step forward longer than `max_gap_s` (no ticks across it).
+    /// A step forward longer than `max_gap_s` (no ticks across it, not
+    /// service time).
     Gap { line: usize, gap_s: f64 },
+    /// The first frame of a PGN from the daemon's own source address.
+    OwnAddress { line: usize, id: u32, source_address: u8 },
+    /// The log's lines carry no timestamps: nothing to replay on.
+    Untimed { line: usize },
 }
 
 impl std::fmt::Display for LogProblem {
@@ -95,7 +122,23 @@ impl std::fmt::Display for LogProblem {
             ),
             LogProblem::Gap { line, gap_s } => write!(
                 f,
-                "line {line}: a gap of {gap_s:.0} s in the log; no period ticks are simulated across it"
+                "line {line}: a gap of {gap_s:.0} s in the log; no period ticks are simulated across it, and it is not counted as service time"
+            ),
+            LogProblem::OwnAddress {
+                line,
+                id,
+                source_address,
+            } => write!(
+                f,
+                "line {line}: frame {id:08X} (PGN {pgn:#06X}) comes from source address {source_address:#04X}, the daemon's own \
+                 (output.cm1.source_address): another node uses that address (an address conflict), unless the log was \
+                 recorded with this daemon on the bus; further frames of this PGN are counted, not shown",
+                pgn = pgn_of(*id)
+            ),
+            LogProblem::Untimed { line } => write!(
+                f,
+                "line {line}: the log has no timestamps (candump without -t): replay needs the log's clock; \
+                 record with `candump -L` or `candump -ta`; no frame replayed"
             ),
         }
     }
@@ -108,11 +151,18 @@ pub struct ReplaySummary {
     pub malformed_lines: u64,
     pub backwards: u64,
     pub gaps: u64,
+    /// Log time in the gaps (s): in `log_span_s`, not service time.
+    pub gap_s: f64,
     pub counters: CounterSnapshot,
     /// Log time covered (s), gaps included, reversals not.
     pub log_span_s: f64,
-    /// The pipeline's energy tally (as the daemon's status queryable).
-    pub energy: EnergyTally,
+    /// The format read (detected or forced; None for an empty log).
+    pub format: Option<LogFormat>,
+    /// Frames from the daemon's own source address (an address conflict),
+    /// also in `counters.frames`.
+    pub own_address_frames: u64,
+    /// Whether the log had no timestamps (nothing was replayed).
+    pub untimed: bool,
 }
 
 /// Replay `input` with the daemon config `config`, calling `emit` for
@@ -130,6 +180,10 @@ pub fn replay<R: BufRead>(
     let mut t_first: Option<f64> = None;
     let mut last_t = 0.0;
     let (mut messages, mut malformed, mut backwards, mut gaps) = (0u64, 0u64, 0u64, 0u64);
+    let mut gap_s = 0.0;
+    let own_sa = loaded.cfg.output.cm1.source_address;
+    let (mut own_frames, mut own_pgns) = (0u64, Vec::<u32>::new());
+    let mut untimed = false;
     let wall = Instant::now();
     let mut out = |m: Option<SetpointMessage>| {
         if let Some(m) = m {
@@ -137,7 +191,8 @@ pub fn replay<R: BufRead>(
             emit(&m);
         }
     };
-    for rec in CandumpReader::new(input) {
+    let mut reader = LogReader::new(input, opts.format);
+    while let Some(rec) = reader.next() {
         let rec = match rec {
             Ok(r) => r,
             Err(e) => {
@@ -148,6 +203,27 @@ pub fn replay<R: BufRead>(
                 continue;
             }
         };
+        if !reader.timed() {
+            untimed = true;
+            problem(&LogProblem::Untimed { line: rec.line });
+            break;
+        }
+        if let LogFrame::Can(f) = &rec.frame
+            && f.extended
+            && !f.error
+            && (f.id & 0xFF) as u8 == own_sa
+        {
+            own_frames += 1;
+            let pgn = pgn_of(f.id);
+            if !own_pgns.contains(&pgn) && own_pgns.len() < 64 {
+                own_pgns.push(pgn);
+                problem(&LogProblem::OwnAddress {
+                    line: rec.line,
+                    id: f.id,
+                    source_address: own_sa,
+                });
+            }
+        }
         let unix = rec.timestamp.as_secs_f64();
         let t0 = *t_first.get_or_insert(unix);
         let raw_t = unix - t0;
@@ -163,6 +239,7 @@ pub fn replay<R: BufRead>(
             if raw_t - last_t > opts.max_gap_s {
                 gaps += 1;
                 gap = true;
+                gap_s += raw_t - last_t;
                 problem(&LogProblem::Gap {
                     line: rec.line,
                     gap_s: raw_t - last_t,
@@ -174,7 +251,8 @@ pub fn replay<R: BufRead>(
         if let Speed::Factor(f) = opts.speed
             && !gap
         {
-            let due = Duration::from_secs_f64((t / f).min(1e9));
+            // Log time less the gaps: a gap is not waited out.
+            let due = Duration::from_secs_f64(((t - gap_s) / f).clamp(0.0, 1e9));
             if let Some(wait) = due.checked_sub(wall.elapsed()) {
                 std::thread::sleep(wait);
             }
@@ -216,9 +294,12 @@ pub fn replay<R: BufRead>(
         malformed_lines: malformed,
         backwards,
         gaps,
+        gap_s,
         counters: counters.snapshot(),
         log_span_s: last_t,
-        energy: pipeline.as_ref().map(Pipeline::energy).unwrap_or_default(),
+        format: reader.format(),
+        own_address_frames: own_frames,
+        untimed,
     })
 }
 
