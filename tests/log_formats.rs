@@ -12,7 +12,9 @@
 //!   `CanutilsLogWriter` (and `tests/python/log_formats.py` the formats it
 //!   has no writer for, in their documented shape), reads them back with
 //!   `can.LogReader`, and the project's readers agree with it frame for
-//!   frame: id, 29-bit flag, remote flag, length, data and timestamp.
+//!   frame: id, 29-bit flag, remote flag, length, data and timestamp. A
+//!   BLF file python-can writes, converted to ASC with `can.logconvert`
+//!   (the path docs/daemon.md gives for BLF), reads the same frames.
 
 mod common;
 
@@ -210,6 +212,38 @@ fn csv_of_python_can_and_savvycan() {
     assert_eq!(can(&recs[0]), ext(0x18FE_F517, &AMB));
     assert_eq!(can(&recs[1]), std_(0x123, &[1, 2]));
     assert_eq!(recs[1].interface, "1");
+}
+
+#[test]
+fn snippets_without_their_header_are_detected() {
+    for (text, want) in [
+        (
+            "   0.010000 1  18FEF517x       Rx   d 8 FF FF FF D0 22 FF FF FF\n",
+            LogFormat::Asc,
+        ),
+        (
+            "      1         0.000 DT 18FEF517 Rx 8  FF FF FF D0 22 FF FF FF\n",
+            LogFormat::Trc,
+        ),
+        (
+            "     1)         0.0  Rx     18FEF517  8  FF FF FF D0 22 FF FF FF\n",
+            LogFormat::Trc,
+        ),
+        (
+            "(1700000000.000000) can0 18FEF517#FFFFFFD022FFFFFF\n",
+            LogFormat::CandumpL,
+        ),
+        ("  can0  18FEF517   [8]  FF FF FF D0 22 FF FF FF\n", LogFormat::Screen),
+    ] {
+        let (recs, errs, f, _) = read(text, None);
+        assert!(errs.is_empty(), "{text:?}: {errs:?}");
+        assert_eq!(f, Some(want), "{text:?}");
+        assert_eq!(can(&recs[0]), ext(0x18FE_F517, &AMB), "{text:?}");
+    }
+    // Blank lines and comments before the first frame tell nothing.
+    let (_, errs, f, _) = read("\n// a comment\n\n   0.01 1  123 Rx d 1 00\n", None);
+    assert!(errs.is_empty(), "{errs:?}");
+    assert_eq!(f, Some(LogFormat::Asc));
 }
 
 #[test]
@@ -661,7 +695,7 @@ fn python_can_reads_the_same_frames() {
         let theirs = v["frames"].as_array().unwrap().clone();
         let (mine, format, _) = ours(&dir.0.join(&name));
         let want = match name.as_str() {
-            "asc.asc" => LogFormat::Asc,
+            "asc.asc" | "blf.asc" => LogFormat::Asc,
             "csv.csv" => LogFormat::Csv,
             "candump-l.log" => LogFormat::CandumpL,
             _ => LogFormat::Trc,
@@ -677,7 +711,8 @@ fn python_can_reads_the_same_frames() {
             "candump-l.log" => &remote_len_0,
             _ => &frames,
         };
-        let exact_time = !name.starts_with("trc1") && name != "asc.asc";
+        // (ASC offsets count from a header date of whole ms.)
+        let exact_time = !name.starts_with("trc1") && !name.ends_with(".asc");
         agree(
             &format!("{name} against the frames written"),
             &mine,
@@ -686,7 +721,7 @@ fn python_can_reads_the_same_frames() {
         );
         checked.push(name);
     }
-    assert_eq!(checked.len(), 7, "{checked:?}");
+    assert_eq!(checked.len(), 8, "{checked:?}");
     // The screen formats python-can has no reader for: against the frames.
     let t0 = frames[0]["t_us"].as_u64().unwrap();
     for (name, format, timed, offset) in [

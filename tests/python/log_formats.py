@@ -15,6 +15,8 @@ Each input line is a frame: {"t": seconds since the epoch, "id": int,
   trc11.trc      TRC 1.1, written here in PEAK's documented shape
   trc20.trc      TRC 2.0, written here in PEAK's documented shape
   candump-l.log  python-can CanutilsLogWriter (candump -L)
+  blf.asc        python-can BLFWriter (Vector BLF), converted to ASC by
+                 `python -m can.logconvert`, as docs/daemon.md tells
   screen-ta.txt, screen-tz.txt, screen-td.txt, screen-tA.txt, screen.txt:
                  candump's screen format (can-utils lib.c snprintf_long_canframe
                  and candump.c's timestamps), written here
@@ -27,6 +29,7 @@ dates are local times.
 import datetime
 import json
 import os
+import subprocess
 import sys
 
 import can
@@ -68,6 +71,8 @@ w = can.TRCWriter(path("trc10.trc"))
 w.file_version = TRCFileVersion.V1_0
 write(w, only_data=True)
 write(can.CanutilsLogWriter(path("candump-l.log"), channel="vcan0"))
+write(can.BLFWriter(path("blf.blf")))
+subprocess.run([sys.executable, "-m", "can.logconvert", path("blf.blf"), path("blf.asc")], check=True)
 
 t0 = msgs[0].timestamp
 # An OLE date: days since 1899-12-30, UTC.
@@ -150,7 +155,7 @@ def as_json(m):
     }
 
 
-for name in ["asc.asc", "csv.csv", "trc21.trc", "trc10.trc", "trc11.trc", "trc20.trc", "candump-l.log"]:
+for name in ["asc.asc", "csv.csv", "trc21.trc", "trc10.trc", "trc11.trc", "trc20.trc", "candump-l.log", "blf.asc"]:
     kwargs = {"relative_timestamp": False} if name.endswith(".asc") else {}
     got = [as_json(m) for m in can.LogReader(path(name), **kwargs)]
     print(json.dumps({"file": name, "frames": got}), flush=True)

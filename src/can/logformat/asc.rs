@@ -42,7 +42,8 @@ pub struct Parser {
     clock_us: u64,
 }
 
-/// Whether a line is unmistakably ASC (a header line).
+/// Whether a line is unmistakably ASC (a header line, or a frame line:
+/// `<seconds> <channel> <id> Rx d …`).
 pub fn is_asc_line(text: &str) -> bool {
     let mut t = text.split_ascii_whitespace();
     match t.next() {
@@ -51,6 +52,10 @@ pub fn is_asc_line(text: &str) -> bool {
             .next()
             .is_some_and(|b| b.eq_ignore_ascii_case("hex") || b.eq_ignore_ascii_case("dec")),
         Some(w) if w.eq_ignore_ascii_case("begin") => t.next().is_some_and(|b| b.eq_ignore_ascii_case("triggerblock")),
+        // A frame line of a snippet without its header.
+        Some(w) if w.bytes().next().is_some_and(|b| b.is_ascii_digit()) => {
+            matches!(Parser::default().line(text), Ok(Some(_)))
+        }
         _ => false,
     }
 }

@@ -13,8 +13,9 @@
 //!
 //! Detection ([`detect_line`]) looks at the first lines, one at a time,
 //! until one is unmistakably of one format (a `candump -L` frame, a TRC
-//! `;$FILEVERSION`, an ASC `date` or `base` header, a CSV header, a
-//! screen-format frame), at most [`DETECT_LINES`] lines; a log none of
+//! `;$FILEVERSION` or frame line, an ASC `date` or `base` header or frame
+//! line, a CSV header, a screen-format frame), at most [`DETECT_LINES`]
+//! lines; a log none of
 //! whose first lines tells is read as `candump -L`, the daemon's own
 //! format, so its errors say what a candump line looks like. Relative
 //! screen-format timestamps (`(000.000000)`) are `-tz` unless one of the

@@ -51,8 +51,8 @@ pub struct Parser {
 /// µs from 1899-12-30 to 1970-01-01 (25,569 days).
 const OLE_EPOCH_US: f64 = 25_569.0 * 86_400_000_000.0;
 
-/// Whether a line is unmistakably TRC: a `;$` header, or a 1.x frame line
-/// (`12)  …`).
+/// Whether a line is unmistakably TRC: a `;$` header, or a frame line
+/// (1.x `12)  …`, 2.x `12  0.000 DT …`).
 pub fn is_trc_line(text: &str) -> bool {
     let t = text.trim_start();
     if [";$FILEVERSION", ";$STARTTIME", ";$COLUMNS"]
@@ -61,11 +61,21 @@ pub fn is_trc_line(text: &str) -> bool {
     {
         return true;
     }
-    let first = t.split_ascii_whitespace().next().unwrap_or("");
-    first
-        .strip_suffix(')')
-        .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
-        && matches!(Parser::default().line(text), Ok(Some(_)))
+    let tokens: Vec<&str> = t.split_ascii_whitespace().take(3).collect();
+    let numbered = match tokens.first() {
+        // 1.x: `12)`; 2.x (its default columns): `12  0.000 DT`.
+        Some(n) => match n.strip_suffix(')') {
+            Some(n) => !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()),
+            None => {
+                n.bytes().all(|b| b.is_ascii_digit())
+                    && tokens
+                        .get(2)
+                        .is_some_and(|k| matches!(*k, "DT" | "RR" | "FD" | "FB" | "FE" | "BI"))
+            }
+        },
+        None => false,
+    };
+    numbered && matches!(Parser::default().line(text), Ok(Some(_)))
 }
 
 impl Parser {
