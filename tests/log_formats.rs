@@ -154,6 +154,19 @@ fn vector_asc_as_canalyzer_and_log2asc_write_it() {
     assert!(errs.is_empty(), "{errs:?}");
     assert_eq!(can(&recs[1]), std_(0x123, &[16]));
     assert_eq!(recs[1].timestamp.as_micros(), 1_500_000);
+
+    // CANalyzer's 12-hour clock, a German month, a byte order mark.
+    for (date, want_s) in [
+        ("date Tue Nov 14 10:13:20.250 pm 2023", 1_700_000_000.25),
+        ("date Di Dez 14 10:13:20 am 2023", 1_702_548_800.0),
+        ("\u{feff}date Tue Nov 14 22:13:20 2023", 1_700_000_000.0),
+    ] {
+        let text = format!("{date}\nbase hex  timestamps absolute\n   0.000000 1  123 Rx d 1 00\n");
+        let (recs, errs, f, _) = read(&text, None);
+        assert!(errs.is_empty(), "{date}: {errs:?}");
+        assert_eq!(f, Some(LogFormat::Asc), "{date}");
+        assert_eq!(recs[0].timestamp.as_micros(), (want_s * 1e6) as u64, "{date}");
+    }
 }
 
 #[test]

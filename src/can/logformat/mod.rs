@@ -265,6 +265,8 @@ impl<R: BufRead> LogReader<R> {
                 let no = no as usize;
                 let raw = match line {
                     Line::Complete(bytes) => match std::str::from_utf8(bytes) {
+                        // A byte order mark (CSV and ASC saved on Windows).
+                        Ok(t) if no == 1 => RawLine::Text(t.trim_start_matches('\u{feff}').to_owned()),
                         Ok(t) => RawLine::Text(t.to_owned()),
                         Err(e) => RawLine::NotUtf8(e.valid_up_to() + 1),
                     },
