@@ -3,10 +3,12 @@
 # implementation: the `eclipse-zenoh` package, an independent Zenoh client
 # (its 1.10 wheels talk to the daemon's Rust zenoh 1.10; tests/daemon_can/,
 # tests/bus_interfaces/), `cantools`, an independent DBC decoder for the
-# frames the daemon writes, `PsychroLib`, ASHRAE Fundamentals ch. 1 in
-# Python (tests/psychrometrics.rs), and `ladybug-comfort`, whose
-# radiant-asymmetry PD checks the local-discomfort equations
-# (tests/local_comfort.rs), in .cache/venv of the project.
+# frames the daemon writes, `python-can`, whose log readers and writers
+# (ASC, TRC, CSV, candump) cross-check the project's log readers
+# (tests/log_formats.rs), `PsychroLib`, ASHRAE Fundamentals ch. 1 in Python
+# (tests/psychrometrics.rs), and `ladybug-comfort`, whose radiant-asymmetry
+# PD checks the local-discomfort equations (tests/local_comfort.rs), in
+# .cache/venv of the project.
 #
 #   bash tests/python/venv.sh     # prints the venv's python on stdout
 #
@@ -20,12 +22,14 @@ cd "$(dirname -- "${BASH_SOURCE[0]}")/../.."
 venv=${HVAC_VENV:-$PWD/.cache/venv}
 want=1.10.2
 want_cantools=45.1.0
+want_can=4.6.1
 want_psychrolib=2.5.0
 want_ladybug_comfort=0.19.12
 py=$venv/bin/python
 check() {
-    "$py" -c "import importlib.metadata as m, zenoh, cantools, psychrolib, ladybug_comfort.local
+    "$py" -c "import importlib.metadata as m, zenoh, cantools, can, psychrolib, ladybug_comfort.local
 assert m.version('eclipse-zenoh') == '$want' and m.version('cantools') == '$want_cantools'
+assert m.version('python-can') == '$want_can'
 assert m.version('psychrolib') == '$want_psychrolib'
 assert m.version('ladybug-comfort') == '$want_ladybug_comfort'" 2>/dev/null
 }
@@ -37,8 +41,8 @@ if ! check; then
         "$base" -m venv --clear "$venv" >&2 ||
             { echo "venv: '$base -m venv' failed (Debian: apt-get install python3-venv)" >&2; exit 1; }
     fi
-    pkgs=("eclipse-zenoh==$want" "cantools==$want_cantools" "psychrolib==$want_psychrolib"
-        "ladybug-comfort==$want_ladybug_comfort")
+    pkgs=("eclipse-zenoh==$want" "cantools==$want_cantools" "python-can==$want_can"
+        "psychrolib==$want_psychrolib" "ladybug-comfort==$want_ladybug_comfort")
     echo "venv: installing ${pkgs[*]} into $venv" >&2
     "$py" -m pip install --quiet --disable-pip-version-check "${pkgs[@]}" >&2 ||
         { echo "venv: pip install ${pkgs[*]} failed (needs PyPI)" >&2; exit 1; }
