@@ -577,22 +577,9 @@ fn the_stdin_source_detects_the_format() {
 
 // The cross-check against python-can.
 
-/// The venv's python with python-can: `HVAC_TEST_PYTHON`, else the one
-/// `tests/python/venv.sh` makes (or finds) in .cache/venv.
+/// The venv's python with python-can ([`common::python::python`]).
 fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("HVAC_TEST_PYTHON").filter(|p| !p.is_empty()) {
-        return p.into();
-    }
-    let out = Command::new("bash")
-        .arg(Path::new(ROOT).join("tests/python/venv.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("run tests/python/venv.sh");
-    assert!(
-        out.status.success(),
-        "tests/python/venv.sh failed (it needs PyPI the first time)"
-    );
-    PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+    common::python::python().0
 }
 
 /// 300 frames: 11- and 29-bit ids, lengths 0–8, some remote, steps of

@@ -272,7 +272,8 @@ fn errors_name_the_problem() {
     std::fs::write(&bad, text.edit("\"shell.k_body_w_per_m2k\"", "\"shell.k_bdy\"")).unwrap();
     let (ok, err) = study(&quick_with_bad);
     assert!(!ok && err.contains("shell.k_bdy"), "{err}");
-    // A weather file without a place needs --lat/--lon.
+    // A weather file without a place needs --lat/--lon (two rows, so
+    // --partial-year: a file that is not a year is refused otherwise).
     let w = dir.join("w.csv");
     std::fs::write(
         &w,
@@ -285,10 +286,19 @@ fn errors_name_the_problem() {
         os("--weather"),
         w.as_os_str(),
     ]);
+    assert!(!ok && err.contains("8,760"), "{err}");
+    let (ok, err) = study(&[
+        os("--scenarios-only"),
+        os("--no-progress"),
+        os("--partial-year"),
+        os("--weather"),
+        w.as_os_str(),
+    ]);
     assert!(!ok && err.contains("--lat"), "{err}");
     let (ok, err) = study(&[
         os("--scenarios-only"),
         os("--no-progress"),
+        os("--partial-year"),
         os("--lat"),
         os("45"),
         os("--lon"),

@@ -10,9 +10,12 @@ use std::sync::{Arc, Mutex};
 
 use super::ROOT;
 
-/// The Python with eclipse-zenoh and cantools, and where its name came from:
+/// The test venv's Python (eclipse-zenoh, cantools, python-can,
+/// PsychroLib, ladybug-comfort) and where its name came from:
 /// `HVAC_TEST_PYTHON`, else what the hook tests/vm/prepare.d/50-python-venv.sh
-/// wrote to .cache/hvac-test-python (can-tests.sh run by hand).
+/// wrote to .cache/hvac-test-python (can-tests.sh run by hand), else the
+/// one `tests/python/venv.sh` makes or finds in .cache/venv (a plain
+/// `cargo test`; it needs PyPI the first time).
 pub fn python() -> (PathBuf, &'static str) {
     if let Some(p) = std::env::var_os("HVAC_TEST_PYTHON").filter(|p| !p.is_empty()) {
         return (p.into(), "HVAC_TEST_PYTHON");
@@ -25,12 +28,20 @@ pub fn python() -> (PathBuf, &'static str) {
     {
         return (p.into(), ".cache/hvac-test-python");
     }
-    panic!(
-        "HVAC_TEST_PYTHON is not set (and {} does not exist): it must name a Python with the \
-         eclipse-zenoh and cantools packages; `bash tests/run.sh` makes one (.cache/venv, via \
-         tests/python/venv.sh) and passes it to the test VM (VM_ENV=HVAC_TEST_PYTHON)",
-        file.display()
+    let out = Command::new("bash")
+        .arg(Path::new(ROOT).join("tests/python/venv.sh"))
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("run tests/python/venv.sh");
+    assert!(
+        out.status.success(),
+        "tests/python/venv.sh failed (it needs PyPI the first time); or set HVAC_TEST_PYTHON to a Python \
+         with the packages it names"
     );
+    (
+        PathBuf::from(String::from_utf8(out.stdout).unwrap().trim()),
+        "tests/python/venv.sh",
+    )
 }
 
 /// A child process whose stdout lines are collected by a thread.
