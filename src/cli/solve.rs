@@ -306,6 +306,16 @@ fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating, held_t_c
         "comfort    PMV {:+.3}, PPD {:.1} %, clothing {:.2} clo",
         s.pmv, s.ppd, s.clo
     ));
+    if let Some(l) = &s.local {
+        line(format!(
+            "local      radiant asymmetry {:.2} K (PD {:.1} %), draught rate {:.1} %: {} the category's limits \
+             (EN ISO 7730 Table A.1)",
+            l.radiant_asymmetry_k,
+            l.pd_radiant_asymmetry_pct,
+            l.draught_rate_pct,
+            if l.within_category { "within" } else { "outside" }
+        ));
+    }
     if let (Some(off), Some(on)) = (&sol.rh_off, &sol.rh_on) {
         line(format!(
             "branches   panels off {:.1} W, panels on {:.1} W",

@@ -186,6 +186,10 @@ pub struct BusConfig {
     /// optional (the steady state does not use them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic: Option<crate::physics::dynamics::Dynamics>,
+    /// Where and against which category local discomfort (EN ISO 7730
+    /// clause 6) is reported; optional (without it, none is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local_comfort: Option<crate::comfort::local::LocalComfortConfig>,
 }
 
 /// Read a config file; the error names it and says, by `hint`, where its
@@ -243,6 +247,9 @@ impl BusConfig {
         self.check_passengers(&c)?;
         self.check_radiant_heaters(&c)?;
         self.check_hvac(&c)?;
+        if let Some(l) = &self.local_comfort {
+            l.validate(path, self.cabin.height_m)?;
+        }
         match &self.dynamic {
             Some(d) => d.validate(path),
             None => Ok(()),

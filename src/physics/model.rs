@@ -43,6 +43,11 @@ pub struct BusModel {
     pub t_rh_target_c: f64,
     /// Passenger spots, `capacity` of them, in boarding order.
     pub spots: Vec<PassengerSpot>,
+    /// For each spot, the view factor from an upward-facing plane element
+    /// at `local_comfort.plane_height_m` to the panels (Howell B-3), the
+    /// weight of T_rh⁴ in the upper plane radiant temperature; empty
+    /// without `[local_comfort]` or panels.
+    pub rh_up_view_factors: Vec<f64>,
     /// ρ∞·c_p·C_d·√(g·h³)/3·w_door of eq. (6) (W/K).
     pub door_coeff_w_per_k: f64,
     /// The panels' edge scale relative to the bus file's layout.
@@ -103,8 +108,24 @@ impl BusModel {
             heat_pump: config.hvac.heat_pump.clone(),
             air_conditioner: config.hvac.air_conditioner.clone(),
         };
+        let rh_up_view_factors = match &config.local_comfort {
+            Some(l) if !panels.is_empty() => {
+                let c_m = config.cabin.height_m - l.plane_height_m;
+                spots
+                    .iter()
+                    .map(|s| {
+                        panels
+                            .iter()
+                            .map(|p| crate::comfort::local::element_view_factor_up(s.x_m, s.y_m, c_m, p))
+                            .sum()
+                    })
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
         Ok(BusModel {
             a_rh_m2: geometry::panel_area_m2(&panels),
+            rh_up_view_factors,
             config,
             cop,
             panels,

@@ -138,6 +138,10 @@ pub struct State {
     pub flows: HeatFlows,
     /// The four rows of eq. (16) at this state (W).
     pub residuals_w: [f64; 4],
+    /// Local discomfort (EN ISO 7730 clause 6) where the bus file has a
+    /// `[local_comfort]` section.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub local: Option<crate::comfort::local::LocalDiscomfort>,
     /// Function evaluations the solver spent.
     pub iterations: u32,
 }
@@ -505,6 +509,10 @@ pub(crate) struct Branch<'a> {
     pub clo: f64,
     /// (view fraction to the panels, weight) of each passenger counted.
     pub passengers: Vec<(f64, f64)>,
+    /// Each counted passenger's upward plane-element view factor to the
+    /// panels (for the radiant asymmetry); empty with the panels off or no
+    /// `[local_comfort]`.
+    up_views: Vec<f64>,
     pub weight_sum: f64,
     /// The passengers' PMV context but for the air temperature.
     pmv_base: PmvContext,
@@ -529,6 +537,13 @@ impl<'a> Branch<'a> {
             // Without panels everyone sees only the shell: one evaluation.
             vec![(0.0, 1.0)]
         };
+        let up_views: Vec<f64> = if rh_on && !model.rh_up_view_factors.is_empty() {
+            comfort_weights(sc.passengers, model.capacity())
+                .map(|(i, _)| model.rh_up_view_factors[i])
+                .collect()
+        } else {
+            Vec::new()
+        };
         let weight_sum = passengers.iter().map(|p| p.1).sum();
         let tcl_c = std::cell::RefCell::new(vec![f64::NAN; passengers.len()]);
         let clo = clothing_insulation_clo(sc.t_amb_c, model.config.comfort.clo_floor)
@@ -549,6 +564,7 @@ impl<'a> Branch<'a> {
             rh_on,
             clo,
             passengers,
+            up_views,
             weight_sum,
             pmv_base,
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
@@ -695,11 +711,22 @@ pub(crate) fn finish_state(
             });
         }
     }
+    let t_rh_c = b.rh_on.then_some(temps.t_rh_k - KELVIN_OFFSET);
+    let local = b.model.config.local_comfort.as_ref().map(|cfg| {
+        crate::comfort::local::LocalDiscomfort::evaluate(
+            cfg,
+            b.up_views.iter().copied(),
+            t_rh_c,
+            t_si_c,
+            t_cab_c,
+            b.model.config.comfort.v_cab_m_per_s,
+        )
+    });
     Ok(State {
         mode,
         rh_on: b.rh_on,
         t_cab_c,
-        t_rh_c: b.rh_on.then_some(temps.t_rh_k - KELVIN_OFFSET),
+        t_rh_c,
         t_si_c,
         t_so_c: temps.t_so_k - KELVIN_OFFSET,
         t_mr_c,
@@ -715,6 +742,7 @@ pub(crate) fn finish_state(
         clo: b.clo,
         flows,
         residuals_w,
+        local,
         iterations,
     })
 }
