@@ -16,10 +16,11 @@ mod common;
 
 use std::process::Command;
 
+use hvac_setpoint::comfort::local::LocalDiscomfort;
 use hvac_setpoint::comfort::local::{Asymmetry, pd_radiant_asymmetry_pct, warm_ceiling_asymmetry_k};
 use hvac_setpoint::physics::config::BusConfig;
 use hvac_setpoint::physics::model::{BusModel, Scenario};
-use hvac_setpoint::solver::{PmvWindow, RadiantChoice, SolveOptions, solve};
+use hvac_setpoint::solver::{PmvWindow, RadiantChoice, SolveOptions, State, local_discomfort, solve};
 
 #[test]
 fn radiant_asymmetry_pd_agrees_with_ladybug_comfort() {
@@ -65,19 +66,20 @@ fn winter() -> Scenario {
     }
 }
 
-fn solved(bus: &BusModel, radiant: RadiantChoice) -> hvac_setpoint::solver::State {
+fn solved(bus: &BusModel, radiant: RadiantChoice) -> (State, Option<LocalDiscomfort>) {
     let opts = SolveOptions {
         radiant,
         ..SolveOptions::default()
     };
-    solve(bus, &winter(), PmvWindow::DEFAULT, opts).unwrap().best
+    let s = solve(bus, &winter(), PmvWindow::DEFAULT, opts).unwrap().best;
+    (s, local_discomfort(bus, &winter(), &s))
 }
 
 #[test]
 fn the_panels_radiant_asymmetry_is_the_worst_counted_passengers() {
     let bus = BusModel::bundled();
-    let on = solved(&bus, RadiantChoice::On);
-    let l = on.local.expect("the bundled bus reports local discomfort");
+    let (on, l) = solved(&bus, RadiantChoice::On);
+    let l = l.expect("the bundled bus reports local discomfort");
     // By hand from the model's view factors: the largest asymmetry among
     // the 40 passengers counted, from the solved panel and shell temperatures.
     let worst = bus.rh_up_view_factors[..40]
@@ -97,10 +99,10 @@ fn the_panels_radiant_asymmetry_is_the_worst_counted_passengers() {
     );
     // Hotter panels, more asymmetry.
     let hot = bus.with_radiant_heaters(1.0, 90.0).unwrap();
-    let l90 = solved(&hot, RadiantChoice::On).local.unwrap();
+    let l90 = solved(&hot, RadiantChoice::On).1.unwrap();
     assert!(l90.radiant_asymmetry_k > l.radiant_asymmetry_k, "{l90:?} vs {l:?}");
     // Without the panels there is none.
-    let off = solved(&bus, RadiantChoice::Off).local.unwrap();
+    let off = solved(&bus, RadiantChoice::Off).1.unwrap();
     assert_eq!(off.radiant_asymmetry_k, 0.0);
 }
 
@@ -112,9 +114,9 @@ fn without_the_section_nothing_else_changes() {
     let without = BusModel::new(cfg).unwrap();
     assert!(without.rh_up_view_factors.is_empty());
     for radiant in [RadiantChoice::On, RadiantChoice::Off, RadiantChoice::Auto] {
-        let (a, b) = (solved(&with, radiant), solved(&without, radiant));
-        assert!(a.local.is_some() && b.local.is_none());
-        assert_eq!(hvac_setpoint::solver::State { local: None, ..a }, b, "{radiant:?}");
+        let ((a, la), (b, lb)) = (solved(&with, radiant), solved(&without, radiant));
+        assert!(la.is_some() && lb.is_none());
+        assert_eq!(a, b, "{radiant:?}");
     }
 }
 

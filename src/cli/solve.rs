@@ -127,6 +127,9 @@ struct Report<'a> {
     held_t_cab_c: Option<f64>,
     rh_off_p_tot_w: Option<f64>,
     rh_on_p_tot_w: Option<f64>,
+    /// Local discomfort at the state (the bus file's `[local_comfort]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    local: Option<crate::comfort::local::LocalDiscomfort>,
     /// The bus file read (`embedded:/bus.toml` for the built-in copy).
     bus_file: String,
     /// The grid config read for --ghi.
@@ -212,6 +215,7 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
             },
         )?,
     };
+    let local = solver::local_discomfort(&model, &scenario, &sol.best);
     let mut out = super::stdout();
     if a.json {
         let report = Report {
@@ -224,19 +228,28 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
             held_t_cab_c: a.t_cab,
             rh_off_p_tot_w: sol.rh_off.map(|s| s.p_tot_w),
             rh_on_p_tot_w: sol.rh_on.map(|s| s.p_tot_w),
+            local,
             bus_file: bus.path.display().to_string(),
             grid_file,
         };
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        write!(out, "{}", table(&sol, &scenario, window, model.cop.heating, a.t_cab))?;
+        let text = table(&sol, &scenario, window, model.cop.heating, a.t_cab, local.as_ref());
+        write!(out, "{text}")?;
     }
     out.flush()?;
     Ok(())
 }
 
-fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating, held_t_cab_c: Option<f64>) -> String {
+fn table(
+    sol: &Solution,
+    sc: &Scenario,
+    w: PmvWindow,
+    heating: Heating,
+    held_t_cab_c: Option<f64>,
+    local: Option<&crate::comfort::local::LocalDiscomfort>,
+) -> String {
     let s = &sol.best;
     let f = &s.flows;
     let mut o = String::new();
@@ -306,7 +319,7 @@ fn table(sol: &Solution, sc: &Scenario, w: PmvWindow, heating: Heating, held_t_c
         "comfort    PMV {:+.3}, PPD {:.1} %, clothing {:.2} clo",
         s.pmv, s.ppd, s.clo
     ));
-    if let Some(l) = &s.local {
+    if let Some(l) = local {
         line(format!(
             "local      radiant asymmetry {:.2} K (PD {:.1} %), draught rate {:.1} %: {} the category's limits \
              (EN ISO 7730 Table A.1)",

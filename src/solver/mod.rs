@@ -138,10 +138,6 @@ pub struct State {
     pub flows: HeatFlows,
     /// The four rows of eq. (16) at this state (W).
     pub residuals_w: [f64; 4],
-    /// Local discomfort (EN ISO 7730 clause 6) where the bus file has a
-    /// `[local_comfort]` section.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub local: Option<crate::comfort::local::LocalDiscomfort>,
     /// Function evaluations the solver spent.
     pub iterations: u32,
 }
@@ -307,6 +303,33 @@ pub fn state_at_pmv(model: &BusModel, sc: &Scenario, target: f64, rh_on: bool) -
 /// given T_cab, as a thermostat holding the cabin at a setpoint reaches it.
 pub fn state_at_t_cab(model: &BusModel, sc: &Scenario, t_cab_c: f64, rh_on: bool) -> Result<State, SolveError> {
     ScenarioSolver::new(model, sc)?.at_t_cab(t_cab_c, rh_on)
+}
+
+/// Local discomfort (EN ISO 7730 clause 6) at a solved state of `sc`:
+/// the warm-ceiling asymmetry of the worst passenger among those the PMV
+/// counts, its PD, the draught rate, and whether both are inside Table
+/// A.1's limits of `[local_comfort].category`; `None` for a bus file
+/// without that section. A report of the state, computed on demand (the
+/// solvers' hot path does not need it).
+pub fn local_discomfort(
+    model: &BusModel,
+    sc: &Scenario,
+    state: &State,
+) -> Option<crate::comfort::local::LocalDiscomfort> {
+    let cfg = model.config.local_comfort.as_ref()?;
+    let t_rh_c = state
+        .t_rh_c
+        .filter(|_| state.rh_on && !model.rh_up_view_factors.is_empty());
+    let views = comfort_weights(sc.passengers, model.capacity())
+        .map(|(i, _)| model.rh_up_view_factors.get(i).copied().unwrap_or(0.0));
+    Some(crate::comfort::local::LocalDiscomfort::evaluate(
+        cfg,
+        views,
+        t_rh_c,
+        state.t_si_c,
+        state.t_cab_c,
+        model.config.comfort.v_cab_m_per_s,
+    ))
 }
 
 /// The passive state (Q_hvac = 0) with the panels on or off.
@@ -509,10 +532,6 @@ pub(crate) struct Branch<'a> {
     pub clo: f64,
     /// (view fraction to the panels, weight) of each passenger counted.
     pub passengers: Vec<(f64, f64)>,
-    /// Each counted passenger's upward plane-element view factor to the
-    /// panels (for the radiant asymmetry); empty with the panels off or no
-    /// `[local_comfort]`.
-    up_views: Vec<f64>,
     pub weight_sum: f64,
     /// The passengers' PMV context but for the air temperature.
     pmv_base: PmvContext,
@@ -537,13 +556,6 @@ impl<'a> Branch<'a> {
             // Without panels everyone sees only the shell: one evaluation.
             vec![(0.0, 1.0)]
         };
-        let up_views: Vec<f64> = if rh_on && !model.rh_up_view_factors.is_empty() {
-            comfort_weights(sc.passengers, model.capacity())
-                .map(|(i, _)| model.rh_up_view_factors[i])
-                .collect()
-        } else {
-            Vec::new()
-        };
         let weight_sum = passengers.iter().map(|p| p.1).sum();
         let tcl_c = std::cell::RefCell::new(vec![f64::NAN; passengers.len()]);
         let clo = clothing_insulation_clo(sc.t_amb_c, model.config.comfort.clo_floor)
@@ -564,7 +576,6 @@ impl<'a> Branch<'a> {
             rh_on,
             clo,
             passengers,
-            up_views,
             weight_sum,
             pmv_base,
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
@@ -712,16 +723,6 @@ pub(crate) fn finish_state(
         }
     }
     let t_rh_c = b.rh_on.then_some(temps.t_rh_k - KELVIN_OFFSET);
-    let local = b.model.config.local_comfort.as_ref().map(|cfg| {
-        crate::comfort::local::LocalDiscomfort::evaluate(
-            cfg,
-            b.up_views.iter().copied(),
-            t_rh_c,
-            t_si_c,
-            t_cab_c,
-            b.model.config.comfort.v_cab_m_per_s,
-        )
-    });
     Ok(State {
         mode,
         rh_on: b.rh_on,
@@ -742,7 +743,6 @@ pub(crate) fn finish_state(
         clo: b.clo,
         flows,
         residuals_w,
-        local,
         iterations,
     })
 }
