@@ -21,9 +21,14 @@ const A: &str = "bus-4201";
 const B: &str = "bus-4202";
 
 fn page(url: &str, want: &str, shot: Option<&str>) -> Value {
+    page_of(url, want, &[A, B], shot)
+}
+
+fn page_of(url: &str, want: &str, vehicles: &[&str], shot: Option<&str>) -> Value {
     let mut cmd = Command::new("node");
     cmd.arg(format!("{ROOT}/tests/fleet/page_check.cjs"))
-        .args([url, want, A, B]);
+        .args([url, want])
+        .args(vehicles);
     if let Some(s) = shot {
         cmd.arg(s);
     }
@@ -45,16 +50,14 @@ fn raw(addr: &str, request: &[u8]) -> String {
     text
 }
 
-#[test]
-fn the_depot_page_shows_every_bus_live_in_a_browser() {
-    let router = Router::start(&[]);
-    let mut a = bus_daemon(A, &router.endpoint, &[]);
-    let mut b = bus_daemon(B, &router.endpoint, &[]);
+/// `fleet serve` on a free loopback port behind `router`, once it says it
+/// serves; its address and log folder.
+fn serve(router: &str) -> (std::process::Child, String, TempDir) {
     let addr = format!("127.0.0.1:{}", free_port());
     let dir = TempDir::new("serve");
     let log = dir.0.join("serve.log");
-    let mut serve = Command::new(bin())
-        .args(["fleet", "serve", "--http", &addr, "--connect", &router.endpoint])
+    let serve = Command::new(bin())
+        .args(["fleet", "serve", "--http", &addr, "--connect", router])
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
@@ -67,6 +70,15 @@ fn the_depot_page_shows_every_bus_live_in_a_browser() {
         assert!(t0.elapsed() < SLOW, "fleet serve did not start");
         std::thread::sleep(Duration::from_millis(50));
     }
+    (serve, addr, dir)
+}
+
+#[test]
+fn the_depot_page_shows_every_bus_live_in_a_browser() {
+    let router = Router::start(&[]);
+    let mut a = bus_daemon(A, &router.endpoint, &[]);
+    let mut b = bus_daemon(B, &router.endpoint, &[]);
+    let (mut serve, addr, dir) = serve(&router.endpoint);
     // The routes, by hand.
     assert!(raw(&addr, b"GET / HTTP/1.1\r\nHost: x\r\n\r\n").contains("<title>hvac-setpoint fleet</title>"));
     assert!(raw(&addr, b"GET /nope HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 404"));
@@ -115,6 +127,96 @@ fn the_depot_page_shows_every_bus_live_in_a_browser() {
     assert_eq!(seen["buses"][B]["status"], "stopped");
     assert_eq!(seen["buses"][A]["link"], "alive");
     a.terminate();
+    let _ = serve.kill();
+    let _ = serve.wait();
+}
+
+#[test]
+fn buses_named_like_object_properties_do_not_break_the_page() {
+    let router = Router::start(&[]);
+    let _a = bus_daemon(A, &router.endpoint, &[]);
+    let _p = bus_daemon("__proto__", &router.endpoint, &[]);
+    let _c = bus_daemon("constructor", &router.endpoint, &[]);
+    let (mut serve, addr, _dir) = serve(&router.endpoint);
+    let seen = page_of(
+        &format!("http://{addr}/"),
+        "rows",
+        &[A, "__proto__", "constructor"],
+        None,
+    );
+    println!("{seen}");
+    for v in [A, "__proto__", "constructor"] {
+        assert_eq!(seen["buses"][v]["link"], "alive", "{v}: {seen}");
+    }
+    assert_eq!(seen["error_count"], 0, "script errors on the page: {seen}");
+    let _ = serve.kill();
+    let _ = serve.wait();
+}
+
+/// A connection to `addr` from the loopback address `from` (127.0.0.0/8
+/// is loopback as a whole: another client on the same machine).
+fn connect_from(rt: &tokio::runtime::Runtime, from: &str, addr: &str) -> std::io::Result<std::net::TcpStream> {
+    rt.block_on(async {
+        let s = tokio::net::TcpSocket::new_v4()?;
+        s.bind(format!("{from}:0").parse().unwrap())?;
+        let c = s.connect(addr.parse().unwrap()).await?;
+        let c = c.into_std()?;
+        c.set_nonblocking(false)?;
+        Ok(c)
+    })
+}
+
+#[test]
+fn one_client_holding_connections_does_not_lock_the_others_out() {
+    let router = Router::start(&[]);
+    let (mut serve, addr, _dir) = serve(&router.endpoint);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    // One client: 40 requests that never finish their head, 32 event
+    // streams it never reads.
+    let mut held = Vec::new();
+    for _ in 0..40 {
+        let mut c = connect_from(&rt, "127.0.0.2", &addr).unwrap();
+        let _ = c.write_all(b"GET / HTTP/1.1\r\nHost: x\r\n");
+        held.push(c);
+    }
+    for _ in 0..32 {
+        let mut c = connect_from(&rt, "127.0.0.2", &addr).unwrap();
+        let _ = c.write_all(b"GET /events HTTP/1.1\r\nHost: x\r\n\r\n");
+        held.push(c);
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    // Another client is served, every time, at once.
+    let mut answered = Vec::new();
+    for _ in 0..8 {
+        let t0 = Instant::now();
+        let got = connect_from(&rt, "127.0.0.3", &addr).and_then(|mut c| {
+            c.set_read_timeout(Some(Duration::from_secs(2)))?;
+            c.write_all(b"GET / HTTP/1.1\r\nHost: x\r\n\r\n")?;
+            let mut text = String::new();
+            c.read_to_string(&mut text)?;
+            Ok(text)
+        });
+        let ok = got.as_ref().is_ok_and(|t| t.starts_with("HTTP/1.1 200"));
+        answered.push((ok, t0.elapsed()));
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    println!("the other client's requests: {answered:?}");
+    assert!(
+        answered.iter().all(|a| a.0),
+        "another client was locked out: {answered:?}"
+    );
+    // The first client's next one is refused with a status, not a reset.
+    let mut c = connect_from(&rt, "127.0.0.2", &addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let _ = c.write_all(b"GET / HTTP/1.1\r\nHost: x\r\n\r\n");
+    let mut text = String::new();
+    let read = c.read_to_string(&mut text);
+    println!("the first client's next request: {read:?} {text:?}");
+    assert!(text.starts_with("HTTP/1.1 503"), "{read:?} {text:?}");
+    drop(held);
     let _ = serve.kill();
     let _ = serve.wait();
 }

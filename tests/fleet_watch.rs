@@ -11,7 +11,9 @@ use std::time::{Duration, Instant};
 
 use common::SLOW;
 use common::fleet::{Router, Watch, bus_daemon};
+use hvac_setpoint::wire::Template;
 use serde_json::Value;
+use zenoh::Wait;
 
 const A: &str = "bus-4201";
 const B: &str = "bus-4202";
@@ -113,4 +115,116 @@ fn two_buses_behind_a_router_appear_and_one_goes() {
         "{later}"
     );
     a.terminate();
+}
+
+/// A setpoint message of `vehicle` as the daemon writes it (the fields the
+/// fleet reads), with `status` and `mode` as given.
+fn message(vehicle: &str, seq: u64, status: &str, mode: &str) -> Vec<u8> {
+    serde_json::json!({
+        "schema": "hvac-setpoint/setpoint/1", "vehicle": vehicle, "seq": seq,
+        "time_unix_s": common::unix_now(), "status": status, "mode": mode,
+        "heating_setpoint_c": 20.0, "cooling_setpoint_c": 26.0, "t_cab_target_c": 20.0,
+        "t_cab_measured_c": 21.0, "p_tot_w": 3000.0, "p_baseline_w": 4000.0,
+    })
+    .to_string()
+    .into_bytes()
+}
+
+#[test]
+fn control_characters_in_messages_do_not_reach_the_terminal() {
+    use hvac_setpoint::fleet::row::Fleet;
+    let mut f = Fleet::default();
+    let evil = "\u{1b}[2J\u{1b}]0;PWNED\u{7}";
+    let key = Template::SETPOINT.key(&format!("x{evil}"));
+    f.on_setpoint(&key, &message("x", 1, evil, &format!("heat{evil}\r")), None)
+        .unwrap();
+    let table = f.render(common::unix_now());
+    println!("{table}");
+    let raw: Vec<char> = table.chars().filter(|c| c.is_control() && *c != '\n').collect();
+    assert!(
+        raw.is_empty(),
+        "control characters reach the terminal: {raw:?} in {table:?}"
+    );
+    assert!(table.contains("PWNED"), "the text itself is shown, escaped: {table}");
+    assert_eq!(table.lines().count(), 2, "one header, one bus: {table}");
+}
+
+#[test]
+fn watch_waits_for_a_router_that_is_not_up_yet() {
+    let port = common::free_port();
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let mut w = Watch::start(&["--connect", &ep]);
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(
+        w.child.try_wait().unwrap().is_none(),
+        "fleet watch gave up on a router that is not up yet: {:?}",
+        w.child.try_wait()
+    );
+    let _router = Router::start_on(port, &[]);
+    let s = common::fleet::client(&ep, None).unwrap();
+    let t0 = Instant::now();
+    let mut seq = 0;
+    let key = Template::SETPOINT.key(A);
+    loop {
+        seq += 1;
+        s.put(&key, message(A, seq, "ok", "heating")).wait().unwrap();
+        if let Ok(v) = w.lines.recv_timeout(Duration::from_millis(300)) {
+            println!("after the router came up ({:?}): {v}", t0.elapsed());
+            assert!(is(&v, "setpoint", A), "{v}");
+            break;
+        }
+        assert!(
+            t0.elapsed() < SLOW,
+            "fleet watch never connected to the router once it was up"
+        );
+    }
+}
+
+#[test]
+fn two_daemons_with_the_same_vehicle_id_are_reported() {
+    let router = Router::start(&[]);
+    let _a1 = bus_daemon(A, &router.endpoint, &[]);
+    let _a2 = bus_daemon(A, &router.endpoint, &[]);
+    let mut w = Watch::start(&["--connect", &router.endpoint]);
+    let row = w.wait_for("A published by two daemons", SLOW, |x| {
+        is(x, "setpoint", A) && x["publishers"].as_u64() == Some(2)
+    });
+    println!("{row}");
+}
+
+#[test]
+fn help_says_what_several_connect_endpoints_do() {
+    for cmd in ["watch", "serve", "record"] {
+        let out = std::process::Command::new(common::bin())
+            .args(["fleet", cmd, "--help"])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).replace('\n', " ");
+        let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            text.contains("the first endpoint that answers"),
+            "fleet {cmd} --help does not say which --connect is used: {text}"
+        );
+    }
+}
+
+#[test]
+fn a_restarted_daemon_is_one_publisher_and_two_at_once_are_two() {
+    use hvac_setpoint::fleet::publishers::{FORGET_AFTER_S, Publishers};
+    let mut p = Publishers::default();
+    // One daemon, then its restart (a new source, the old one silent).
+    for t in 0..5 {
+        assert_eq!(p.heard("b1", 1, f64::from(t)), 1);
+    }
+    for t in 6..10 {
+        assert_eq!(p.heard("b1", 2, f64::from(t)), 1, "a restart at 6 s");
+    }
+    // A second daemon joins at 10 s (its first message could still be a
+    // restart's); then both interleave.
+    assert_eq!(p.heard("b1", 3, 10.0), 1);
+    assert_eq!(p.heard("b1", 2, 10.5), 2);
+    assert_eq!(p.heard("b1", 3, 11.0), 2);
+    assert_eq!(p.heard("b2", 3, 11.0), 1, "another vehicle");
+    // The second one stops: after FORGET_AFTER_S it no longer counts.
+    assert_eq!(p.heard("b1", 2, 12.0 + FORGET_AFTER_S), 1);
 }

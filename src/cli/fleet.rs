@@ -1,5 +1,8 @@
 //! `hvac-setpoint fleet …`: the fleet commands behind a Zenoh router
 //! (`watch`, `serve`, `record`, `router`); the work is in `crate::fleet`.
+//! Every one of them stops cleanly on SIGTERM, SIGINT and SIGHUP (a
+//! closed terminal or an ssh session gone must not cost `record` its
+//! buffer), and `record` exits non-zero when points were left unwritten.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -7,8 +10,12 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::{Args, Subcommand};
 
-use crate::daemon::shutdown;
 use crate::fleet::{record, router, serve, watch};
+
+/// The help of `--connect` of the fleet's clients.
+const CONNECT_HELP: &str = "Router endpoint to connect to; repeat for fallbacks: a client session \
+    uses the first endpoint that answers, not all of them (to see buses behind two routers, connect \
+    the routers to each other, or run one command per router)";
 
 #[derive(Debug, Subcommand)]
 pub enum FleetCommand {
@@ -34,8 +41,7 @@ pub enum FleetCommand {
 
 #[derive(Debug, Args)]
 pub struct WatchArgs {
-    /// Router endpoint to connect to (repeat for more).
-    #[arg(long, default_value = router::DEFAULT_LISTEN)]
+    #[arg(long, default_value = router::DEFAULT_LISTEN, help = CONNECT_HELP)]
     pub connect: Vec<String>,
     /// Zenoh client configuration (JSON5: credentials, TLS), e.g.
     /// config/fleet/backend-client.json5; --connect applies on top.
@@ -54,8 +60,7 @@ pub struct RecordArgs {
     /// Database (created if missing).
     #[arg(long, default_value = "hvac")]
     pub db: String,
-    /// Router endpoint to connect to (repeat for more).
-    #[arg(long, default_value = router::DEFAULT_LISTEN)]
+    #[arg(long, default_value = router::DEFAULT_LISTEN, help = CONNECT_HELP)]
     pub connect: Vec<String>,
     /// Zenoh client configuration (JSON5: credentials, TLS), e.g.
     /// config/fleet/backend-client.json5; --connect applies on top.
@@ -63,8 +68,8 @@ pub struct RecordArgs {
     pub config: Option<PathBuf>,
     /// Points held while InfluxDB cannot take them (then new ones are
     /// dropped and counted): 100,000 is some 14 h of one bus at 2 Hz, or
-    /// 8 min of 100 buses, in about 40 MB.
-    #[arg(long, default_value_t = 100_000)]
+    /// 8 min of 100 buses, in about 40 MB. At least 1.
+    #[arg(long, default_value_t = 100_000, value_parser = points)]
     pub buffer_points: usize,
 }
 
@@ -74,8 +79,7 @@ pub struct ServeArgs {
     /// the depot's network).
     #[arg(long, default_value = serve::DEFAULT_HTTP)]
     pub http: std::net::SocketAddr,
-    /// Router endpoint to connect to (repeat for more).
-    #[arg(long, default_value = router::DEFAULT_LISTEN)]
+    #[arg(long, default_value = router::DEFAULT_LISTEN, help = CONNECT_HELP)]
     pub connect: Vec<String>,
     /// Zenoh client configuration (JSON5: credentials, TLS), e.g.
     /// config/fleet/backend-client.json5; --connect applies on top.
@@ -94,6 +98,30 @@ pub struct RouterArgs {
     pub config: Option<PathBuf>,
 }
 
+/// A point count of 1 or more.
+fn points(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("0 points would drop every point; give 1 or more".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{e}; give a whole number of points, 1 or more")),
+    }
+}
+
+/// Resolves at the first SIGTERM, SIGINT or SIGHUP.
+fn on_stop_signals() -> std::io::Result<impl Future<Output = ()> + Send + 'static> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut term = signal(SignalKind::terminate())?;
+    let mut int = signal(SignalKind::interrupt())?;
+    let mut hup = signal(SignalKind::hangup())?;
+    Ok(async move {
+        tokio::select! {
+            _ = term.recv() => {}
+            _ = int.recv() => {}
+            _ = hup.recv() => {}
+        }
+    })
+}
+
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -105,7 +133,7 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
 pub fn run(cmd: FleetCommand) -> anyhow::Result<()> {
     runtime()?.block_on(async {
         crate::logging::init();
-        let stop = shutdown::on_signals().context("cannot install the SIGTERM/SIGINT handlers")?;
+        let stop = on_stop_signals().context("cannot install the SIGTERM/SIGINT/SIGHUP handlers")?;
         match cmd {
             FleetCommand::Watch(a) => {
                 let json = a.json || !std::io::stdout().is_terminal();
@@ -124,7 +152,14 @@ pub fn run(cmd: FleetCommand) -> anyhow::Result<()> {
                     db: a.db,
                     buffer_points: a.buffer_points,
                 };
-                record::run(opts, std::io::stdout().lock(), stop).await?;
+                let tally = record::run(opts, std::io::stdout().lock(), stop).await?;
+                if tally.unflushed > 0 {
+                    anyhow::bail!(
+                        "{} points were never written to InfluxDB (still buffered at the flush deadline; \
+                         the tally and the log above say why): make InfluxDB reachable before stopping the recorder",
+                        tally.unflushed
+                    );
+                }
             }
             FleetCommand::Serve(a) => {
                 let opts = serve::ServeOptions {

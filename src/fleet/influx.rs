@@ -2,7 +2,10 @@
 //! to `/write?db=…&precision=ns`. Blocking (ureq, no TLS: plain `http://`,
 //! an InfluxDB on the same host or depot network); the recorder runs it on
 //! a blocking thread. Whether a failure is worth retrying is the caller's
-//! question, answered by [`WriteError::retry`].
+//! question, answered by [`WriteError::retry`]: a server that is busy
+//! (429, 408) or failing (5xx) is asked again, a missing database is
+//! [`WriteError::DatabaseNotFound`] (the recorder creates it again), and
+//! only the other 4xx are final.
 
 use std::time::Duration;
 
@@ -13,19 +16,61 @@ const TIMEOUT: Duration = Duration::from_secs(10);
 
 #[derive(Debug, Error)]
 pub enum WriteError {
-    /// Refused for good (4xx: a malformed point, a missing database):
-    /// sending it again would fail again.
+    /// Refused for good (a 4xx other than the ones below: a malformed
+    /// point, no permission): sending it again would fail again.
     #[error("InfluxDB refused the write ({status}): {body}")]
     Rejected { status: u16, body: String },
-    /// Not reached, timed out, or a server error (5xx): try again later.
+    /// Not reached, timed out, busy (429, 408) or a server error (5xx):
+    /// try again later.
     #[error("InfluxDB at {url}: {message}")]
     Unavailable { url: String, message: String },
+    /// The database is not there (dropped, or another server behind the
+    /// address): create it, then write again.
+    #[error("InfluxDB: database {db} not found: {body}")]
+    DatabaseNotFound { db: String, body: String },
 }
 
 impl WriteError {
+    /// Worth sending again (after creating the database, for
+    /// [`WriteError::DatabaseNotFound`]).
     pub fn retry(&self) -> bool {
-        matches!(self, WriteError::Unavailable { .. })
+        !matches!(self, WriteError::Rejected { .. })
     }
+}
+
+/// What an InfluxDB answer with `status` and `body` to a request at `url`
+/// on database `db` means.
+pub fn classify(url: &str, db: &str, status: u16, body: String) -> Result<(), WriteError> {
+    match status {
+        200..=299 => Ok(()),
+        404 if body.contains("database not found") => Err(WriteError::DatabaseNotFound {
+            db: db.to_owned(),
+            body,
+        }),
+        408 | 429 | 500..=599 => Err(WriteError::Unavailable {
+            url: url.to_owned(),
+            message: format!("status {status}: {body}"),
+        }),
+        _ => Err(WriteError::Rejected { status, body }),
+    }
+}
+
+/// Whether `url` is one this client can send to: `http://` with a host
+/// (and an optional port), parsed as a URI. The error says what is wrong.
+pub fn check_url(url: &str) -> Result<(), String> {
+    if !url.starts_with("http://") {
+        return Err("give an http:// URL (this build speaks plain HTTP to InfluxDB)".into());
+    }
+    let uri: ureq::http::Uri = url
+        .parse()
+        .map_err(|e| format!("not a URL ({e}); e.g. http://127.0.0.1:8086"))?;
+    if uri.host().is_none_or(str::is_empty) {
+        return Err("no host in it; e.g. http://127.0.0.1:8086".into());
+    }
+    if uri.query().is_some() {
+        return Err("give the server's base URL without a query (the database is --db)".into());
+    }
+    Ok(())
 }
 
 /// An InfluxDB 1.x server and database.
@@ -61,14 +106,7 @@ impl Influx {
             return Ok(());
         }
         let body = resp.body_mut().read_to_string().unwrap_or_default();
-        if (400..500).contains(&status) {
-            Err(WriteError::Rejected { status, body })
-        } else {
-            Err(WriteError::Unavailable {
-                url: url.to_owned(),
-                message: format!("status {status}: {body}"),
-            })
-        }
+        classify(url, &self.db, status, body)
     }
 
     /// `CREATE DATABASE` (nothing happens if it exists).

@@ -10,6 +10,7 @@
 //! - `record`: `fleet record`, the setpoints into InfluxDB 1.x, each
 //!   message once (`seen`), as line protocol (`line_protocol`) over HTTP
 //!   (`influx`);
+//! - `publishers`: which vehicles more than one daemon publishes as;
 //! - `serve`: `fleet serve`, the same view as a web page (live rows by
 //!   server-sent events, the last hour per bus, `series`, as plots);
 //! - `router`: `fleet router`, a Zenoh router for tests and small depots
@@ -19,6 +20,7 @@
 pub mod error;
 pub mod influx;
 pub mod line_protocol;
+pub mod publishers;
 pub mod record;
 pub mod router;
 pub mod row;

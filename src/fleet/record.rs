@@ -6,10 +6,17 @@
 //! sample's source timestamp as the point's time. Batches go out while the
 //! samples keep coming; a failed batch stays in the buffer and is sent
 //! again after a backoff (100 ms doubling to 5 s), so that nothing received
-//! is lost to an InfluxDB or network outage. Only a full buffer drops
-//! (counted), and a batch InfluxDB refuses for good (4xx, counted). At
-//! stop the buffer is flushed within a deadline and the tally printed as
-//! one JSON line.
+//! is lost to an InfluxDB or network outage, a busy server (429) or a
+//! failing one (5xx). A database that went away (404 "database not
+//! found") is created again, as the recorder created it at start, and the
+//! batch written after it. Only a full buffer drops (counted, logged), and
+//! a batch InfluxDB refuses for good (another 4xx, counted, logged); a
+//! message of a vehicle id that no Zenoh key or InfluxDB tag can carry
+//! ([`crate::wire::keys::check_vehicle`]) is counted as bad rather than
+//! sent (it would spoil its whole batch). A vehicle id published by two
+//! daemons at once is logged and counted ([`super::publishers`]): their
+//! points share one tag. At stop (SIGTERM, SIGINT, SIGHUP) the buffer is
+//! flushed within a deadline and the tally printed as one JSON line.
 
 use std::collections::VecDeque;
 use std::io::Write;
@@ -22,9 +29,11 @@ use serde::Serialize;
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
-use super::influx::{Influx, WriteError};
+use super::influx::{self, Influx, WriteError};
 use super::line_protocol::{StoredSetpoint, point};
+use super::publishers::Publishers;
 use super::seen::Seen;
+use super::watch::{open_retrying, unix_now_s};
 use super::{FleetError, session};
 use crate::wire::Template;
 use crate::wire::views::View;
@@ -71,6 +80,9 @@ pub struct Tally {
     pub missed: u64,
     /// Still buffered when the flush deadline ran out.
     pub unflushed: u64,
+    /// Vehicle ids that more than one daemon published as at once (their
+    /// points share one tag).
+    pub shared_vehicle_ids: u64,
 }
 
 #[derive(Debug)]
@@ -88,6 +100,7 @@ enum Heard {
 /// build reads.
 pub(crate) fn to_point(key: &str, payload: &[u8], time_ns: Option<u64>) -> Option<(String, u64, String)> {
     let vehicle = Template::SETPOINT.vehicle_of(key).ok()?;
+    crate::wire::keys::check_vehicle(vehicle).ok()?;
     let m = StoredSetpoint::parse(payload).ok()?;
     if m.vehicle != vehicle {
         return None;
@@ -103,17 +116,14 @@ pub async fn run(
     mut out: impl Write,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Tally, FleetError> {
-    if !opts.influx_url.starts_with("http://") {
-        return Err(FleetError::Influx(format!(
-            "--influx {}: give an http:// URL (this build speaks plain HTTP to InfluxDB)",
-            opts.influx_url
-        )));
-    }
+    check(&opts)?;
     let influx = Influx::new(&opts.influx_url, &opts.db);
-    let c = session::config("client", opts.config_file.as_deref(), &opts.connect)?;
-    let s = zenoh::open(c)
-        .await
-        .map_err(FleetError::zenoh(format!("cannot connect to {:?}", opts.connect)))?;
+    tokio::pin!(shutdown);
+    let Some(s) = open_retrying(&opts.connect, opts.config_file.as_deref(), &mut shutdown).await? else {
+        let tally = Tally::default();
+        writeln!(out, "{}", serde_json::to_string(&tally).unwrap_or_default())?;
+        return Ok(tally);
+    };
     let (tx, mut rx) = mpsc::channel::<Heard>(QUEUE);
     let queue_full = Arc::new(AtomicU64::new(0));
     let send = {
@@ -143,19 +153,39 @@ pub async fn run(
     info!(influx = %opts.influx_url, db = %opts.db, "recording");
 
     let mut rec = Recorder::new();
-    rec.record(&opts, &influx, &mut rx, shutdown).await?;
+    rec.record(&opts, &influx, &mut rx, &mut shutdown).await?;
     if let Some((_, h)) = rec.in_flight.take() {
         h.abort();
     }
     let mut tally = rec.tally;
     tally.dropped += queue_full.load(Ordering::Relaxed);
     tally.unflushed = rec.buffer.len() as u64;
+    tally.shared_vehicle_ids = rec.shared.len() as u64;
     drop(sub);
     let _ = s.close().await;
     writeln!(out, "{}", serde_json::to_string(&tally).unwrap_or_default())?;
     out.flush()?;
     info!(tally = ?tally, "record stopped");
     Ok(tally)
+}
+
+/// The options checked before anything starts: an InfluxDB URL this
+/// client can send to, and room for one point at least.
+pub fn check(opts: &RecordOptions) -> Result<(), FleetError> {
+    influx::check_url(&opts.influx_url)
+        .map_err(|why| FleetError::Influx(format!("--influx {}: {why}", opts.influx_url)))?;
+    if opts.buffer_points == 0 {
+        return Err(FleetError::Influx(
+            "--buffer-points 0: every point would be dropped; give 1 or more (the default is 100000)".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Log the `n`th event of a kind that repeats: the first ten, then every
+/// thousandth.
+fn worth_logging(n: u64) -> bool {
+    n <= 10 || n.is_multiple_of(1000)
 }
 
 /// A write to InfluxDB on a blocking thread: the points it carries (0 for
@@ -174,9 +204,17 @@ struct Recorder {
     next_try: tokio::time::Instant,
     /// When the oldest buffered point arrived.
     oldest: Option<tokio::time::Instant>,
-    /// Whether the database has been created.
+    /// Whether the database has been created (again, after it went
+    /// away).
     db_ready: bool,
+    /// Whether it was created once: a refusal to create it again is
+    /// retried (the points wait in the buffer), not the end.
+    db_created_once: bool,
     in_flight: Option<InFlight>,
+    /// Who publishes as which vehicle, and the vehicles published by more
+    /// than one daemon.
+    publishers: Publishers<Option<zenoh::session::EntityGlobalId>>,
+    shared: std::collections::HashSet<String>,
 }
 
 impl Recorder {
@@ -190,7 +228,10 @@ impl Recorder {
             next_try: tokio::time::Instant::now(),
             oldest: None,
             db_ready: false,
+            db_created_once: false,
             in_flight: None,
+            publishers: Publishers::default(),
+            shared: Default::default(),
         }
     }
 
@@ -248,7 +289,11 @@ impl Recorder {
         match result {
             Ok(()) => {
                 if !self.db_ready {
+                    if self.db_created_once {
+                        info!(db, "database created again");
+                    }
                     self.db_ready = true;
+                    self.db_created_once = true;
                 } else {
                     self.buffer.drain(..n);
                     self.tally.written += n as u64;
@@ -256,14 +301,20 @@ impl Recorder {
                 self.backoff = BACKOFF_MIN;
                 self.next_try = tokio::time::Instant::now();
             }
-            Err(e) if e.retry() => {
+            Err(e @ WriteError::DatabaseNotFound { .. }) => {
+                // Ours (created at start): created again, then the batch.
+                self.tally.retries += 1;
+                warn!(error = %e, buffered = self.buffer.len(), "the database went away; creating it again, the points kept");
+                self.db_ready = false;
+            }
+            Err(e) if e.retry() || (!self.db_ready && self.db_created_once) => {
                 self.tally.retries += 1;
                 warn!(error = %e, retry_in = ?self.backoff, buffered = self.buffer.len(), "write failed; kept, trying again");
                 self.next_try = tokio::time::Instant::now() + self.backoff;
                 self.backoff = (self.backoff * 2).min(BACKOFF_MAX);
             }
             Err(e) => {
-                warn!(error = %e, points = n, "write refused; those points are dropped (rejected)");
+                warn!(error = %e, points = n, "write refused for good; those points are dropped (counted as rejected)");
                 if self.db_ready {
                     self.buffer.drain(..n);
                     self.tally.rejected += n as u64;
@@ -302,12 +353,37 @@ impl Recorder {
             } => {
                 self.tally.received += 1;
                 match to_point(&key, &payload, time_ns) {
-                    None => self.tally.bad += 1,
+                    None => {
+                        self.tally.bad += 1;
+                        if worth_logging(self.tally.bad) {
+                            warn!(
+                                key = %key.escape_debug(),
+                                bad = self.tally.bad,
+                                "not stored: no setpoint message of this schema, or a vehicle id a tag cannot carry"
+                            );
+                        }
+                    }
                     Some((vehicle, seq, line)) => {
+                        if self.publishers.heard(&vehicle, source, unix_now_s()) > 1
+                            && self.shared.insert(vehicle.clone())
+                        {
+                            warn!(
+                                vehicle = %vehicle,
+                                "more than one daemon publishes as this vehicle: their points share one tag; \
+                                 give every bus its own vehicle id"
+                            );
+                        }
                         if !self.seen.first_time((vehicle, source), seq) {
                             self.tally.duplicates += 1;
                         } else if self.buffer.len() >= buffer_points {
                             self.tally.dropped += 1;
+                            if worth_logging(self.tally.dropped) {
+                                warn!(
+                                    dropped = self.tally.dropped,
+                                    buffer_points,
+                                    "the buffer is full (InfluxDB does not take the points): new points dropped"
+                                );
+                            }
                         } else {
                             self.buffer.push_back(line);
                             self.oldest.get_or_insert_with(tokio::time::Instant::now);

@@ -2,8 +2,12 @@
 //! setpoint messages ([`Template::SETPOINT`], read through the wire
 //! contract's [`RowView`]) and the liveliness tokens ([`Template::ALIVE`])
 //! a watcher hears, rendered as a text table
-//! for a terminal or as one JSON line per update.
+//! for a terminal or as one JSON line per update. The table carries no
+//! control character from a message: what a daemon (or anyone who can
+//! publish) writes into a status, a mode or a vehicle id is shown escaped,
+//! never acted on by the terminal.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -46,6 +50,10 @@ pub struct Row {
     pub alive: bool,
     /// Its token was there and went away.
     pub gone: bool,
+    /// Daemons publishing as this vehicle at once (1 as it should be; 0
+    /// before a message): more than one is a configuration error, their
+    /// messages interleave.
+    pub publishers: usize,
 }
 
 impl Row {
@@ -65,6 +73,7 @@ impl Row {
             missed: 0,
             alive: false,
             gone: false,
+            publishers: 0,
         }
     }
 
@@ -147,6 +156,13 @@ impl Fleet {
         Ok((if present { Change::Alive } else { Change::Gone }, r))
     }
 
+    /// `n` daemons publish as `vehicle` (see [`super::publishers`]).
+    pub fn set_publishers(&mut self, vehicle: &str, n: usize) -> &Row {
+        let r = self.row(vehicle);
+        r.publishers = n;
+        r
+    }
+
     /// `n` samples of `vehicle` missed for good.
     pub fn on_missed(&mut self, vehicle: &str, n: u64) -> &Row {
         let r = self.row(vehicle);
@@ -171,12 +187,17 @@ impl Fleet {
             } else {
                 "-"
             };
+            let link = if r.publishers > 1 {
+                Cow::Owned(format!("{link} SHARED ID: {} daemons", r.publishers))
+            } else {
+                Cow::Borrowed(link)
+            };
             let _ = writeln!(
                 out,
                 "{:<14} {:<9} {:<8} {:>6} {:>6} {:>7} {:>8} {:>8} {:>7} {:>6}  {}",
-                r.vehicle,
-                r.status.as_deref().unwrap_or("-"),
-                r.mode.as_deref().unwrap_or("-"),
+                printable(&r.vehicle),
+                printable(r.status.as_deref().unwrap_or("-")),
+                printable(r.mode.as_deref().unwrap_or("-")),
                 num(r.heating_setpoint_c, 1),
                 num(r.cooling_setpoint_c, 1),
                 num(r.t_cab_measured_c, 1),
@@ -189,6 +210,28 @@ impl Fleet {
         }
         out
     }
+}
+
+/// `s` for a terminal: control characters (escape sequences, carriage
+/// returns, bells) and the invisible direction and width marks written as
+/// `\u{..}` escapes, the rest as it is.
+pub fn printable(s: &str) -> Cow<'_, str> {
+    let hidden = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200B}'..='\u{200F}' | '\u{202A}'..='\u{202E}' | '\u{2066}'..='\u{2069}' | '\u{FEFF}')
+    };
+    if !s.chars().any(hidden) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if hidden(c) {
+            let _ = write!(out, "\\u{{{:x}}}", u32::from(c));
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
 }
 
 /// One JSON line for an update of `row`.

@@ -8,11 +8,20 @@
 //! The HTTP side is hand-written on tokio: three GET routes without
 //! bodies and one long-lived stream, where a server framework (hyper,
 //! axum) would add some twenty crates and minutes of build to the daemon's
-//! binary. It is bounded like the daemon's own listeners: a request head
-//! of at most 8 KiB within 5 s, at most 32 connections, anything else
-//! answered with an error status and closed.
+//! binary. It is bounded so that no client can lock the others out: a
+//! request head of at most 8 KiB within 5 s; at most 256 connections in
+//! all and 16 per client address, of which at most 128 (6 per address, a
+//! browser's own limit per host) may be event streams, so that the page
+//! and its history are served while the streams are full; every response
+//! and every event must be taken by the client within 10 s, or the
+//! connection is dropped (a tab that stopped reading frees its slot).
+//! A connection over a limit is answered `503 Service Unavailable` and
+//! closed after its request is read (not reset), as far as 64 such
+//! answers at once allow. The page has no authentication: a bind other
+//! than loopback is warned about at start.
 
-use std::net::SocketAddr;
+use std::collections::HashMap;
+use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -25,7 +34,7 @@ use tracing::{info, warn};
 use super::FleetError;
 use super::row::{Change, json_line};
 use super::series::Series;
-use super::watch::{View, listen, open, unix_now_s};
+use super::watch::{View, listen, open_retrying, unix_now_s};
 
 /// The page.
 const PAGE: &str = include_str!("page.html");
@@ -33,7 +42,23 @@ const PAGE: &str = include_str!("page.html");
 pub const DEFAULT_HTTP: &str = "127.0.0.1:8470";
 const HEAD_MAX_BYTES: usize = 8192;
 const HEAD_TIMEOUT: Duration = Duration::from_secs(5);
-const MAX_CONNECTIONS: usize = 32;
+/// Connections at once, in all and per client address.
+const MAX_CONNECTIONS: usize = 256;
+const MAX_CONNECTIONS_PER_CLIENT: usize = 16;
+/// Event streams at once, in all and per client address (a browser opens
+/// at most 6 connections per host): fewer than the connections, so that
+/// the page and its history are always served.
+const MAX_STREAMS: usize = 128;
+const MAX_STREAMS_PER_CLIENT: usize = 6;
+/// A response, or one event, not taken by the client within this long:
+/// the connection is dropped.
+const WRITE_TIMEOUT: Duration = Duration::from_secs(10);
+/// Refused connections answered (503) at once; past that they are closed
+/// outright.
+const MAX_REFUSALS: usize = 64;
+/// How long a refused connection's request is read (so that closing it
+/// is no reset).
+const REFUSAL_DRAIN: Duration = Duration::from_secs(1);
 /// A comment line this often keeps idle event streams open through
 /// proxies and shows a dead client.
 const KEEPALIVE: Duration = Duration::from_secs(15);
@@ -52,19 +77,106 @@ struct State {
     series: Series,
 }
 
+/// What one client address holds.
+#[derive(Debug, Default, Clone, Copy)]
+struct Held {
+    connections: usize,
+    streams: usize,
+}
+
+/// The connections and streams per client address.
+#[derive(Debug, Default)]
+struct Clients(Mutex<HashMap<IpAddr, Held>>);
+
+/// Which count a [`Slot`] holds.
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Connection,
+    Stream,
+}
+
+/// One connection or stream of a client, counted while this lives.
+struct Slot {
+    clients: Arc<Clients>,
+    ip: IpAddr,
+    kind: Kind,
+    _global: tokio::sync::OwnedSemaphorePermit,
+}
+
+impl Clients {
+    /// A slot of `kind` for `ip` when both the global `pool` and the
+    /// client's own limit have one.
+    fn take(self: &Arc<Self>, ip: IpAddr, kind: Kind, pool: &Arc<Semaphore>) -> Option<Slot> {
+        let mut m = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let held = m.entry(ip).or_default();
+        let (n, max) = match kind {
+            Kind::Connection => (&mut held.connections, MAX_CONNECTIONS_PER_CLIENT),
+            Kind::Stream => (&mut held.streams, MAX_STREAMS_PER_CLIENT),
+        };
+        if *n >= max {
+            return None;
+        }
+        let global = pool.clone().try_acquire_owned().ok()?;
+        *n += 1;
+        Some(Slot {
+            clients: self.clone(),
+            ip,
+            kind,
+            _global: global,
+        })
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        let mut m = self.clients.0.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(held) = m.get_mut(&self.ip) {
+            match self.kind {
+                Kind::Connection => held.connections = held.connections.saturating_sub(1),
+                Kind::Stream => held.streams = held.streams.saturating_sub(1),
+            }
+            if held.connections == 0 && held.streams == 0 {
+                m.remove(&self.ip);
+            }
+        }
+    }
+}
+
+/// The limits shared by the connections.
+struct Limits {
+    clients: Arc<Clients>,
+    connections: Arc<Semaphore>,
+    streams: Arc<Semaphore>,
+    refusals: Arc<Semaphore>,
+}
+
 /// Serve until `shutdown` resolves.
 pub async fn run(opts: ServeOptions, shutdown: impl Future<Output = ()>) -> Result<(), FleetError> {
     let listener = TcpListener::bind(opts.http).await.map_err(|e| FleetError::Http {
         addr: opts.http.to_string(),
         message: e.to_string(),
     })?;
-    let s = open(&opts.connect, opts.config_file.as_deref()).await?;
+    if !opts.http.ip().is_loopback() {
+        warn!(
+            http = %opts.http,
+            "the fleet page has no authentication: anyone who can reach this address sees every bus; \
+             keep it on loopback or a trusted depot network, or put an authenticating proxy in front"
+        );
+    }
+    tokio::pin!(shutdown);
+    let Some(s) = open_retrying(&opts.connect, opts.config_file.as_deref(), &mut shutdown).await? else {
+        return Ok(());
+    };
     let (listening, mut rx) = listen(&s).await?;
     let state = Arc::new(Mutex::new(State::default()));
     let (events, _) = broadcast::channel::<String>(1024);
-    let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    let limits = Arc::new(Limits {
+        clients: Arc::default(),
+        connections: Arc::new(Semaphore::new(MAX_CONNECTIONS)),
+        streams: Arc::new(Semaphore::new(MAX_STREAMS)),
+        refusals: Arc::new(Semaphore::new(MAX_REFUSALS)),
+    });
     info!(http = %opts.http, "serving the fleet page");
-    tokio::pin!(shutdown);
     loop {
         tokio::select! {
             _ = &mut shutdown => break,
@@ -80,15 +192,20 @@ pub async fn run(opts: ServeOptions, shutdown: impl Future<Output = ()>) -> Resu
                 }
             }
             conn = listener.accept() => {
-                let Ok((stream, _)) = conn else { continue };
-                let Ok(slot) = slots.clone().try_acquire_owned() else {
-                    tokio::spawn(refuse(stream));
+                let Ok((stream, peer)) = conn else { continue };
+                let Some(slot) = limits.clients.take(peer.ip(), Kind::Connection, &limits.connections) else {
+                    if let Ok(permit) = limits.refusals.clone().try_acquire_owned() {
+                        tokio::spawn(async move {
+                            refuse(stream).await;
+                            drop(permit);
+                        });
+                    }
                     continue;
                 };
-                let (state, events) = (state.clone(), events.subscribe());
+                let (state, events, limits) = (state.clone(), events.subscribe(), limits.clone());
                 tokio::spawn(async move {
-                    if let Err(e) = handle(stream, state, events).await {
-                        warn!(error = %e, "http connection");
+                    if let Err(e) = handle(stream, peer.ip(), state, events, &limits).await {
+                        warn!(error = %e, client = %peer, "http connection");
                     }
                     drop(slot);
                 });
@@ -100,10 +217,33 @@ pub async fn run(opts: ServeOptions, shutdown: impl Future<Output = ()>) -> Resu
     Ok(())
 }
 
+const BUSY: &[u8] =
+    b"HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain\r\nContent-Length: 34\r\nRetry-After: 5\r\nConnection: close\r\n\r\ntoo many connections; retry later\n";
+
+/// Answer 503 and close, having read what the client sent (closing with
+/// unread bytes would be a reset, and the client would never see the
+/// status).
 async fn refuse(mut stream: TcpStream) {
-    let _ = stream
-        .write_all(b"HTTP/1.1 503 Service Unavailable\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
-        .await;
+    let _ = tokio::time::timeout(REFUSAL_DRAIN, async {
+        stream.write_all(BUSY).await?;
+        stream.shutdown().await?;
+        let mut buf = [0u8; 1024];
+        while stream.read(&mut buf).await? > 0 {}
+        Ok::<(), std::io::Error>(())
+    })
+    .await;
+}
+
+/// `bytes` to the client within [`WRITE_TIMEOUT`], or an error.
+async fn write_within(stream: &mut TcpStream, bytes: &[u8]) -> std::io::Result<()> {
+    tokio::time::timeout(WRITE_TIMEOUT, stream.write_all(bytes))
+        .await
+        .map_err(|_| {
+            std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                "the client took nothing for 10 s: dropped",
+            )
+        })?
 }
 
 async fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> std::io::Result<()> {
@@ -111,9 +251,11 @@ async fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) 
         "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
         body.len()
     );
-    stream.write_all(head.as_bytes()).await?;
-    stream.write_all(body).await?;
-    stream.shutdown().await
+    let mut all = head.into_bytes();
+    all.extend_from_slice(body);
+    write_within(stream, &all).await?;
+    let _ = tokio::time::timeout(WRITE_TIMEOUT, stream.shutdown()).await;
+    Ok(())
 }
 
 /// The request line's method and path, once the head is complete.
@@ -126,8 +268,10 @@ fn request_line(head: &[u8]) -> Option<(&str, &str)> {
 
 async fn handle(
     mut stream: TcpStream,
+    ip: IpAddr,
     state: Arc<Mutex<State>>,
     mut events: broadcast::Receiver<String>,
+    limits: &Limits,
 ) -> std::io::Result<()> {
     let mut head = Vec::with_capacity(1024);
     let complete = tokio::time::timeout(HEAD_TIMEOUT, async {
@@ -161,6 +305,15 @@ async fn handle(
             respond(&mut stream, "200 OK", "application/json", &body).await
         }
         "/events" => {
+            let Some(_stream_slot) = limits.clients.take(ip, Kind::Stream, &limits.streams) else {
+                return respond(
+                    &mut stream,
+                    "503 Service Unavailable",
+                    "text/plain",
+                    b"too many event streams; close other tabs or retry later\n",
+                )
+                .await;
+            };
             let rows: Vec<String> = {
                 let st = state.lock().unwrap_or_else(|p| p.into_inner());
                 let now = unix_now_s();
@@ -170,12 +323,15 @@ async fn handle(
                     .map(|r| json_line(if r.gone { Change::Gone } else { Change::Setpoint }, r, now))
                     .collect()
             };
-            stream
-                .write_all(b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n")
-                .await?;
+            let mut first = String::from(
+                "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+            );
             for r in rows {
-                stream.write_all(format!("data: {r}\n\n").as_bytes()).await?;
+                first.push_str("data: ");
+                first.push_str(&r);
+                first.push_str("\n\n");
             }
+            write_within(&mut stream, first.as_bytes()).await?;
             loop {
                 let line = tokio::select! {
                     ev = events.recv() => match ev {
@@ -186,7 +342,7 @@ async fn handle(
                     },
                     _ = tokio::time::sleep(KEEPALIVE) => ": keep-alive\n\n".to_owned(),
                 };
-                stream.write_all(line.as_bytes()).await?;
+                write_within(&mut stream, line.as_bytes()).await?;
             }
         }
         _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n").await,

@@ -8,6 +8,12 @@
 //! table is redrawn in place; otherwise (or with `--json`) every update is
 //! one JSON line.
 //!
+//! The command waits for its router: while none answers it tries again
+//! with a backoff (0.25 s doubling to 10 s), as the daemon does. A vehicle
+//! published by two daemons at once (two publishers interleaving on one
+//! key, [`super::publishers`]) is reported: `publishers` in its row, a
+//! warning in the log.
+//!
 //! The redraw is two plain ANSI sequences (cursor home, clear screen): the
 //! view reads no keys and needs no raw mode, which is what a terminal
 //! crate (crossterm) would bring.
@@ -22,6 +28,7 @@ use std::time::{Duration, UNIX_EPOCH};
 use tokio::sync::mpsc;
 use tracing::warn;
 
+use super::publishers::Publishers;
 use super::row::{Change, Fleet, Row, json_line};
 use super::{FleetError, session};
 use crate::wire::Template;
@@ -32,6 +39,10 @@ const QUEUE: usize = 4096;
 /// The terminal is redrawn at most this often, and at least every second
 /// (the ages move).
 const REDRAW: Duration = Duration::from_millis(250);
+/// Waiting for the router: the first retry after this, doubling up to
+/// [`CONNECT_BACKOFF_MAX`].
+const CONNECT_BACKOFF_MIN: Duration = Duration::from_millis(250);
+const CONNECT_BACKOFF_MAX: Duration = Duration::from_secs(10);
 
 /// What `fleet watch` was asked for.
 #[derive(Debug, Clone)]
@@ -151,6 +162,7 @@ pub async fn listen(s: &zenoh::Session) -> Result<(Listening, mpsc::Receiver<Hea
 pub struct View {
     pub fleet: Fleet,
     vehicles: HashMap<zenoh::session::EntityGlobalId, String>,
+    publishers: Publishers<zenoh::session::EntityGlobalId>,
 }
 
 impl View {
@@ -165,10 +177,23 @@ impl View {
                 source,
             } => match self.fleet.on_setpoint(&key, &payload, source_unix_s) {
                 Ok(row) => {
-                    if let Some(id) = source {
-                        self.vehicles.insert(id, row.vehicle.clone());
+                    let (vehicle, before) = (row.vehicle.clone(), row.publishers);
+                    let n = match source {
+                        Some(id) => {
+                            self.vehicles.insert(id, vehicle.clone());
+                            self.publishers.heard(&vehicle, id, unix_now_s())
+                        }
+                        None => before.max(1),
+                    };
+                    if n > 1 && before < n {
+                        warn!(
+                            vehicle = %vehicle.escape_debug(),
+                            publishers = n,
+                            "more than one daemon publishes as this vehicle (their messages interleave): \
+                             give every bus its own vehicle id"
+                        );
                     }
-                    Some((Change::Setpoint, row))
+                    Some((Change::Setpoint, self.fleet.set_publishers(&vehicle, n)))
                 }
                 Err(e) => {
                     warn!(error = %e, "message not shown");
@@ -202,20 +227,53 @@ pub async fn open(connect: &[String], config_file: Option<&std::path::Path>) -> 
         .map_err(FleetError::zenoh(format!("cannot connect to {connect:?}")))
 }
 
+/// [`open`], tried again with a backoff while no router answers, until
+/// `shutdown` resolves (then None). A configuration that cannot load fails
+/// at once. With several endpoints the client session uses the first that
+/// answers (said at start).
+pub async fn open_retrying(
+    connect: &[String],
+    config_file: Option<&std::path::Path>,
+    shutdown: &mut (impl Future<Output = ()> + Unpin),
+) -> Result<Option<zenoh::Session>, FleetError> {
+    if connect.len() > 1 {
+        tracing::info!(
+            connect = ?connect,
+            "several --connect endpoints: a client session uses the first endpoint that answers, the others are fallbacks"
+        );
+    }
+    let mut backoff = CONNECT_BACKOFF_MIN;
+    loop {
+        // Checked first: a bad file is no reason to wait.
+        session::config("client", config_file, connect)?;
+        match open(connect, config_file).await {
+            Ok(s) => return Ok(Some(s)),
+            Err(e) => warn!(error = %e, retry_in = ?backoff, "no router answers yet; trying again"),
+        }
+        tokio::select! {
+            _ = &mut *shutdown => return Ok(None),
+            _ = tokio::time::sleep(backoff) => {}
+        }
+        backoff = (backoff * 2).min(CONNECT_BACKOFF_MAX);
+    }
+}
+
 /// Watch until `shutdown` resolves, writing to `out`.
 pub async fn run(
     opts: WatchOptions,
     mut out: impl Write,
     shutdown: impl Future<Output = ()>,
 ) -> Result<(), FleetError> {
-    let s = open(&opts.connect, opts.config_file.as_deref()).await?;
+    tokio::pin!(shutdown);
+    let Some(s) = open_retrying(&opts.connect, opts.config_file.as_deref(), &mut shutdown).await? else {
+        return Ok(());
+    };
     let (listening, mut rx) = listen(&s).await?;
     let dropped = listening.dropped.clone();
     let mut view = View::default();
     let mut redraw = tokio::time::interval(REDRAW);
     redraw.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let (mut dirty, mut last_draw) = (true, tokio::time::Instant::now());
-    tokio::pin!(shutdown);
     loop {
         tokio::select! {
             _ = &mut shutdown => break,

@@ -3,7 +3,8 @@
 // Usage: node page_check.cjs URL WANT VEHICLE... [SCREENSHOT.png]
 //   WANT "rows": every VEHICLE has a row with a status and plots of at
 //   least 3 points; "gone=V": that, and V's row says GONE.
-// Prints what the page shows as one JSON line; exits 1 after 30 s without.
+// Prints what the page shows (and the page's script errors) as one JSON
+// line; exits 1 after 30 s without.
 "use strict";
 const path = require("path");
 const fs = require("fs");
@@ -25,32 +26,42 @@ const vehicles = rest;
   });
   try {
     const page = ctx.pages()[0] || await ctx.newPage();
+    // Script errors on the page (a row keyed badly throws on every event).
+    const errors = [];
+    page.on("pageerror", e => errors.push(String(e)));
     await page.goto(url);
     const read = () => page.evaluate((vs) => {
-      const out = {};
+      // Entries, not an object: a vehicle named "__proto__" assigned as
+      // out[v] would set the prototype instead.
+      const out = [];
       for (const v of vs) {
         const tr = document.getElementById("bus-" + v);
         if (!tr) continue;
         const cell = c => tr.querySelector("td." + c).textContent;
         const pts = s => (tr.querySelector(`polyline[data-series="${s}"]`).getAttribute("points") || "")
           .trim().split(/\s+/).filter(Boolean).length;
-        out[v] = { status: cell("status"), mode: cell("mode"), heat: cell("heat"), cool: cell("cool"),
+        out.push([v, { status: cell("status"), mode: cell("mode"), heat: cell("heat"), cool: cell("cool"),
           cab: cell("cab"), power: cell("p"), baseline: cell("base"), age: cell("age"), link: cell("link"),
-          heat_points: pts("heat"), cab_points: pts("cab"), power_points: pts("power") };
+          heat_points: pts("heat"), cab_points: pts("cab"), power_points: pts("power") }]);
       }
       return { state: document.getElementById("state").textContent, buses: out };
-    }, vehicles);
+    }, vehicles).then(s => ({ state: s.state, buses: new Map(s.buses) }));
+    // Printed by hand: an object would turn a "__proto__" key into its
+    // prototype.
+    const json = (s) => `{"state":${JSON.stringify(s.state)},"errors":${JSON.stringify(errors.slice(0, 5))},`
+      + `"error_count":${errors.length},"buses":{`
+      + [...s.buses].map(([v, r]) => `${JSON.stringify(v)}:${JSON.stringify(r)}`).join(",") + "}}";
     // Every bus with a status and plots of 3 points at least (on a page
     // opened late they come from /history.json), and for "gone=V" V GONE.
-    const plotted = (s) => vehicles.every(v => s.buses[v] && s.buses[v].status !== "–"
-      && s.buses[v].heat_points >= 3 && s.buses[v].cab_points >= 3 && s.buses[v].power_points >= 3);
+    const plotted = (s) => vehicles.every(v => s.buses.has(v) && s.buses.get(v).status !== "–"
+      && s.buses.get(v).heat_points >= 3 && s.buses.get(v).cab_points >= 3 && s.buses.get(v).power_points >= 3);
     const done = (s) => plotted(s) && (want === "rows"
-      || (want.startsWith("gone=") && s.buses[want.slice(5)] && s.buses[want.slice(5)].link === "GONE"));
+      || (want.startsWith("gone=") && s.buses.has(want.slice(5)) && s.buses.get(want.slice(5)).link === "GONE"));
     const t0 = Date.now();
     let s = await read();
     while (!done(s)) {
       if (Date.now() - t0 > 30000) {
-        console.log(JSON.stringify(s));
+        console.log(json(s));
         process.exitCode = 1;
         return;
       }
@@ -58,7 +69,7 @@ const vehicles = rest;
       s = await read();
     }
     if (shot) await page.screenshot({ path: shot, fullPage: true });
-    console.log(JSON.stringify(s));
+    console.log(json(s));
   } finally {
     await ctx.close();
     fs.rmSync(profile, { recursive: true, force: true });
