@@ -50,9 +50,19 @@ fn raw(addr: &str, request: &[u8]) -> String {
     text
 }
 
+/// A `fleet serve` process, killed on drop (also when a test fails).
+struct Served(std::process::Child);
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// `fleet serve` on a free loopback port behind `router`, once it says it
 /// serves; its address and log folder.
-fn serve(router: &str) -> (std::process::Child, String, TempDir) {
+fn serve(router: &str) -> (Served, String, TempDir) {
     let addr = format!("127.0.0.1:{}", free_port());
     let dir = TempDir::new("serve");
     let log = dir.0.join("serve.log");
@@ -70,7 +80,7 @@ fn serve(router: &str) -> (std::process::Child, String, TempDir) {
         assert!(t0.elapsed() < SLOW, "fleet serve did not start");
         std::thread::sleep(Duration::from_millis(50));
     }
-    (serve, addr, dir)
+    (Served(serve), addr, dir)
 }
 
 #[test]
@@ -78,7 +88,7 @@ fn the_depot_page_shows_every_bus_live_in_a_browser() {
     let router = Router::start(&[]);
     let mut a = bus_daemon(A, &router.endpoint, &[]);
     let mut b = bus_daemon(B, &router.endpoint, &[]);
-    let (mut serve, addr, dir) = serve(&router.endpoint);
+    let (serve, addr, dir) = serve(&router.endpoint);
     // The routes, by hand.
     assert!(raw(&addr, b"GET / HTTP/1.1\r\nHost: x\r\n\r\n").contains("<title>hvac-setpoint fleet</title>"));
     assert!(raw(&addr, b"GET /nope HTTP/1.1\r\n\r\n").starts_with("HTTP/1.1 404"));
@@ -127,8 +137,7 @@ fn the_depot_page_shows_every_bus_live_in_a_browser() {
     assert_eq!(seen["buses"][B]["status"], "stopped");
     assert_eq!(seen["buses"][A]["link"], "alive");
     a.terminate();
-    let _ = serve.kill();
-    let _ = serve.wait();
+    drop(serve);
 }
 
 #[test]
@@ -137,7 +146,7 @@ fn buses_named_like_object_properties_do_not_break_the_page() {
     let _a = bus_daemon(A, &router.endpoint, &[]);
     let _p = bus_daemon("__proto__", &router.endpoint, &[]);
     let _c = bus_daemon("constructor", &router.endpoint, &[]);
-    let (mut serve, addr, _dir) = serve(&router.endpoint);
+    let (serve, addr, _dir) = serve(&router.endpoint);
     let seen = page_of(
         &format!("http://{addr}/"),
         "rows",
@@ -149,8 +158,7 @@ fn buses_named_like_object_properties_do_not_break_the_page() {
         assert_eq!(seen["buses"][v]["link"], "alive", "{v}: {seen}");
     }
     assert_eq!(seen["error_count"], 0, "script errors on the page: {seen}");
-    let _ = serve.kill();
-    let _ = serve.wait();
+    drop(serve);
 }
 
 /// A connection to `addr` from the loopback address `from` (127.0.0.0/8
@@ -169,7 +177,7 @@ fn connect_from(rt: &tokio::runtime::Runtime, from: &str, addr: &str) -> std::io
 #[test]
 fn one_client_holding_connections_does_not_lock_the_others_out() {
     let router = Router::start(&[]);
-    let (mut serve, addr, _dir) = serve(&router.endpoint);
+    let (serve, addr, _dir) = serve(&router.endpoint);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -217,6 +225,56 @@ fn one_client_holding_connections_does_not_lock_the_others_out() {
     println!("the first client's next request: {read:?} {text:?}");
     assert!(text.starts_with("HTTP/1.1 503"), "{read:?} {text:?}");
     drop(held);
-    let _ = serve.kill();
-    let _ = serve.wait();
+    drop(serve);
+}
+
+#[test]
+fn an_event_stream_the_client_does_not_read_is_dropped() {
+    let router = Router::start(&[]);
+    let fast = [common::edit("output.period_ms", 100)];
+    let _a = bus_daemon(A, &router.endpoint, &fast);
+    let _b = bus_daemon(B, &router.endpoint, &fast);
+    let (serve, addr, dir) = serve(&router.endpoint);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    // A small receive window, then never a read: the server's writes stall.
+    let mut c = rt
+        .block_on(async {
+            let s = tokio::net::TcpSocket::new_v4()?;
+            s.set_recv_buffer_size(4096)?;
+            s.bind("127.0.0.4:0".parse().unwrap())?;
+            let c = s.connect(addr.parse().unwrap()).await?.into_std()?;
+            c.set_nonblocking(false)?;
+            Ok::<_, std::io::Error>(c)
+        })
+        .unwrap();
+    c.write_all(b"GET /events HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    let t0 = Instant::now();
+    let log = dir.0.join("serve.log");
+    while !std::fs::read_to_string(&log)
+        .unwrap_or_default()
+        .contains("took nothing")
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(90),
+            "a stream its client does not read is still held after {:?}",
+            t0.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    println!("the unread stream dropped after {:?}", t0.elapsed());
+    // What was sent arrives, then the end.
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut got = Vec::new();
+    let end = c.read_to_end(&mut got);
+    println!("then {} bytes and {end:?}", got.len());
+    assert!(end.is_ok(), "{end:?}");
+    assert!(
+        got.starts_with(b"HTTP/1.1 200"),
+        "{:?}",
+        String::from_utf8_lossy(&got[..got.len().min(100)])
+    );
+    drop(serve);
 }

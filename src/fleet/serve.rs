@@ -14,7 +14,9 @@
 //! browser's own limit per host) may be event streams, so that the page
 //! and its history are served while the streams are full; every response
 //! and every event must be taken by the client within 10 s, or the
-//! connection is dropped (a tab that stopped reading frees its slot).
+//! connection is dropped (a tab that stopped reading frees its slot; the
+//! kernel queues at most some 128 KiB per connection, so that a stall
+//! shows).
 //! A connection over a limit is answered `503 Service Unavailable` and
 //! closed after its request is read (not reset), as far as 64 such
 //! answers at once allow. The page has no authentication: a bind other
@@ -27,7 +29,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
-use tokio::net::{TcpListener, TcpStream};
+use tokio::net::{TcpListener, TcpSocket, TcpStream};
 use tokio::sync::{Semaphore, broadcast};
 use tracing::{info, warn};
 
@@ -53,6 +55,14 @@ const MAX_STREAMS_PER_CLIENT: usize = 6;
 /// A response, or one event, not taken by the client within this long:
 /// the connection is dropped.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(10);
+/// Bytes the kernel queues for a connection at most (Linux doubles it, and
+/// the fixed size ends its autotuning to megabytes): a stream its client
+/// stopped reading stalls after this much, and [`WRITE_TIMEOUT`] later it
+/// is dropped.
+const SEND_BUFFER_BYTES: u32 = 64 * 1024;
+/// Responses are written in pieces of this size, each within
+/// [`WRITE_TIMEOUT`] (a long history to a slow client is no stall).
+const WRITE_CHUNK_BYTES: usize = 64 * 1024;
 /// Refused connections answered (503) at once; past that they are closed
 /// outright.
 const MAX_REFUSALS: usize = 64;
@@ -152,7 +162,7 @@ struct Limits {
 
 /// Serve until `shutdown` resolves.
 pub async fn run(opts: ServeOptions, shutdown: impl Future<Output = ()>) -> Result<(), FleetError> {
-    let listener = TcpListener::bind(opts.http).await.map_err(|e| FleetError::Http {
+    let listener = bind(opts.http).map_err(|e| FleetError::Http {
         addr: opts.http.to_string(),
         message: e.to_string(),
     })?;
@@ -217,6 +227,20 @@ pub async fn run(opts: ServeOptions, shutdown: impl Future<Output = ()>) -> Resu
     Ok(())
 }
 
+/// The page's listener on `addr`: its connections inherit its send buffer
+/// of [`SEND_BUFFER_BYTES`].
+fn bind(addr: SocketAddr) -> std::io::Result<TcpListener> {
+    let s = if addr.is_ipv4() {
+        TcpSocket::new_v4()?
+    } else {
+        TcpSocket::new_v6()?
+    };
+    s.set_reuseaddr(true)?;
+    s.set_send_buffer_size(SEND_BUFFER_BYTES)?;
+    s.bind(addr)?;
+    s.listen(1024)
+}
+
 const BUSY: &[u8] =
     b"HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain\r\nContent-Length: 34\r\nRetry-After: 5\r\nConnection: close\r\n\r\ntoo many connections; retry later\n";
 
@@ -234,16 +258,20 @@ async fn refuse(mut stream: TcpStream) {
     .await;
 }
 
-/// `bytes` to the client within [`WRITE_TIMEOUT`], or an error.
+/// `bytes` to the client, every [`WRITE_CHUNK_BYTES`] of them within
+/// [`WRITE_TIMEOUT`], or an error.
 async fn write_within(stream: &mut TcpStream, bytes: &[u8]) -> std::io::Result<()> {
-    tokio::time::timeout(WRITE_TIMEOUT, stream.write_all(bytes))
-        .await
-        .map_err(|_| {
-            std::io::Error::new(
-                std::io::ErrorKind::TimedOut,
-                "the client took nothing for 10 s: dropped",
-            )
-        })?
+    for chunk in bytes.chunks(WRITE_CHUNK_BYTES) {
+        tokio::time::timeout(WRITE_TIMEOUT, stream.write_all(chunk))
+            .await
+            .map_err(|_| {
+                std::io::Error::new(
+                    std::io::ErrorKind::TimedOut,
+                    "the client took nothing for 10 s: dropped",
+                )
+            })??;
+    }
+    Ok(())
 }
 
 async fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> std::io::Result<()> {
