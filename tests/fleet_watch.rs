@@ -228,3 +228,29 @@ fn a_restarted_daemon_is_one_publisher_and_two_at_once_are_two() {
     // The second one stops: after FORGET_AFTER_S it no longer counts.
     assert_eq!(p.heard("b1", 2, 12.0 + FORGET_AFTER_S), 1);
 }
+
+#[test]
+fn sighup_stops_watch_and_the_router_cleanly() {
+    let mut router = Router::start(&[]);
+    let mut w = Watch::start(&["--connect", &router.endpoint]);
+    std::thread::sleep(Duration::from_secs(1));
+    for (name, child) in [("fleet watch", &mut w.child), ("fleet router", &mut router.child)] {
+        assert!(
+            std::process::Command::new("kill")
+                .args(["-HUP", &child.id().to_string()])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let t0 = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(t0.elapsed() < SLOW, "{name} still running after SIGHUP");
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        println!("{name} after SIGHUP: {status} in {:?}", t0.elapsed());
+        assert!(status.success(), "{name} exit status {status} on SIGHUP");
+    }
+}
