@@ -516,3 +516,32 @@ fn two_daemons_with_one_vehicle_id_are_counted_in_the_tally() {
     assert!(tally["written"].as_u64().unwrap() > 0, "{tally}");
     assert!(status.success(), "{status}");
 }
+
+#[test]
+fn a_batch_stored_in_part_counts_what_was_stored() {
+    let fake = FakeInflux::start(vec![(
+        400,
+        "{\"error\":\"partial write: field type conflict: input field \\\"seq\\\" on measurement \\\"setpoint\\\" is type float, already exists as type integer dropped=2\"}",
+    )]);
+    let router = Router::start(&[]);
+    let rec = record(&fake.url, "fake", &router.endpoint, &[]);
+    let s = client(&router.endpoint, None).unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    // One batch (well within its 200 ms).
+    publish(&s, A, 1..=10, Duration::ZERO);
+    std::thread::sleep(Duration::from_secs(1));
+    publish(&s, A, 11..=12, Duration::ZERO);
+    std::thread::sleep(Duration::from_secs(1));
+    let (status, tally) = stop(rec, "TERM");
+    println!("recorder: {status} {tally}");
+    let batches: Vec<usize> = fake
+        .writes
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|w| w.1.lines().count())
+        .collect();
+    assert_eq!(batches, [10, 2], "{tally}");
+    assert_eq!(tally["rejected"], 2, "InfluxDB said dropped=2: {tally}");
+    assert_eq!(tally["written"], 10, "8 of the first batch, 2 of the second: {tally}");
+}

@@ -24,6 +24,12 @@ pub enum WriteError {
     /// try again later.
     #[error("InfluxDB at {url}: {message}")]
     Unavailable { url: String, message: String },
+    /// Some points of the batch stored, `dropped` of them refused (400
+    /// "partial write": a field of another type than before, a line it
+    /// could not parse); at least one, as InfluxDB 1.x reports 0 for a
+    /// line it could not parse.
+    #[error("InfluxDB stored part of the batch, {dropped} points refused: {body}")]
+    PartialWrite { dropped: usize, body: String },
     /// The database is not there (dropped, or another server behind the
     /// address): create it, then write again.
     #[error("InfluxDB: database {db} not found: {body}")]
@@ -34,7 +40,7 @@ impl WriteError {
     /// Worth sending again (after creating the database, for
     /// [`WriteError::DatabaseNotFound`]).
     pub fn retry(&self) -> bool {
-        !matches!(self, WriteError::Rejected { .. })
+        !matches!(self, WriteError::Rejected { .. } | WriteError::PartialWrite { .. })
     }
 }
 
@@ -51,6 +57,19 @@ pub fn classify(url: &str, db: &str, status: u16, body: String) -> Result<(), Wr
             url: url.to_owned(),
             message: format!("status {status}: {body}"),
         }),
+        400 if body.contains("partial write") => {
+            let dropped = body
+                .rsplit("dropped=")
+                .next()
+                .filter(|_| body.contains("dropped="))
+                .and_then(|rest| {
+                    let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+                    digits.parse::<usize>().ok()
+                })
+                .unwrap_or(0)
+                .max(1);
+            Err(WriteError::PartialWrite { dropped, body })
+        }
         _ => Err(WriteError::Rejected { status, body }),
     }
 }

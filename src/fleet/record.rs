@@ -313,6 +313,18 @@ impl Recorder {
                 self.next_try = tokio::time::Instant::now() + self.backoff;
                 self.backoff = (self.backoff * 2).min(BACKOFF_MAX);
             }
+            Err(WriteError::PartialWrite { dropped, body }) if self.db_ready => {
+                let dropped = dropped.min(n);
+                warn!(
+                    error = %body,
+                    points = n,
+                    refused = dropped,
+                    "InfluxDB stored part of the batch; the refused points are counted as rejected"
+                );
+                self.buffer.drain(..n);
+                self.tally.written += (n - dropped) as u64;
+                self.tally.rejected += dropped as u64;
+            }
             Err(e) => {
                 warn!(error = %e, points = n, "write refused for good; those points are dropped (counted as rejected)");
                 if self.db_ready {
