@@ -545,3 +545,32 @@ fn a_batch_stored_in_part_counts_what_was_stored() {
     assert_eq!(tally["rejected"], 2, "InfluxDB said dropped=2: {tally}");
     assert_eq!(tally["written"], 10, "8 of the first batch, 2 of the second: {tally}");
 }
+
+#[test]
+fn the_recorder_waits_for_a_router_that_is_not_up_yet() {
+    let fake = FakeInflux::start(Vec::new());
+    let port = free_port();
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let mut rec = record(&fake.url, "fake", &ep, &[]);
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(
+        rec.try_wait().unwrap().is_none(),
+        "fleet record gave up on a router that is not up yet: {:?}",
+        rec.try_wait()
+    );
+    let _router = Router::start_on(port, &[]);
+    let s = client(&ep, None).unwrap();
+    // The recorder's backoff is at most 10 s; then it subscribes.
+    let t0 = Instant::now();
+    let mut seq = 0;
+    while fake.writes.lock().unwrap().is_empty() {
+        assert!(t0.elapsed() < SLOW, "nothing recorded once the router was up");
+        seq += 1;
+        publish(&s, A, seq..=seq, Duration::from_millis(300));
+    }
+    println!("recording {:?} after the router came up", t0.elapsed());
+    let (status, tally) = stop(rec, "TERM");
+    println!("recorder: {status} {tally}");
+    assert!(tally["written"].as_u64().unwrap() >= 1, "{tally}");
+    assert!(status.success(), "{status}");
+}
