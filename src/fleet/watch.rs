@@ -8,8 +8,10 @@
 //! table is redrawn in place; otherwise (or with `--json`) every update is
 //! one JSON line.
 //!
-//! The command waits for its router: while none answers it tries again
-//! with a backoff (0.25 s doubling to 10 s), as the daemon does. A vehicle
+//! The command waits for its router: while nothing listens at its
+//! endpoints it tries again with a backoff (0.25 s doubling to 10 s), as
+//! the daemon does; a router that is up and refuses the session
+//! (credentials, TLS) is an error at once. A vehicle
 //! published by two daemons at once (two publishers interleaving on one
 //! key, [`super::publishers`]) is reported: `publishers` in its row, a
 //! warning in the log.
@@ -227,10 +229,30 @@ pub async fn open(connect: &[String], config_file: Option<&std::path::Path>) -> 
         .map_err(FleetError::zenoh(format!("cannot connect to {connect:?}")))
 }
 
+/// Whether anything accepts a TCP connection at one of the `tcp/` or
+/// `tls/` endpoints of `connect` (within 1 s each).
+async fn some_endpoint_listens(connect: &[String]) -> bool {
+    for ep in connect {
+        let Some(addr) = ep.strip_prefix("tcp/").or_else(|| ep.strip_prefix("tls/")) else {
+            continue;
+        };
+        // Zenoh's endpoint metadata (`?…`) and configuration (`#…`) are
+        // no part of the address.
+        let addr = addr.split(['?', '#']).next().unwrap_or_default();
+        let probe = tokio::time::timeout(Duration::from_secs(1), tokio::net::TcpStream::connect(addr));
+        if matches!(probe.await, Ok(Ok(_))) {
+            return true;
+        }
+    }
+    false
+}
+
 /// [`open`], tried again with a backoff while no router answers, until
 /// `shutdown` resolves (then None). A configuration that cannot load fails
-/// at once. With several endpoints the client session uses the first that
-/// answers (said at start).
+/// at once, and so does a session that a router which is up refuses
+/// (credentials, TLS, its session limit): waiting would not help. With
+/// several endpoints the client session uses the first that answers
+/// (said at start).
 pub async fn open_retrying(
     connect: &[String],
     config_file: Option<&std::path::Path>,
@@ -248,6 +270,15 @@ pub async fn open_retrying(
         session::config("client", config_file, connect)?;
         match open(connect, config_file).await {
             Ok(s) => return Ok(Some(s)),
+            Err(FleetError::Zenoh { what, message }) if some_endpoint_listens(connect).await => {
+                return Err(FleetError::Zenoh {
+                    what: format!(
+                        "{what} (a router is up there and refused the session: check the credentials and TLS of --config, \
+                         and the router's session limit)"
+                    ),
+                    message,
+                });
+            }
             Err(e) => warn!(error = %e, retry_in = ?backoff, "no router answers yet; trying again"),
         }
         tokio::select! {
