@@ -297,15 +297,19 @@ impl Recorder {
                 } else {
                     self.buffer.drain(..n);
                     self.tally.written += n as u64;
+                    // Only a write ends a backoff: a database created
+                    // again that still refuses writes backs off too.
+                    self.backoff = BACKOFF_MIN;
                 }
-                self.backoff = BACKOFF_MIN;
                 self.next_try = tokio::time::Instant::now();
             }
             Err(e @ WriteError::DatabaseNotFound { .. }) => {
                 // Ours (created at start): created again, then the batch.
                 self.tally.retries += 1;
-                warn!(error = %e, buffered = self.buffer.len(), "the database went away; creating it again, the points kept");
+                warn!(error = %e, buffered = self.buffer.len(), retry_in = ?self.backoff, "the database went away; creating it again, the points kept");
                 self.db_ready = false;
+                self.next_try = tokio::time::Instant::now() + self.backoff;
+                self.backoff = (self.backoff * 2).min(BACKOFF_MAX);
             }
             Err(e) if e.retry() || (!self.db_ready && self.db_created_once) => {
                 self.tally.retries += 1;

@@ -118,16 +118,21 @@ impl Clients {
     /// client's own limit have one.
     fn take(self: &Arc<Self>, ip: IpAddr, kind: Kind, pool: &Arc<Semaphore>) -> Option<Slot> {
         let mut m = self.0.lock().unwrap_or_else(|p| p.into_inner());
-        let held = m.entry(ip).or_default();
+        let held = m.get(&ip).copied().unwrap_or_default();
         let (n, max) = match kind {
-            Kind::Connection => (&mut held.connections, MAX_CONNECTIONS_PER_CLIENT),
-            Kind::Stream => (&mut held.streams, MAX_STREAMS_PER_CLIENT),
+            Kind::Connection => (held.connections, MAX_CONNECTIONS_PER_CLIENT),
+            Kind::Stream => (held.streams, MAX_STREAMS_PER_CLIENT),
         };
-        if *n >= max {
+        if n >= max {
             return None;
         }
+        // Only an address that holds something has an entry.
         let global = pool.clone().try_acquire_owned().ok()?;
-        *n += 1;
+        let held = m.entry(ip).or_default();
+        match kind {
+            Kind::Connection => held.connections += 1,
+            Kind::Stream => held.streams += 1,
+        }
         Some(Slot {
             clients: self.clone(),
             ip,
