@@ -131,6 +131,8 @@ impl LocalDiscomfort {
 /// // Still air: no draught.
 /// assert_eq!(draught_rate_pct(22.0, 0.03, 40.0), 0.0);
 /// ```
+// 3.14 is the standard's coefficient, not π.
+#[allow(clippy::approx_constant)]
 pub fn draught_rate_pct(t_a_c: f64, v_m_s: f64, tu_pct: f64) -> f64 {
     let v = v_m_s.max(0.05);
     let dr = (34.0 - t_a_c).max(0.0) * (v - 0.05).powf(0.62) * (0.37 * v * tu_pct + 3.14);

@@ -104,8 +104,13 @@ pub fn vapour_pressure_from_humidity_ratio(w: f64, p_pa: f64) -> f64 {
 /// ```
 /// use hvac_setpoint::physics::psychro::{humidity_ratio, P_STD_PA};
 ///
-/// // Saturated air at 20 °C holds 14.75 g/kg (ASHRAE 2017 ch. 1 Table 2).
-/// assert!((humidity_ratio(20.0, 1.0, P_STD_PA) - 0.014_75).abs() < 2e-5);
+/// // Saturated air at 20 °C and 101.325 kPa: 14.70 g/kg. (ASHRAE 2017
+/// // ch. 1 Table 2 gives 14.76 g/kg: its values include the enhancement
+/// // factor of real moist air, about 1.004, which eqs. (20)–(23), like
+/// // PsychroLib, leave out.)
+/// let w_s = humidity_ratio(20.0, 1.0, P_STD_PA);
+/// assert!((w_s - 0.014_695).abs() < 1e-6, "{w_s}");
+/// assert!((0.014_758 / w_s - 1.0).abs() < 0.005);
 /// ```
 pub fn humidity_ratio(t_c: f64, rh: f64, p_pa: f64) -> f64 {
     humidity_ratio_from_vapour_pressure(rh * saturation_pressure_pa(t_c), p_pa)
@@ -144,7 +149,7 @@ pub fn enthalpy_j_per_kg(t_c: f64, w: f64) -> f64 {
 /// assert!((saturation_pressure_pa(t_d) / p_w - 1.0).abs() < 1e-12);
 /// ```
 pub fn dew_point_c(p_w_pa: f64) -> Option<f64> {
-    if !(p_w_pa > 0.0) || p_w_pa > saturation_pressure_pa(T_MAX_C) {
+    if p_w_pa.is_nan() || p_w_pa <= 0.0 || p_w_pa > saturation_pressure_pa(T_MAX_C) {
         return None;
     }
     let target = p_w_pa.ln();
