@@ -7,11 +7,17 @@
 //!   finite; a change against the last accepted sample faster than
 //!   `max_step_per_s` over the time between them (however long ago that
 //!   was: after a gap the allowed change grows with the gap, it is never
-//!   waived); or absurdly out of range (beyond `[min, max]` by more than
-//!   the range's own width: a sensor fault, not a hot day). Samples
-//!   slightly out of range are clamped and flagged; accepted samples pass
-//!   a first-order low-pass filter with time constant `tau_s` (0: none,
-//!   i.e. hold the last value).
+//!   waived); or outside its plausibility band `[plausible_min,
+//!   plausible_max]` (a sensor fault or a field the sender does not fill,
+//!   not a hot day; unconfigured, the band is `[min, max]` widened by the
+//!   range's own width on each side). Samples outside `[min, max]` but
+//!   inside the band are clamped and flagged; accepted samples pass a
+//!   first-order low-pass filter with time constant `tau_s` (0: none, i.e.
+//!   hold the last value).
+//! - Stuck-at: an accepted raw value unchanged to the bit for longer than
+//!   `stuck_after_s` (0: never) is flagged ([`ScalarInput::stuck_for_s`]);
+//!   the value is still used, the caller degrades the status. Time the
+//!   bus is out of service does not count ([`ScalarInput::out_of_service`]).
 //! - [`DoorInput`]: door open/closed events, turned into the fraction of
 //!   time open over a sliding window (eq. 6's ζ_door).
 //!
@@ -36,9 +42,41 @@ pub enum SampleOutcome {
 pub struct ScalarSpec {
     pub min: f64,
     pub max: f64,
+    /// The plausibility band: a sample outside is rejected (see
+    /// [`ScalarSpec::default_band`] for the band when none is configured).
+    pub plausible_min: f64,
+    pub plausible_max: f64,
     pub max_step_per_s: f64,
     pub tau_s: f64,
     pub stale_after_s: f64,
+    /// A raw value unchanged for longer than this (s) is flagged as stuck
+    /// (0 or less: never).
+    pub stuck_after_s: f64,
+}
+
+impl ScalarSpec {
+    /// The band of a range `[min, max]` when none is configured: the range
+    /// widened by its own width on each side (a value that far out is a
+    /// sensor fault, not a hot day); unbounded for an unbounded range.
+    pub fn default_band(min: f64, max: f64) -> (f64, f64) {
+        let span = max - min;
+        if span.is_finite() {
+            (min - span, max + span)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
+    }
+}
+
+/// Why the last rejected sample was rejected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rejection {
+    /// Not finite (or at a time that is not).
+    NotFinite,
+    /// Outside the plausibility band: the raw value.
+    OutOfBand(f64),
+    /// A change faster than `max_step_per_s`.
+    Step,
 }
 
 /// The state of one conditioned scalar input.
@@ -53,6 +91,14 @@ pub struct ScalarInput {
     pub clamped: bool,
     /// When the last sample was rejected as implausible (−∞: never).
     pub last_rejected_s: f64,
+    /// Why it was.
+    pub last_rejection: Option<Rejection>,
+    /// Samples rejected for being outside the plausibility band.
+    pub out_of_band: u64,
+    /// Since when the accepted raw value has been the same to the bit (the
+    /// first accepted sample of that value, or the bus's return to
+    /// service, whichever is later).
+    unchanged_since_s: f64,
 }
 
 impl ScalarInput {
@@ -64,6 +110,9 @@ impl ScalarInput {
             last_sample_s: f64::NEG_INFINITY,
             clamped: false,
             last_rejected_s: f64::NEG_INFINITY,
+            last_rejection: None,
+            out_of_band: 0,
+            unchanged_since_s: f64::NEG_INFINITY,
         }
     }
 
@@ -80,10 +129,14 @@ impl ScalarInput {
     }
 
     fn sample_checked(&mut self, t_s: f64, raw: f64, check_step: bool) -> SampleOutcome {
-        if !self.plausible(t_s, raw, check_step) {
+        if let Some(why) = self.implausible(t_s, raw, check_step) {
             if t_s.is_finite() {
                 self.last_rejected_s = t_s;
             }
+            if let Rejection::OutOfBand(_) = why {
+                self.out_of_band += 1;
+            }
+            self.last_rejection = Some(why);
             return SampleOutcome::Rejected;
         }
         let clamped = raw < self.spec.min || raw > self.spec.max;
@@ -98,6 +151,9 @@ impl ScalarInput {
             // First sample, after a gap, or no filter: take it as it is.
             _ => x,
         });
+        if self.last_raw.is_none_or(|(_, x0)| x0.to_bits() != raw.to_bits()) {
+            self.unchanged_since_s = t_s;
+        }
         self.last_raw = Some((t_s, raw));
         self.last_sample_s = t_s;
         self.clamped = clamped;
@@ -108,20 +164,58 @@ impl ScalarInput {
         }
     }
 
-    /// Finite, not absurdly out of range, and within `max_step_per_s` of
-    /// the last accepted sample over the time since it (at least 0.1 s, so
-    /// that two samples in the same instant can still differ a little).
-    fn plausible(&self, t_s: f64, raw: f64, check_step: bool) -> bool {
+    /// Why a sample is implausible, if it is: not finite, outside the
+    /// plausibility band, or beyond `max_step_per_s` of the last accepted
+    /// sample over the time since it (at least 0.1 s, so that two samples
+    /// in the same instant can still differ a little).
+    fn implausible(&self, t_s: f64, raw: f64, check_step: bool) -> Option<Rejection> {
         if !raw.is_finite() || !t_s.is_finite() {
-            return false;
+            return Some(Rejection::NotFinite);
         }
-        let span = self.spec.max - self.spec.min;
-        if span.is_finite() && (raw < self.spec.min - span || raw > self.spec.max + span) {
-            return false;
+        // (A NaN bound rejects nothing; the config refuses one.)
+        if raw < self.spec.plausible_min || raw > self.spec.plausible_max {
+            return Some(Rejection::OutOfBand(raw));
         }
         match self.last_raw {
-            Some((t0, x0)) if check_step => (raw - x0).abs() <= self.spec.max_step_per_s * (t_s - t0).max(0.1),
-            _ => true,
+            Some((t0, x0)) if check_step && (raw - x0).abs() > self.spec.max_step_per_s * (t_s - t0).max(0.1) => {
+                Some(Rejection::Step)
+            }
+            _ => None,
+        }
+    }
+
+    /// The last rejection was at most `within_s` before `now_s` and for
+    /// being outside the band: the raw value rejected.
+    pub fn out_of_band_within(&self, now_s: f64, within_s: f64) -> Option<f64> {
+        match self.last_rejection {
+            Some(Rejection::OutOfBand(raw)) if self.rejected_within(now_s, within_s) => Some(raw),
+            _ => None,
+        }
+    }
+
+    /// How long the accepted raw value has been the same to the bit, when
+    /// that is longer than `stuck_after_s` (None: not stuck, stuck-at off,
+    /// or stale: a silent sensor is stale, not stuck).
+    pub fn stuck_for_s(&self, now_s: f64) -> Option<f64> {
+        let after = self.spec.stuck_after_s;
+        if !(after > 0.0) || self.is_stale(now_s) {
+            return None;
+        }
+        let unchanged = self.last_sample_s - self.unchanged_since_s;
+        (unchanged > after).then_some(unchanged)
+    }
+
+    /// The raw value last accepted.
+    pub fn last_raw(&self) -> Option<f64> {
+        self.last_raw.map(|(_, x)| x)
+    }
+
+    /// The bus is out of service at `now_s` (parked, plugged in at the
+    /// depot): an unchanged value is normal then, so the stuck-at clock
+    /// starts again from here.
+    pub fn out_of_service(&mut self, now_s: f64) {
+        if now_s.is_finite() && now_s > self.unchanged_since_s {
+            self.unchanged_since_s = now_s;
         }
     }
 
@@ -285,12 +379,16 @@ mod tests {
     use super::*;
 
     fn spec() -> ScalarSpec {
+        let (plausible_min, plausible_max) = ScalarSpec::default_band(-40.0, 60.0);
         ScalarSpec {
             min: -40.0,
             max: 60.0,
+            plausible_min,
+            plausible_max,
             max_step_per_s: 5.0,
             tau_s: 60.0,
             stale_after_s: 10.0,
+            stuck_after_s: 0.0,
         }
     }
 
@@ -347,6 +445,79 @@ mod tests {
         assert_eq!(s.sample(0.0, 80.0), SampleOutcome::Clamped);
         assert_eq!(s.value(), Some(60.0));
         assert!(s.clamped);
+    }
+
+    #[test]
+    fn a_configured_band_rejects_outside_and_counts() {
+        let mut s = ScalarInput::new(ScalarSpec {
+            plausible_min: -40.0,
+            plausible_max: 70.0,
+            tau_s: 0.0,
+            ..spec()
+        });
+        // Raw 0x0000 of SPN 170: −273 °C, every second.
+        for t in 0..3 {
+            assert_eq!(s.sample(f64::from(t), -273.0), SampleOutcome::Rejected);
+        }
+        assert_eq!(s.out_of_band, 3);
+        assert_eq!(s.last_rejection, Some(Rejection::OutOfBand(-273.0)));
+        assert_eq!(s.value(), None, "never used");
+        assert_eq!(s.out_of_band_within(2.0, 10.0), Some(-273.0));
+        assert_eq!(s.out_of_band_within(12.5, 10.0), None);
+        // Inside the band but beyond [min, max] (max 60): clamped.
+        assert_eq!(s.sample(3.0, 65.0), SampleOutcome::Clamped);
+        assert_eq!(s.value(), Some(60.0));
+        // A step rejection is no band rejection.
+        assert_eq!(s.sample(4.0, 0.0), SampleOutcome::Rejected);
+        assert_eq!((s.last_rejection, s.out_of_band), (Some(Rejection::Step), 3));
+        assert_eq!(s.out_of_band_within(4.0, 10.0), None);
+        // Just outside: rejected, where the default band would clamp it.
+        assert_eq!(s.sample(100.0, 70.5), SampleOutcome::Rejected);
+        assert_eq!(s.out_of_band, 4);
+        assert_eq!(s.value(), Some(60.0));
+    }
+
+    #[test]
+    fn the_default_band_is_the_range_widened_by_its_width() {
+        assert_eq!(ScalarSpec::default_band(-40.0, 60.0), (-140.0, 160.0));
+        let (lo, hi) = ScalarSpec::default_band(f64::NEG_INFINITY, 60.0);
+        assert!(lo == f64::NEG_INFINITY && hi == f64::INFINITY);
+        let mut s = ScalarInput::new(spec());
+        assert_eq!(s.sample(0.0, 159.0), SampleOutcome::Clamped);
+        assert_eq!(s.sample(1000.0, 161.0), SampleOutcome::Rejected);
+    }
+
+    #[test]
+    fn a_value_unchanged_to_the_bit_is_stuck_after_the_configured_time() {
+        let mut s = ScalarInput::new(ScalarSpec {
+            stuck_after_s: 60.0,
+            ..spec()
+        });
+        for t in 0..=60 {
+            s.sample(f64::from(t), 12.5);
+        }
+        assert_eq!(s.stuck_for_s(60.0), None, "60 s is not longer than 60 s");
+        s.sample(61.0, 12.5);
+        assert_eq!(s.stuck_for_s(61.0), Some(61.0));
+        // Stale (silent for 10 s): not stuck, stale.
+        assert_eq!(s.stuck_for_s(72.0), None);
+        // The least change of the raw value restarts the clock.
+        s.sample(72.0, 12.5 + f64::EPSILON * 16.0);
+        assert_eq!(s.stuck_for_s(72.0), None);
+        for t in 73..=140 {
+            s.sample(f64::from(t), 12.5 + f64::EPSILON * 16.0);
+        }
+        assert_eq!(s.stuck_for_s(140.0), Some(68.0));
+        // Out of service the clock starts again.
+        s.out_of_service(140.0);
+        s.sample(141.0, 12.5 + f64::EPSILON * 16.0);
+        assert_eq!(s.stuck_for_s(141.0), None);
+        // Off (0): never.
+        let mut off = ScalarInput::new(spec());
+        for t in 0..1000 {
+            off.sample(f64::from(t), 1.0);
+        }
+        assert_eq!(off.stuck_for_s(999.0), None);
     }
 
     #[test]

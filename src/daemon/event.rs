@@ -127,6 +127,9 @@ pub const MAX_READINGS_PER_FRAME: usize = 4;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
     pub t_s: f64,
+    /// The J1939 source address of the frame it came from (the low byte of
+    /// a 29-bit identifier); None for a Zenoh sample or an 11-bit frame.
+    pub source_address: Option<u8>,
     readings: [(InputId, Reading); MAX_READINGS_PER_FRAME],
     len: u8,
 }
@@ -136,6 +139,7 @@ impl Event {
     pub fn at(t_s: f64) -> Event {
         Event {
             t_s,
+            source_address: None,
             readings: [(InputId::Ambient, Reading::Missing); MAX_READINGS_PER_FRAME],
             len: 0,
         }

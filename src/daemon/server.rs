@@ -349,7 +349,8 @@ impl Daemon {
             )));
             self.last_status = Some(msg.status);
         }
-        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) = (Some(msg), self.pipeline.energy());
+        *self.latest.lock().unwrap_or_else(|p| p.into_inner()) =
+            (Some(msg), self.pipeline.energy(), self.pipeline.signal_health());
         let put = self.publisher.put(body).timestamp(self.session.new_timestamp());
         if let Err(e) = put.await {
             Counters::inc(&self.counters.publish_errors);

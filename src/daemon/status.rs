@@ -1,10 +1,13 @@
 //! What the daemon's status queryable ([`Template::STATUS`]) answers: the
 //! latest setpoint message, the energy counted since start against the
-//! configured baseline, and the daemon's counters.
+//! configured baseline, the daemon's counters, and each conditioned
+//! signal's health (its CAN sources, plausibility rejections, stuck-at
+//! state; `daemon::pipeline::health`).
 
 use serde::Serialize;
 
 use crate::daemon::counters::CounterSnapshot;
+use crate::daemon::pipeline::health::SignalHealth;
 use crate::wire::SetpointMessage;
 #[cfg(doc)]
 use crate::wire::Template;
@@ -46,6 +49,8 @@ pub struct StatusReply<'a> {
     pub latest: Option<&'a SetpointMessage>,
     pub energy: EnergyTally,
     pub counters: CounterSnapshot,
+    /// Each conditioned signal's health, as of the latest message.
+    pub signals: &'a [SignalHealth],
     pub uptime_s: f64,
     pub config: String,
 }

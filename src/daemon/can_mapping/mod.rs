@@ -371,6 +371,7 @@ pub async fn forward(
 /// A frame's readings as one arrival (decoded and counted).
 pub fn arrival(raw: &RawFrame, t_s: f64, mapping: &CanMapping, counters: &Counters) -> Event {
     let mut ev = Event::at(t_s);
+    ev.source_address = raw.extended.then_some((raw.id & 0xFF) as u8);
     mapping.on_frame(raw, counters, |input, reading| {
         ev.push(input, reading);
     });

@@ -9,7 +9,7 @@
 use serde::Deserialize;
 
 use crate::daemon::condition::ScalarSpec;
-use crate::daemon::config::inputs::Source;
+use crate::daemon::config::inputs::{SignalHealthSpec, Source};
 
 /// `[output.cm1]`: the standard J1939 CM1 command (PGN 57344) a stock HVAC
 /// controller reads, sent through the CAN writer at its own period.
@@ -106,17 +106,28 @@ pub struct FeedbackSpec {
     pub max_step_per_s: Option<f64>,
     #[serde(default)]
     pub tau_s: Option<f64>,
+    /// The plausibility keys (see [`SignalHealthSpec`]).
+    #[serde(default)]
+    pub plausible: Option<[f64; 2]>,
+    #[serde(default)]
+    pub stuck_after_s: f64,
+    #[serde(default)]
+    pub preferred_source_address: Option<u8>,
 }
 
 impl FeedbackSpec {
-    pub fn scalar_spec(&self) -> ScalarSpec {
-        ScalarSpec {
-            min: self.min.unwrap_or(f64::NEG_INFINITY),
-            max: self.max.unwrap_or(f64::INFINITY),
-            max_step_per_s: self.max_step_per_s.unwrap_or(f64::INFINITY),
-            tau_s: self.tau_s.unwrap_or(0.0),
-            stale_after_s: self.stale_after_s,
+    /// Its plausibility keys.
+    pub fn health(&self) -> SignalHealthSpec {
+        SignalHealthSpec {
+            plausible: self.plausible,
+            stuck_after_s: self.stuck_after_s,
+            preferred_source_address: self.preferred_source_address,
         }
+    }
+
+    pub fn scalar_spec(&self) -> ScalarSpec {
+        self.health()
+            .scalar_spec(self.min, self.max, self.max_step_per_s, self.tau_s, self.stale_after_s)
     }
 
     fn can(message: &str, signal: &str, min: f64, max: f64, max_step_per_s: f64, tau_s: f64) -> FeedbackSpec {
@@ -131,6 +142,9 @@ impl FeedbackSpec {
             max: Some(max),
             max_step_per_s: Some(max_step_per_s),
             tau_s: Some(tau_s),
+            plausible: None,
+            stuck_after_s: 0.0,
+            preferred_source_address: None,
         }
     }
 }
@@ -154,8 +168,17 @@ impl Default for FeedbackConfig {
         FeedbackConfig {
             margin_k: 2.0,
             after_s: 900.0,
-            cabin_temperature: FeedbackSpec::can("AMB", "CabInteriorTemp", -40.0, 70.0, 3.0, 30.0),
-            cabin_humidity: FeedbackSpec::can("AAI", "RelativeHumidity", 0.0, 100.0, 20.0, 0.0),
+            // (The shipped values, reasons in config/daemon.toml.)
+            cabin_temperature: FeedbackSpec {
+                plausible: Some([-40.0, 70.0]),
+                stuck_after_s: 3600.0,
+                ..FeedbackSpec::can("AMB", "CabInteriorTemp", -40.0, 70.0, 3.0, 30.0)
+            },
+            cabin_humidity: FeedbackSpec {
+                plausible: Some([0.0, 100.0]),
+                stuck_after_s: 7200.0,
+                ..FeedbackSpec::can("AAI", "RelativeHumidity", 0.0, 100.0, 20.0, 0.0)
+            },
         }
     }
 }
@@ -209,6 +232,7 @@ pub(crate) fn validate(c: &Cm1Config, p: &PassengerCountConfig, f: &FeedbackConf
         if !s.enabled {
             continue;
         }
+        s.health().validate(&format!("feedback.{name}"))?;
         match s.source {
             Source::Can
                 if s.message.as_deref().is_none_or(str::is_empty) || s.signal.as_deref().is_none_or(str::is_empty) =>

@@ -17,7 +17,7 @@ use thiserror::Error;
 use crate::wire::{self, Template};
 
 pub use depot::{DepotDaemonConfig, PluggedInConfig};
-pub use inputs::{InputSpec, Inputs, Source};
+pub use inputs::{InputSpec, Inputs, SignalHealthSpec, Source};
 pub use interfaces::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
 
 #[derive(Debug, Error)]
@@ -346,6 +346,7 @@ impl DaemonConfig {
                     s.stale_after_s
                 )));
             }
+            s.health().validate(&format!("inputs.{name}")).map_err(invalid)?;
             if !s.required && s.default.is_none() {
                 return Err(invalid(format!(
                     "{}: a non-required input needs a `default` to use while it is stale",

@@ -270,3 +270,60 @@ fn the_depot_section_defaults_to_its_shipped_values_and_names_bad_keys() {
     ));
     assert_eq!(a.restart_only_changes(&c), ["depot.departure_key"]);
 }
+
+#[test]
+fn plausibility_keys_are_optional_checked_and_name_their_key() {
+    // Without them (a file from before they existed): the band derived
+    // from [min, max], stuck-at off, no preferred source.
+    let mut old = BUNDLED.to_string();
+    for line in BUNDLED.lines() {
+        if line.starts_with("plausible = ") || line.starts_with("stuck_after_s = ") {
+            old = old.replace(&format!("{line}\n"), "");
+        }
+    }
+    assert!(!old.contains("\nplausible =") && !old.contains("\nstuck_after_s ="));
+    let c = parse(&old);
+    let a = c.inputs.ambient.scalar_spec();
+    assert_eq!(
+        (a.plausible_min, a.plausible_max, a.stuck_after_s),
+        (-140.0, 160.0, 0.0)
+    );
+    let cab = c.feedback.cabin_temperature.scalar_spec();
+    assert_eq!((cab.plausible_min, cab.plausible_max), (-150.0, 180.0));
+    // Shipped: the bands of config/daemon.toml.
+    let s = parse(BUNDLED);
+    let a = s.inputs.ambient.scalar_spec();
+    assert_eq!(
+        (a.plausible_min, a.plausible_max, a.stuck_after_s),
+        (-50.0, 60.0, 7200.0)
+    );
+    assert_eq!(s.inputs.passengers.plausible, Some([0.0, 160.0]));
+    assert_eq!(s.feedback.cabin_temperature.plausible, Some([-40.0, 70.0]));
+    for (from, to, key) in [
+        (
+            "plausible = [-50.0, 60.0]",
+            "plausible = [60.0, -50.0]",
+            "inputs.ambient.plausible",
+        ),
+        (
+            "plausible = [-40.0, 70.0]",
+            "plausible = [nan, 70.0]",
+            "feedback.cabin_temperature.plausible",
+        ),
+        (
+            "(off) for it.\nstuck_after_s = 7200.0",
+            "(off) for it.\nstuck_after_s = -1.0",
+            "inputs.ambient.stuck_after_s",
+        ),
+        (
+            "plausible = [0.0, 1500.0]",
+            "plausible = [0.0, 1500.0]\nplausibel = 3",
+            "plausibel",
+        ),
+    ] {
+        let e = DaemonConfig::from_toml_str(&edited(from, to), Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(key) && e.contains("d.toml"), "{key}: {e}");
+    }
+}

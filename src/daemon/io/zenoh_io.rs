@@ -19,13 +19,14 @@ use crate::daemon::config::{DaemonConfig, Source, ZenohConfig};
 use crate::daemon::counters::Counters;
 use crate::daemon::error::DaemonError;
 use crate::daemon::event::{Event, InputId, PassengerCount, Reading};
+use crate::daemon::pipeline::health::SignalHealth;
 use crate::daemon::status::{EnergyTally, StatusReply};
 use crate::wire::SCHEMA;
 use crate::wire::setpoint::SetpointMessage;
 
 /// The latest published setpoint and the energy tally, shared with the
 /// status queryable.
-pub type Latest = Arc<Mutex<(Option<SetpointMessage>, EnergyTally)>>;
+pub type Latest = Arc<Mutex<(Option<SetpointMessage>, EnergyTally, Vec<SignalHealth>)>>;
 
 /// Parse a Zenoh input payload: a plain number, or JSON (a number or an
 /// object with a numeric "value").
@@ -313,6 +314,7 @@ pub async fn run_status_queryable(
                 latest: guard.0.as_ref(),
                 energy: guard.1,
                 counters: counters.snapshot(),
+                signals: &guard.2,
                 uptime_s: clock.now_s(),
                 config: config.clone(),
             })

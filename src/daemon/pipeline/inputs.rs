@@ -94,10 +94,20 @@ impl Pipeline {
             // A required input's rejected sample makes its value suspect
             // for its stale_after_s (an optional one's only shows in its
             // `rejected_recently` flag).
+            // (A sample outside the band is named, with its value, by the
+            // signal's health: `health_reasons`.)
             if st.used.rejected_recently && spec.required {
-                reasons.push(format!(
-                    "{name}: implausible sample rejected (the last plausible value is used)"
-                ));
+                let out_of_band = match name {
+                    InputName::Ambient => &self.ambient,
+                    InputName::Irradiance => &self.irradiance,
+                    _ => &self.passengers,
+                }
+                .out_of_band_within(now_s, spec.stale_after_s);
+                if out_of_band.is_none() {
+                    reasons.push(format!(
+                        "{name}: implausible sample rejected (the last plausible value is used)"
+                    ));
+                }
                 suspect = true;
             }
             if name == InputName::Passengers && !st.used.stale && self.counter.drift_exceeded() {

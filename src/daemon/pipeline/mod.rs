@@ -14,18 +14,21 @@
 //! and exitings → occupancy), [`cab_feedback`] (the cabin's measured
 //! temperature and humidity, and whether the cabin reaches its target),
 //! [`cab_command`] (the controller's single target, the CM1 command) and
-//! [`baseline`] (what the configured status-quo curve would draw, live).
+//! [`baseline`] (what the configured status-quo curve would draw, live);
+//! [`health`] (each signal's sources, plausibility band and stuck-at
+//! state, in the status).
 
 pub mod baseline;
 pub mod cab_command;
 pub mod cab_feedback;
+pub mod health;
 mod inputs;
 pub mod passenger_count;
 
 use std::sync::Arc;
 
 use crate::daemon::condition::{DoorInput, SampleOutcome, ScalarInput};
-use crate::daemon::config::{DaemonConfig, Source};
+use crate::daemon::config::{DaemonConfig, SignalHealthSpec, Source};
 use crate::daemon::counters::Counters;
 pub use crate::daemon::event::{Event, InputId, InputName, PassengerCount, Reading};
 use crate::daemon::status::EnergyTally;
@@ -36,6 +39,7 @@ use crate::wire::precondition::PreconditionUsed;
 use crate::wire::setpoint::{InputUsed, InputsUsed, SetpointMessage, Status, TableId};
 use baseline::LiveBaseline;
 use cab_feedback::{CabFeedback, table_rh_pct};
+use health::{Signal, SignalHealth, SourceChoice};
 use passenger_count::{PassengerCounter, count_spec};
 
 /// What was last published, and when.
@@ -77,6 +81,48 @@ pub struct Pipeline {
     energy: EnergyTally,
     /// The depot plan's setpoint, while it is held.
     precondition: Option<PreconditionUsed>,
+    /// Per signal, in [`Signal::ALL`] order: its CAN sources, whether it
+    /// was stuck at the last evaluation, and how often it became so.
+    sources: [SourceChoice; 6],
+    stuck_before: [bool; 6],
+    stuck_episodes: [u64; 6],
+    /// False while the bus is out of service (plugged in at the depot):
+    /// no stuck-at flags then.
+    in_service: bool,
+}
+
+/// A signal's plausibility keys, its `stale_after_s`, and whether it is
+/// used at all.
+fn signal_config(cfg: &DaemonConfig, s: Signal) -> (SignalHealthSpec, f64, bool) {
+    let f = &cfg.feedback;
+    match s {
+        Signal::CabinTemperature => (
+            f.cabin_temperature.health(),
+            f.cabin_temperature.stale_after_s,
+            f.cabin_temperature.enabled,
+        ),
+        Signal::CabinHumidity => (
+            f.cabin_humidity.health(),
+            f.cabin_humidity.stale_after_s,
+            f.cabin_humidity.enabled,
+        ),
+        _ => {
+            let i = cfg.inputs.get(match s {
+                Signal::Ambient => InputName::Ambient,
+                Signal::Irradiance => InputName::Irradiance,
+                Signal::Passengers => InputName::Passengers,
+                _ => InputName::Doors,
+            });
+            (i.health(), i.stale_after_s, true)
+        }
+    }
+}
+
+fn source_choices(cfg: &DaemonConfig) -> [SourceChoice; 6] {
+    Signal::ALL.map(|s| {
+        let (h, stale_after_s, _) = signal_config(cfg, s);
+        SourceChoice::new(h.preferred_source_address, stale_after_s)
+    })
 }
 
 impl Pipeline {
@@ -109,6 +155,10 @@ impl Pipeline {
             baseline: None,
             energy: EnergyTally::default(),
             precondition: None,
+            sources: source_choices(&cfg),
+            stuck_before: [false; 6],
+            stuck_episodes: [0; 6],
+            in_service: true,
             cfg,
             table,
             counters,
@@ -128,6 +178,17 @@ impl Pipeline {
         self.counter.spec = count_spec(&cfg);
         self.feedback.reconfigure(&cfg.feedback);
         self.rh_table_pct = table_rh_pct(&table);
+        for (c, new) in self.sources.iter_mut().zip(source_choices(&cfg)) {
+            // The sources seen are kept; the choice starts again if the
+            // preferred address changed.
+            if c.preferred != new.preferred {
+                let seen = std::mem::take(&mut c.seen);
+                *c = new;
+                c.seen = seen;
+            } else {
+                c.handover_after_s = new.handover_after_s;
+            }
+        }
         self.window = window;
         self.cfg = cfg;
         self.table = table;
@@ -175,11 +236,141 @@ impl Pipeline {
         });
     }
 
-    /// Feed all readings of one arrival (a frame, a sample).
+    /// Feed all readings of one arrival (a frame, a sample). A CAN
+    /// reading from a source that is not its signal's (see [`health`]) is
+    /// counted (`readings_other_source`) and not used.
     pub fn on_arrival(&mut self, ev: &Event) {
         for &(input, reading) in ev.readings() {
+            if let (Some(address), Some(signal)) = (ev.source_address, Signal::of(input))
+                && let Some(choice) = self.sources.get_mut(signal.index())
+                && !choice.admit(address, ev.t_s, reading)
+            {
+                Counters::inc(&self.counters.readings_other_source);
+                continue;
+            }
             self.on_reading(ev.t_s, input, reading);
         }
+    }
+
+    /// Whether the bus is in service (not plugged in at the depot): out of
+    /// service, an unchanged value is normal and no signal is flagged as
+    /// stuck; the stuck-at time starts again on the return to service.
+    pub fn set_in_service(&mut self, in_service: bool) {
+        self.in_service = in_service;
+    }
+
+    /// The conditioned scalar of a signal (None: the doors, no scalar).
+    fn scalar(&self, s: Signal) -> Option<&ScalarInput> {
+        match s {
+            Signal::Ambient => Some(&self.ambient),
+            Signal::Irradiance => Some(&self.irradiance),
+            Signal::Passengers => Some(&self.passengers),
+            Signal::Doors => None,
+            Signal::CabinTemperature => Some(&self.feedback.temperature),
+            Signal::CabinHumidity => Some(&self.feedback.humidity),
+        }
+    }
+
+    fn scalars_mut(&mut self) -> [&mut ScalarInput; 5] {
+        [
+            &mut self.ambient,
+            &mut self.irradiance,
+            &mut self.passengers,
+            &mut self.feedback.temperature,
+            &mut self.feedback.humidity,
+        ]
+    }
+
+    /// Samples rejected for being outside their band, over all signals.
+    fn out_of_band_total(&self) -> u64 {
+        Signal::ALL
+            .iter()
+            .filter_map(|&s| self.scalar(s))
+            .map(|x| x.out_of_band)
+            .sum()
+    }
+
+    /// Each signal's plausibility reasons at `now_s` (a sample outside its
+    /// band within its `stale_after_s`, a value stuck), the inputs' and the
+    /// feedback's apart; counts the signals that became stuck.
+    fn health_reasons(&mut self, now_s: f64) -> (Vec<String>, Vec<String>) {
+        if !self.in_service {
+            for s in self.scalars_mut() {
+                s.out_of_service(now_s);
+            }
+        }
+        let (mut inputs, mut feedback) = (Vec::new(), Vec::new());
+        for sig in Signal::ALL {
+            let (h, stale_after_s, enabled) = signal_config(&self.cfg, sig);
+            let Some(x) = self.scalar(sig).filter(|_| enabled) else {
+                continue;
+            };
+            let name = sig.config_name();
+            let mut reasons = Vec::new();
+            if let Some(raw) = x.out_of_band_within(now_s, stale_after_s) {
+                let band = |v: f64| {
+                    if v.is_finite() {
+                        format!("{v}")
+                    } else {
+                        "unbounded".into()
+                    }
+                };
+                reasons.push(format!(
+                    "{name}: implausible sample {raw} outside the plausible band [{}, {}] rejected ({} since start;                      the last plausible value is used; see {name}.plausible)",
+                    band(x.spec.plausible_min),
+                    band(x.spec.plausible_max),
+                    x.out_of_band
+                ));
+            }
+            let stuck = x.stuck_for_s(now_s);
+            if let (Some(for_s), Some(raw)) = (stuck, x.last_raw()) {
+                reasons.push(format!(
+                    "{name}: the value {raw} unchanged for {for_s:.0} s in service (stuck_after_s {}): the sensor                      may be stuck; still used",
+                    h.stuck_after_s
+                ));
+            }
+            let i = sig.index();
+            if stuck.is_some() && !self.stuck_before[i] {
+                self.stuck_episodes[i] += 1;
+                Counters::inc(&self.counters.signals_stuck);
+            }
+            self.stuck_before[i] = stuck.is_some();
+            match sig {
+                Signal::CabinTemperature | Signal::CabinHumidity => feedback.extend(reasons),
+                _ => inputs.extend(reasons),
+            }
+        }
+        (inputs, feedback)
+    }
+
+    /// Each signal's sources, band and stuck-at state, for the status.
+    pub fn signal_health(&self) -> Vec<SignalHealth> {
+        Signal::ALL
+            .into_iter()
+            .map(|sig| {
+                let (h, _, _) = signal_config(&self.cfg, sig);
+                let x = self.scalar(sig);
+                let finite = |v: f64| v.is_finite().then_some(v);
+                let choice = &self.sources[sig.index()];
+                SignalHealth {
+                    signal: sig.config_name(),
+                    plausible: x.map_or([None, None], |x| {
+                        [finite(x.spec.plausible_min), finite(x.spec.plausible_max)]
+                    }),
+                    rejected_implausible: x.map_or(0, |x| x.out_of_band),
+                    last_implausible: x.and_then(|x| match x.last_rejection {
+                        Some(crate::daemon::condition::Rejection::OutOfBand(v)) => Some(v),
+                        _ => None,
+                    }),
+                    stuck: self.stuck_before[sig.index()],
+                    stuck_after_s: h.stuck_after_s,
+                    stuck_episodes: self.stuck_episodes[sig.index()],
+                    sources_seen: choice.seen.clone(),
+                    source_used: choice.used(),
+                    preferred_source_address: h.preferred_source_address,
+                }
+            })
+            .collect()
     }
 
     /// Feed one reading taken at `t_s`.
@@ -188,6 +379,7 @@ impl Pipeline {
             Counters::inc(&self.counters.signals_not_available);
             return;
         };
+        let out_of_band_before = self.out_of_band_total();
         let outcome = match input {
             // The daemon's depot state machine reads it, not the pipeline.
             InputId::PluggedIn => return,
@@ -234,6 +426,10 @@ impl Pipeline {
             }
         };
         self.count(outcome);
+        let out_of_band = self.out_of_band_total().saturating_sub(out_of_band_before);
+        if out_of_band > 0 {
+            Counters::add(&self.counters.samples_implausible, out_of_band);
+        }
     }
 
     /// One passenger count (see `passenger_count::feed`).
@@ -318,6 +514,8 @@ impl Pipeline {
             required_stale_since,
             suspect,
         } = self.assess_inputs(now_s);
+        let (input_health, feedback_health) = self.health_reasons(now_s);
+        reasons.extend(input_health);
         let mut msg = self.blank_message(unix_s, states.map(|s| s.used));
         let (target_heat, target_cool) = match required_stale_since {
             None => {
@@ -342,6 +540,12 @@ impl Pipeline {
         }
         self.apply_precondition(&mut msg);
         self.cabin(now_s, &mut msg);
+        if !feedback_health.is_empty() {
+            msg.reasons.extend(feedback_health);
+            if msg.status == Status::Ok {
+                msg.status = Status::Degraded;
+            }
+        }
         msg
     }
 

@@ -403,3 +403,198 @@ fn a_depot_plan_replaces_the_setpoint_only_while_it_is_held() {
     }));
     assert_eq!(p.poll(5000.0, 5000.0).unwrap().precondition, None);
 }
+
+/// Feed every input at `t` and poll a message.
+fn fed_message(p: &mut Pipeline, t: f64, ambient: f64) -> SetpointMessage {
+    feed(p, t, ambient);
+    p.stopping(t, t)
+}
+
+fn health<'a>(h: &'a [SignalHealth], name: &str) -> &'a SignalHealth {
+    h.iter().find(|s| s.signal == name).expect(name)
+}
+
+#[test]
+fn an_unfilled_cabin_field_is_rejected_counted_and_named() {
+    // A chassis controller's AMB with raw 0x0000 in SPN 170: −273 °C.
+    let mut p = pipeline(&[]);
+    for t in 0..5 {
+        p.on_reading(f64::from(t), InputId::CabTemperature, Reading::Value(-273.0));
+    }
+    let m = fed_message(&mut p, 5.0, 5.0);
+    assert_eq!(m.t_cab_measured_c, None, "never used");
+    let r = m
+        .reasons
+        .iter()
+        .find(|r| r.starts_with("feedback.cabin_temperature: implausible sample -273"))
+        .unwrap_or_else(|| panic!("{:?}", m.reasons));
+    assert!(r.contains("[-40, 70]") && r.contains("5 since start"), "{r}");
+    assert_eq!(p.counters.snapshot().samples_implausible, 5);
+    let h = p.signal_health();
+    let cab = health(&h, "feedback.cabin_temperature");
+    assert_eq!((cab.rejected_implausible, cab.last_implausible), (5, Some(-273.0)));
+    assert_eq!(cab.plausible, [Some(-40.0), Some(70.0)]);
+    // The rest of the message is the table's; the status only degraded.
+    let mut q = pipeline(&[]);
+    feed(&mut q, 5.0, 5.0);
+    let clean = q.poll(5.0, 5.0).unwrap();
+    assert_eq!(clean.status, Status::Ok, "{:?}", clean.reasons);
+    let m = p.poll(5.0, 5.0).unwrap();
+    assert_eq!(m.status, Status::Degraded, "{:?}", m.reasons);
+    // Once the last rejection is older than stale_after_s (10 s), and the
+    // field is filled, the reason is gone.
+    for t in 6..=16 {
+        feed(&mut p, f64::from(t), 5.0);
+        p.on_reading(f64::from(t), InputId::CabTemperature, Reading::Value(21.0));
+    }
+    let m = p.poll(16.0, 16.0).unwrap();
+    assert!(!m.reasons.iter().any(|r| r.contains("implausible")), "{:?}", m.reasons);
+    assert_eq!(m.t_cab_measured_c.map(|t| t.round()), Some(21.0));
+}
+
+#[test]
+fn the_ambient_band_rejects_what_the_default_band_clamps() {
+    // Shipped: [-50, 60]; 61 °C is rejected and named.
+    let mut p = pipeline(&[]);
+    feed(&mut p, 0.0, 20.0);
+    p.on_reading(1.0, InputId::Ambient, Reading::Value(61.0));
+    let m = p.poll(1.0, 1.0).unwrap();
+    assert_eq!(m.status, Status::Degraded);
+    assert!(
+        m.reasons
+            .iter()
+            .any(|r| r.starts_with("inputs.ambient: implausible sample 61 outside")),
+        "{:?}",
+        m.reasons
+    );
+    assert_eq!(m.inputs.t_amb_c.value, Some(20.0));
+    // Without the key the band is [min, max] widened by its width, as
+    // before the key existed: 61 °C is clamped to max = 60.
+    let mut d = pipeline(&[("plausible = [-50.0, 60.0]\n", "")]);
+    d.on_reading(0.0, InputId::Ambient, Reading::Value(61.0));
+    assert_eq!(d.counters.snapshot().samples_clamped, 1);
+    assert_eq!(d.counters.snapshot().samples_implausible, 0);
+    let h = d.signal_health();
+    assert_eq!(health(&h, "inputs.ambient").plausible, [Some(-140.0), Some(160.0)]);
+}
+
+#[test]
+fn a_stuck_value_is_flagged_once_and_still_used() {
+    let mut p = pipeline(&[("stuck_after_s = 7200.0\n", "stuck_after_s = 60.0\n")]);
+    for t in 0..=60 {
+        feed(&mut p, f64::from(t), -3.0);
+    }
+    let m = p.poll(60.0, 60.0).unwrap();
+    assert!(!m.reasons.iter().any(|r| r.contains("stuck")), "{:?}", m.reasons);
+    for t in 61..=90 {
+        feed(&mut p, f64::from(t), -3.0);
+        p.poll(f64::from(t), f64::from(t));
+    }
+    let m = p.stopping(90.0, 90.0);
+    let r = m
+        .reasons
+        .iter()
+        .find(|r| r.starts_with("inputs.ambient: the value -3 unchanged for 90 s"))
+        .unwrap_or_else(|| panic!("{:?}", m.reasons));
+    assert!(r.contains("stuck_after_s 60"), "{r}");
+    assert_eq!(m.inputs.t_amb_c.value, Some(-3.0), "still used");
+    assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
+    // Flagged once over 30 evaluations: one episode.
+    assert_eq!(p.counters.snapshot().signals_stuck, 1);
+    let h = p.signal_health();
+    let a = health(&h, "inputs.ambient");
+    assert!(a.stuck && a.stuck_episodes == 1 && a.stuck_after_s == 60.0, "{a:?}");
+    // Passengers (stuck-at off as shipped) are constant too: no flag.
+    assert!(!health(&h, "inputs.passengers").stuck);
+    // Out of service (plugged in): not stuck, and the clock restarts.
+    p.set_in_service(false);
+    feed(&mut p, 91.0, -3.0);
+    let m = p.poll(91.0, 91.0).unwrap();
+    assert!(!m.reasons.iter().any(|r| r.contains("stuck")), "{:?}", m.reasons);
+    p.set_in_service(true);
+    for t in 92..=140 {
+        feed(&mut p, f64::from(t), -3.0);
+    }
+    let m = p.stopping(140.0, 140.0);
+    assert!(
+        !m.reasons.iter().any(|r| r.contains("stuck")),
+        "49 s in service: {:?}",
+        m.reasons
+    );
+    // A change of the value ends it.
+    let mut q = pipeline(&[("stuck_after_s = 7200.0\n", "stuck_after_s = 60.0\n")]);
+    for t in 0..=90 {
+        feed(&mut q, f64::from(t), if t == 45 { -3.03125 } else { -3.0 });
+    }
+    let m = q.stopping(90.0, 90.0);
+    assert!(!m.reasons.iter().any(|r| r.contains("stuck")), "{:?}", m.reasons);
+}
+
+fn from_source(t: f64, address: u8, input: InputId, reading: Reading) -> Event {
+    let mut ev = Event::one(t, input, reading);
+    ev.source_address = Some(address);
+    ev
+}
+
+#[test]
+fn the_first_valid_source_is_used_and_the_sources_are_listed() {
+    let mut p = pipeline(&[("tau_s = 60.0", "tau_s = 0.0")]);
+    // Two nodes send DC1; 0x21 says "not available", 0x17 has the doors.
+    for t in 0..3 {
+        let t = f64::from(t);
+        p.on_arrival(&from_source(t, 0x21, InputId::Doors, Reading::Missing));
+        p.on_arrival(&from_source(t, 0x17, InputId::Doors, Reading::Value(0.0)));
+        // Both send an ambient; 0x17's came first and is the one used.
+        p.on_arrival(&from_source(t, 0x17, InputId::Ambient, Reading::Value(4.0)));
+        p.on_arrival(&from_source(t, 0x21, InputId::Ambient, Reading::Value(30.0)));
+    }
+    let m = p.stopping(3.0, 3.0);
+    assert_eq!(m.inputs.t_amb_c.value, Some(4.0));
+    assert_eq!(m.inputs.door_open_frac.value, Some(1.0), "0x17's doors open (raw 0)");
+    let c = p.counters.snapshot();
+    assert_eq!(c.readings_other_source, 3);
+    assert_eq!(c.signals_not_available, 3);
+    let h = p.signal_health();
+    let doors = health(&h, "inputs.doors");
+    assert_eq!(doors.source_used, Some(0x17));
+    let seen: Vec<_> = doors
+        .sources_seen
+        .iter()
+        .map(|s| (s.address, s.readings, s.valid))
+        .collect();
+    assert_eq!(seen, [(0x17, 3, 3), (0x21, 3, 0)]);
+    let amb = health(&h, "inputs.ambient");
+    assert_eq!(amb.sources_seen.iter().map(|s| s.ignored).collect::<Vec<_>>(), [0, 3]);
+    // A Zenoh sample (no source address) is always taken.
+    p.on_arrival(&Event::one(4.0, InputId::Ambient, Reading::Value(4.5)));
+    assert_eq!(p.stopping(4.0, 4.0).inputs.t_amb_c.value, Some(4.5));
+}
+
+#[test]
+fn a_preferred_source_is_the_only_one_used() {
+    let mut p = pipeline(&[
+        ("tau_s = 60.0", "tau_s = 0.0"),
+        (
+            "stuck_after_s = 7200.0\n",
+            "stuck_after_s = 7200.0\npreferred_source_address = 0x21\n",
+        ),
+    ]);
+    p.on_arrival(&from_source(0.0, 0x17, InputId::Ambient, Reading::Value(4.0)));
+    assert_eq!(p.stopping(0.0, 0.0).inputs.t_amb_c.value, None);
+    p.on_arrival(&from_source(1.0, 0x21, InputId::Ambient, Reading::Value(6.0)));
+    p.on_arrival(&from_source(1.0, 0x17, InputId::Ambient, Reading::Value(4.0)));
+    assert_eq!(p.stopping(1.0, 1.0).inputs.t_amb_c.value, Some(6.0));
+    let h = p.signal_health();
+    let a = health(&h, "inputs.ambient");
+    assert_eq!((a.preferred_source_address, a.source_used), (Some(0x21), Some(0x21)));
+    assert_eq!(p.counters.snapshot().readings_other_source, 2);
+    // Refused: not a J1939 source address.
+    let text = crate::daemon::config::edit_bundled(&[(
+        "stuck_after_s = 7200.0\n",
+        "stuck_after_s = 7200.0\npreferred_source_address = 254\n",
+    )]);
+    let e = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("inputs.ambient.preferred_source_address = 254"), "{e}");
+}

@@ -74,6 +74,8 @@ impl Daemon {
     pub(super) async fn depot_step(&mut self) {
         let now = unix_now_s();
         let Some(depot) = &mut self.depot else { return };
+        // Plugged in at the depot is out of service: no stuck-at flags.
+        self.pipeline.set_in_service(!depot.plugged_in());
         if let Some(req) = depot.poll(now) {
             let ambient = self.pipeline.latest().map(|m| m.inputs.t_amb_c).filter(|a| !a.stale);
             match (ambient.and_then(|a| a.value), &self.loaded.depot) {
