@@ -198,7 +198,7 @@ impl ScalarInput {
     /// or stale: a silent sensor is stale, not stuck).
     pub fn stuck_for_s(&self, now_s: f64) -> Option<f64> {
         let after = self.spec.stuck_after_s;
-        if !(after > 0.0) || self.is_stale(now_s) {
+        if after.is_nan() || after <= 0.0 || self.is_stale(now_s) {
             return None;
         }
         let unchanged = self.last_sample_s - self.unchanged_since_s;

@@ -144,7 +144,10 @@ impl SourceChoice {
             (None, Some((u, _))) if u == address => true,
             // The source used fell silent (or sends only "not available"):
             // hand over.
-            (None, Some((_, last))) => !(t_s - last <= self.handover_after_s),
+            (None, Some((_, last))) => {
+                let silent_s = t_s - last;
+                silent_s.is_nan() || silent_s > self.handover_after_s
+            }
         };
         if take {
             self.used = Some((address, t_s));

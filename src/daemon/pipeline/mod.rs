@@ -315,8 +315,15 @@ impl Pipeline {
                         "unbounded".into()
                     }
                 };
+                // (1e308 as 1e308, not as 309 digits.)
+                let raw = if raw.abs() < 1e9 {
+                    format!("{raw}")
+                } else {
+                    format!("{raw:e}")
+                };
                 reasons.push(format!(
-                    "{name}: implausible sample {raw} outside the plausible band [{}, {}] rejected ({} since start;                      the last plausible value is used; see {name}.plausible)",
+                    "{name}: implausible sample {raw} outside the plausible band [{}, {}] rejected ({} since start; \
+                     the last plausible value is used; see {name}.plausible)",
                     band(x.spec.plausible_min),
                     band(x.spec.plausible_max),
                     x.out_of_band
@@ -325,7 +332,8 @@ impl Pipeline {
             let stuck = x.stuck_for_s(now_s);
             if let (Some(for_s), Some(raw)) = (stuck, x.last_raw()) {
                 reasons.push(format!(
-                    "{name}: the value {raw} unchanged for {for_s:.0} s in service (stuck_after_s {}): the sensor                      may be stuck; still used",
+                    "{name}: the value {raw} unchanged for {for_s:.0} s in service (stuck_after_s {}): the sensor \
+                     may be stuck; still used",
                     h.stuck_after_s
                 ));
             }

@@ -176,6 +176,13 @@ fn an_absurd_value_after_staleness_is_rejected_not_clamped() {
         m.reasons
     );
     assert_eq!(p.counters.snapshot().samples_clamped, 0);
+    assert!(
+        m.reasons
+            .iter()
+            .any(|r| r.starts_with("inputs.ambient: implausible sample 1e308 outside")),
+        "{:?}",
+        m.reasons
+    );
 }
 
 #[test]
@@ -429,6 +436,7 @@ fn an_unfilled_cabin_field_is_rejected_counted_and_named() {
         .find(|r| r.starts_with("feedback.cabin_temperature: implausible sample -273"))
         .unwrap_or_else(|| panic!("{:?}", m.reasons));
     assert!(r.contains("[-40, 70]") && r.contains("5 since start"), "{r}");
+    assert!(r.contains("start; the last plausible") && !r.contains("  "), "{r}");
     assert_eq!(p.counters.snapshot().samples_implausible, 5);
     let h = p.signal_health();
     let cab = health(&h, "feedback.cabin_temperature");
@@ -496,7 +504,10 @@ fn a_stuck_value_is_flagged_once_and_still_used() {
         .iter()
         .find(|r| r.starts_with("inputs.ambient: the value -3 unchanged for 90 s"))
         .unwrap_or_else(|| panic!("{:?}", m.reasons));
-    assert!(r.contains("stuck_after_s 60"), "{r}");
+    assert!(
+        r.contains("stuck_after_s 60") && r.contains("sensor may be stuck") && !r.contains("  "),
+        "{r}"
+    );
     assert_eq!(m.inputs.t_amb_c.value, Some(-3.0), "still used");
     assert!(m.t_cab_c.is_some(), "the table's setpoint, not the fallback");
     // Flagged once over 30 evaluations: one episode.
