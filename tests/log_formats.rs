@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::{Arc, RwLock};
 
-use common::{ROOT, TempDir, bin};
+use common::{ROOT, TempDir, replay};
 use hvac_setpoint::can::candump::CandumpRecord;
 use hvac_setpoint::can::{LogFormat, LogFrame, LogReader, RawFrame};
 use serde_json::Value;
@@ -483,22 +483,6 @@ fn render(format: LogFormat, frames: &[(u64, RawFrame)]) -> String {
         }
     }
     s
-}
-
-fn replay(log: &Path, extra: &[&str]) -> (i32, String, String) {
-    let out = Command::new(bin())
-        .current_dir(ROOT)
-        .arg("replay")
-        .arg(log)
-        .args(["--config", "config/daemon.toml"])
-        .args(extra)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

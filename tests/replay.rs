@@ -8,10 +8,7 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
-
-use common::{ROOT, TempDir, bin};
+use common::{TempDir, replay};
 use hvac_setpoint::daemon::condition::DoorInput;
 
 const T0: u64 = 1_700_000_000;
@@ -19,22 +16,6 @@ const T0: u64 = 1_700_000_000;
 /// An AMB frame (ambient −5 °C) at `t_s`, as `candump -L` writes it.
 fn amb(t_s: f64) -> String {
     format!("({t_s:.6}) vcan0 18FEF517#FFFFFFD022FFFFFF\n")
-}
-
-fn replay(log: &Path, extra: &[&str]) -> (i32, String, String) {
-    let out = Command::new(bin())
-        .current_dir(ROOT)
-        .arg("replay")
-        .arg(log)
-        .args(["--config", "config/daemon.toml"])
-        .args(extra)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// The number before `unit` on the summary line that starts with `key`.

@@ -40,6 +40,23 @@ pub fn bin_at_root() -> Command {
     c
 }
 
+/// `replay LOG` with the shipped daemon config and `extra` flags, run from
+/// the repository folder: (exit code, stdout, stderr).
+pub fn replay(log: &Path, extra: &[&str]) -> (i32, String, String) {
+    let out = bin_at_root()
+        .arg("replay")
+        .arg(log)
+        .args(["--config", "config/daemon.toml"])
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 /// A scratch folder path `hvac-{tag}-test-{pid}-{name}` under the temp
 /// dir, removed if it was there (not created; kept after the test, for a
 /// look at what it wrote).
