@@ -11,11 +11,12 @@
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use hvac_setpoint::baseline::BaselinesConfig;
+use hvac_setpoint::closed_loop::daemon_policy::Daemon;
+use hvac_setpoint::closed_loop::year::{YearPolicy, YearPolicyKind, run_year};
 use hvac_setpoint::daemon::config::DaemonConfig;
-use hvac_setpoint::dynamic::policy::{Daemon, Fixed, Panels};
+use hvac_setpoint::dynamic::policy::{Fixed, Panels};
 use hvac_setpoint::dynamic::precondition::{DepotConfig, Request, plan};
 use hvac_setpoint::dynamic::run::{Conditions, DynamicBus, Moment, Policy, RunOptions, Start, simulate};
-use hvac_setpoint::dynamic::year::{YearPolicy, YearPolicyKind, run_year};
 use hvac_setpoint::hvac::HvacSystem;
 use hvac_setpoint::physics::model::{BusModel, Scenario};
 use hvac_setpoint::solver::PmvWindow;

@@ -11,6 +11,7 @@ pub mod baseline;
 pub mod bounded_io;
 pub mod can;
 pub mod cli;
+pub mod closed_loop;
 pub mod comfort;
 pub mod daemon;
 pub mod defaults;

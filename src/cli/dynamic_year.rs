@@ -3,7 +3,7 @@
 //! every --weather file), every service day of the year closed loop
 //! through the dynamic bus, under the daemon and each baseline, against
 //! the steady state's prediction for the same hours; a thin front over
-//! [`crate::dynamic::year`] that writes its tables.
+//! [`crate::closed_loop::year`] that writes its tables.
 
 use std::fmt::Write as _;
 use std::io::Write;
@@ -15,8 +15,8 @@ use serde_json::json;
 
 use super::study::StudyArgs;
 use crate::baseline::BaselinesConfig;
+use crate::closed_loop::year::{DaemonInputs, PolicyYear, YearPolicy, YearPolicyKind, run_year, savings_pct};
 use crate::dynamic::run::DynamicBus;
-use crate::dynamic::year::{DaemonInputs, PolicyYear, YearPolicy, YearPolicyKind, run_year, savings_pct};
 use crate::physics::config::BusConfig;
 use crate::physics::model::BusModel;
 use crate::solver::PmvWindow;

@@ -167,6 +167,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Serve(args) => serve::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Table(cmd) => table::run(cmd),
+        Command::Study(args) if args.dynamic => dynamic_year::run(&args),
         Command::Study(args) => study::run(args),
         Command::Curve(args) => curve::run(args),
         Command::Generate(cmd) => generate::run(cmd),

@@ -145,10 +145,9 @@ pub struct StudyArgs {
     pub no_progress: bool,
 }
 
+/// The steady-state study; `--dynamic` is dispatched to `dynamic_year::run`
+/// by the command table in `cli/mod.rs`.
 pub fn run(a: StudyArgs) -> anyhow::Result<()> {
-    if a.dynamic {
-        return super::dynamic_year::run(&a);
-    }
     let mut w = super::stdout();
     a.year.check()?;
     let climate_study = a.climates || a.weather.len() > 1;

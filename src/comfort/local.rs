@@ -16,64 +16,9 @@
 //! caller may evaluate outside it, as the solvers cross ranges while
 //! searching).
 
-use std::path::Path;
-
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::comfort::view_factor::CeilingRect;
-use crate::physics::config::ConfigError;
-
-/// The bus file's optional `[local_comfort]` section: where the radiant
-/// asymmetry is taken, the turbulence of the cabin air, and the category of
-/// Table A.1 whose limits a solved state is held against. Without it no
-/// local discomfort is reported. Every number's source is in
-/// `config/bus.toml`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LocalComfortConfig {
-    /// Height above the floor of the plane element whose two half spaces
-    /// give the radiant asymmetry (m).
-    pub plane_height_m: f64,
-    /// Turbulence intensity Tu of the cabin air at the passengers (%).
-    pub turbulence_pct: f64,
-    /// "A", "B" or "C" of EN ISO 7730:2005 Table A.1.
-    pub category: String,
-}
-
-impl LocalComfortConfig {
-    /// The height inside the cabin, Tu inside clause 6.2's 10–60 % (0 is
-    /// allowed: laminar air), a known category; the error names the key.
-    pub fn validate(&self, path: &Path, cabin_height_m: f64) -> Result<(), ConfigError> {
-        let bad = |key: &str, value: String, problem: &str| ConfigError::Invalid {
-            path: path.to_owned(),
-            key: format!("local_comfort.{key}"),
-            value,
-            problem: problem.to_string(),
-        };
-        if !(self.plane_height_m.is_finite() && self.plane_height_m > 0.0 && self.plane_height_m < cabin_height_m) {
-            return Err(bad(
-                "plane_height_m",
-                self.plane_height_m.to_string(),
-                "must lie above the floor and below the ceiling (cabin.height_m)",
-            ));
-        }
-        if !(0.0..=100.0).contains(&self.turbulence_pct) {
-            return Err(bad(
-                "turbulence_pct",
-                self.turbulence_pct.to_string(),
-                "is a percentage, 0 … 100",
-            ));
-        }
-        if category_limits(&self.category).is_none() {
-            return Err(bad(
-                "category",
-                format!("{:?}", self.category),
-                "must be \"A\", \"B\" or \"C\" (EN ISO 7730:2005 Table A.1)",
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// Local discomfort at a solved state: the worst passenger's warm-ceiling
 /// asymmetry among those counted, its PD, the draught rate in the cabin
@@ -88,11 +33,13 @@ pub struct LocalDiscomfort {
 }
 
 impl LocalDiscomfort {
-    /// From the passengers' upward view factors to the panels (empty or
+    /// From the cabin air's turbulence intensity (%) and the category's
+    /// limits, the passengers' upward view factors to the panels (empty or
     /// all 0 with the panels off), the panels' and the inner shell's
     /// temperatures, and the cabin air's temperature and speed.
     pub fn evaluate(
-        cfg: &LocalComfortConfig,
+        turbulence_pct: f64,
+        limits: LocalLimits,
         up_view_factors: impl Iterator<Item = f64>,
         t_rh_c: Option<f64>,
         t_si_c: f64,
@@ -106,8 +53,8 @@ impl LocalDiscomfort {
             None => 0.0,
         };
         let pd = pd_radiant_asymmetry_pct(Asymmetry::WarmCeiling, asym);
-        let dr = draught_rate_pct(t_cab_c, v_cab_m_s, cfg.turbulence_pct);
-        let lim = category_limits(&cfg.category).unwrap_or_else(|| category_limits("B").expect("B exists"));
+        let dr = draught_rate_pct(t_cab_c, v_cab_m_s, turbulence_pct);
+        let lim = limits;
         LocalDiscomfort {
             radiant_asymmetry_k: asym,
             pd_radiant_asymmetry_pct: pd,
@@ -265,7 +212,7 @@ pub fn element_view_factor_up(x_m: f64, y_m: f64, c_m: f64, rect: &CeilingRect) 
 /// T_pr⁴ = Σ F_i·T_i⁴, up: F·T_rh⁴ + (1 − F)·T_si⁴; down: T_si⁴ (floor
 /// and walls are the one inner shell of the model).
 pub fn warm_ceiling_asymmetry_k(f_up: f64, t_rh_c: f64, t_si_c: f64) -> f64 {
-    let k = |t: f64| t + crate::physics::model::KELVIN_OFFSET;
+    let k = |t: f64| t + crate::comfort::mrt::KELVIN_OFFSET_K;
     let up4 = f_up * k(t_rh_c).powi(4) + (1.0 - f_up) * k(t_si_c).powi(4);
     up4.powf(0.25) - k(t_si_c)
 }

@@ -14,8 +14,8 @@
 //! - [`service`]: the study's hourly scenarios as service days.
 //! - [`precondition`]: when to start preheating at the depot and what
 //!   setpoint to hold, on grid power.
-//! - [`year`]: a weather year of service days per policy against the
-//!   steady state's prediction for the same hours.
+//! - [`policy`]: a fixed setpoint or a setpoint curve as a run's policy
+//!   (the daemon as one is [`crate::closed_loop`], above the daemon).
 //! - [`candump`]: a run's CAN traffic as a `candump -L` log.
 //! - [`plot`]: a run's figure (temperatures, setpoints, PMV, power,
 //!   ambient and doors) as SVG.
@@ -32,7 +32,6 @@ pub mod precondition;
 pub mod reservoirs;
 pub mod run;
 pub mod service;
-pub mod year;
 
 #[cfg(test)]
 mod tests;

@@ -7,32 +7,12 @@
 //! and names the offending key.
 
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-use thiserror::Error;
+use std::path::Path;
 
 /// The default bus file, relative to the repository root.
 pub const DEFAULT_BUS_FILE: &str = "config/bus.toml";
 
-#[derive(Debug, Error)]
-pub enum ConfigError {
-    /// `hint` says where the path came from (a flag, a key of another
-    /// file), so the message says what to change.
-    #[error("cannot read {path}: {source}; {hint}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-        hint: &'static str,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
-    #[error("{path}: key `{key}` = {value}: {problem}")]
-    Invalid {
-        path: PathBuf,
-        key: String,
-        value: String,
-        problem: String,
-    },
-}
+pub use crate::physics::config_error::ConfigError;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -189,7 +169,7 @@ pub struct BusConfig {
     /// Where and against which category local discomfort (EN ISO 7730
     /// clause 6) is reported; optional (without it, none is).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub local_comfort: Option<crate::comfort::local::LocalComfortConfig>,
+    pub local_comfort: Option<crate::physics::local_comfort::LocalComfortConfig>,
 }
 
 /// Read a config file; the error names it and says, by `hint`, where its

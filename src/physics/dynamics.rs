@@ -9,7 +9,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::physics::config::ConfigError;
+use crate::physics::config_error::ConfigError;
 
 /// Heat capacities (J/K) and the interior mass's coupling (W/K).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

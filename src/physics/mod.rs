@@ -23,11 +23,13 @@
 
 pub mod cabin_air;
 pub mod config;
+pub mod config_error;
 pub mod cop;
 pub mod dynamics;
 pub mod geometry;
 pub mod ghi;
 pub mod heat;
+pub mod local_comfort;
 pub mod model;
 pub mod psychro;
 pub mod solar;

@@ -4,7 +4,7 @@
 //! [`crate::dynamic::run::simulate`] under the block's own per-second
 //! ambient temperature, irradiance, doors and passengers.
 //!
-//! The policy is the daemon's own ([`crate::dynamic::policy::Daemon`]: its
+//! The policy is the daemon's own ([`crate::closed_loop::daemon_policy::Daemon`]: its
 //! pipeline on the setpoint table with the built-in `config/daemon.toml`),
 //! not a baseline curve: the log is then what a bus running this product
 //! would send, so that a replay of it sees its own setpoints come back
@@ -35,7 +35,7 @@
 
 use std::path::Path;
 
-use crate::dynamic::policy::Daemon;
+use crate::closed_loop::daemon_policy::Daemon;
 use crate::dynamic::run::{Conditions, DynamicBus, Moment, RunOptions, Start, simulate};
 use crate::dynamic::service::STOP_PERIOD_S;
 use crate::hvac::{HvacSystem, HvacUnit};

@@ -323,7 +323,8 @@ pub fn local_discomfort(
     let views = comfort_weights(sc.passengers, model.capacity())
         .map(|(i, _)| model.rh_up_view_factors.get(i).copied().unwrap_or(0.0));
     Some(crate::comfort::local::LocalDiscomfort::evaluate(
-        cfg,
+        cfg.turbulence_pct,
+        cfg.limits(),
         views,
         t_rh_c,
         state.t_si_c,

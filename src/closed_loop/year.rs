@@ -22,11 +22,12 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::policy::{Curve, Daemon, Panels};
-use super::run::{DynamicBus, Policy, RunOptions, Start, Summary, electric_w, simulate};
-use super::service::{ServiceDay, days};
+use super::daemon_policy::Daemon;
 use crate::baseline::{SetpointCurve, hold};
 use crate::daemon::config::DaemonConfig;
+use crate::dynamic::policy::{Curve, Panels};
+use crate::dynamic::run::{DynamicBus, Policy, RunOptions, Start, Summary, electric_w, simulate};
+use crate::dynamic::service::{ServiceDay, days};
 use crate::solver::ScenarioSolver;
 use crate::study::scenarios::StudyScenario;
 use crate::table::{Table, TableInputs};
@@ -114,7 +115,7 @@ fn steady_hour(
         }
         YearPolicyKind::Daemon => {
             let d = daemon.ok_or("the daemon policy needs the daemon's config and table")?;
-            let ghi = super::service::ghi_w_m2(sc);
+            let ghi = crate::dynamic::service::ghi_w_m2(sc);
             let sp = d.table.query(
                 &TableInputs::new(sc.t_amb_c, ghi, sc.passengers, sc.door_open_frac),
                 window_index,
