@@ -261,12 +261,63 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         Some(t) => bail!("--start-cabin-c {t}: give a temperature in −60…80 °C"),
         None => Start::Soaked,
     };
-    let record = (a.out.is_some() || a.candump.is_some() || a.plot.is_some()).then_some(1);
-    let mut samples: Vec<Sample> = Vec::new();
-    // Each day's samples and the log time of its t_s = 0, for --candump.
-    let mut segments: Vec<(Timestamp, std::ops::Range<usize>)> = Vec::new();
-    let mut day_reports = Vec::new();
-    let total = if let Some(date) = &a.date {
+    let run = Runner {
+        dynbus: &dynbus,
+        start,
+        record: (a.out.is_some() || a.candump.is_some() || a.plot.is_some()).then_some(1),
+    };
+    let (total, rec) = match &a.date {
+        Some(date) => run.service_days(&a, date, &bus_file.path, &model, policy.as_mut())?,
+        None => run.constant(&a, &model, policy.as_mut())?,
+    };
+    write_outputs(&a, &rec, &dynbus)?;
+    let report = Report {
+        policy: a.policy.clone(),
+        bus_file: bus_file.path.display().to_string(),
+        total,
+        days: rec.days,
+    };
+    let mut out = super::stdout();
+    if a.json {
+        serde_json::to_writer(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_report(&mut out, &report)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// What a run recorded: its samples, each day's samples with the log time
+/// of its t_s = 0 (for --candump), and each day's summary.
+#[derive(Default)]
+struct Recorded {
+    samples: Vec<Sample>,
+    segments: Vec<(Timestamp, std::ops::Range<usize>)>,
+    days: Vec<DayReport>,
+}
+
+/// How every run of one command is made: the bus, its start, and whether
+/// every step is recorded.
+struct Runner<'a> {
+    dynbus: &'a DynamicBus<'a>,
+    start: Start,
+    record: Option<usize>,
+}
+
+impl Runner<'_> {
+    /// `--date` (and `--days`): the service days of the weather year, each
+    /// from the same start, one after the other on the log's clock.
+    fn service_days(
+        &self,
+        a: &SimulateArgs,
+        date: &str,
+        bus_path: &std::path::Path,
+        model: &BusModel,
+        policy: &mut dyn Policy,
+    ) -> anyhow::Result<(Summary, Recorded)> {
+        let (dynbus, start, record) = (self.dynbus, self.start, self.record);
+        let mut rec = Recorded::default();
         let from = NaiveDate::parse_from_str(date, "%Y-%m-%d")
             .map_err(|e| anyhow!("--date {date:?}: {e}; write YYYY-MM-DD, e.g. 2023-01-16"))?;
         let to = from + chrono::Days::new(u64::from(a.days.max(1)));
@@ -274,13 +325,13 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         let study = crate::study::config::StudyConfig::load(&study_file.path)?;
         let opts = crate::study::StudyOptions {
             study_file: study_file.path.clone(),
-            bus_file: bus_file.path.clone(),
+            bus_file: bus_path.to_path_buf(),
             weather_file: a.weather.clone(),
             // Only the days asked for are used: a file of some months serves.
             partial_year: true,
             ..Default::default()
         };
-        let (set, _, _) = crate::study::scenarios(&opts, &study, &model)?;
+        let (set, _, _) = crate::study::scenarios(&opts, &study, model)?;
         // A typical year's months come from different years: days are
         // matched by month and day, the year of --date ignored.
         let wanted: Vec<(u32, u32)> = from
@@ -325,7 +376,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             let r = simulate(
                 &dynbus,
                 &mut ServiceDay { hours: day },
-                policy.as_mut(),
+                policy,
                 start,
                 RunOptions {
                     duration_s: day.len() as f64 * 3600.0,
@@ -334,7 +385,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                     ..RunOptions::default()
                 },
             )?;
-            day_reports.push(DayReport {
+            rec.days.push(DayReport {
                 date: day[0].local.date().to_string(),
                 summary: r.summary,
             });
@@ -342,14 +393,24 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         }
         let mut t0 = 0.0;
         for (r, (utc, _)) in &runs {
-            let from = samples.len();
-            samples.extend(r.samples.iter().map(|s| Sample { t_s: s.t_s + t0, ..*s }));
-            segments.push((log_start(*utc, t0), from..samples.len()));
+            let from = rec.samples.len();
+            rec.samples
+                .extend(r.samples.iter().map(|s| Sample { t_s: s.t_s + t0, ..*s }));
+            rec.segments.push((log_start(*utc, t0), from..rec.samples.len()));
             t0 += r.summary.hours * 3600.0;
         }
         let runs: Vec<Run> = runs.into_iter().map(|(r, _)| r).collect();
-        sum(&runs)
-    } else {
+        Ok((sum(&runs), rec))
+    }
+
+    /// Constant conditions for `--hours`.
+    fn constant(
+        &self,
+        a: &SimulateArgs,
+        model: &BusModel,
+        policy: &mut dyn Policy,
+    ) -> anyhow::Result<(Summary, Recorded)> {
+        let (dynbus, start, record) = (self.dynbus, self.start, self.record);
         if !(a.hours.is_finite() && a.hours > 0.0 && a.hours <= 24.0 * 366.0) {
             bail!("--hours {}: give a duration > 0 h (at most a year)", a.hours);
         }
@@ -376,7 +437,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                 scenario: sc,
                 ghi_w_m2: a.ghi,
             }),
-            policy.as_mut(),
+            policy,
             start,
             RunOptions {
                 duration_s: a.hours * 3600.0,
@@ -385,15 +446,25 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
                 ..RunOptions::default()
             },
         )?;
-        samples = r.samples.clone();
-        segments.push((Timestamp::new(CONSTANT_LOG_START_S, 0), 0..samples.len()));
-        r.summary
-    };
+        let n = r.samples.len();
+        let rec = Recorded {
+            samples: r.samples,
+            segments: vec![(Timestamp::new(CONSTANT_LOG_START_S, 0), 0..n)],
+            days: Vec::new(),
+        };
+        Ok((r.summary, rec))
+    }
+}
+
+/// `--out`, `--candump` and `--plot`.
+fn write_outputs(a: &SimulateArgs, rec: &Recorded, dynbus: &DynamicBus) -> anyhow::Result<()> {
+    let samples = &rec.samples;
     if let Some(path) = &a.out {
-        write_csv(path, &samples)?;
+        write_csv(path, samples)?;
     }
     if let Some(path) = &a.candump {
-        let parts: Vec<Segment> = segments
+        let parts: Vec<Segment> = rec
+            .segments
             .iter()
             .map(|(start, range)| Segment {
                 start: *start,
@@ -414,63 +485,55 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             ),
             None => format!("simulate --policy {} (constant conditions)", a.policy),
         };
-        let svg = run_svg(&samples, dynbus.window, &title).map_err(|e| anyhow!("--plot {}: {e}", path.display()))?;
+        let svg = run_svg(samples, dynbus.window, &title).map_err(|e| anyhow!("--plot {}: {e}", path.display()))?;
         std::fs::write(path, svg)
             .with_context(|| format!("--plot: cannot write {}; give a writable FILE.svg", path.display()))?;
     }
-    let report = Report {
-        policy: a.policy.clone(),
-        bus_file: bus_file.path.display().to_string(),
-        total,
-        days: day_reports,
-    };
-    let mut out = super::stdout();
-    if a.json {
-        serde_json::to_writer(&mut out, &report)?;
-        writeln!(out)?;
-    } else {
-        let s = &report.total;
-        writeln!(out, "policy {}: {:.2} h", report.policy, s.hours)?;
+    Ok(())
+}
+
+/// The report as text.
+fn print_report(out: &mut impl Write, report: &Report) -> anyhow::Result<()> {
+    let s = &report.total;
+    writeln!(out, "policy {}: {:.2} h", report.policy, s.hours)?;
+    writeln!(
+        out,
+        "  energy {:.3} kWh (HVAC {:.3}, panels {:.3}), peak {:.0} W",
+        s.energy_kwh, s.hvac_kwh, s.panels_kwh, s.peak_power_w
+    )?;
+    let ttw = s
+        .time_to_window_min
+        .map_or("never".to_string(), |m| format!("{m:.1} min"));
+    writeln!(
+        out,
+        "  PMV outside the window {:.2} h (by more than 0.1: {:.2} h; {:.3} PMV·h), time to the window {ttw}, setpoint unmet {:.2} h",
+        s.outside_window_h, s.outside_window_by_0_1_h, s.pmv_hours_outside, s.unmet_h
+    )?;
+    let f = &s.last;
+    writeln!(
+        out,
+        "  at the end: cabin {:.2} °C, interior {:.2} °C, inner shell {:.2} °C, outer shell {:.2} °C{}, {:.0} W, PMV {:.2}",
+        f.t_cab_c,
+        f.t_int_c,
+        f.t_si_c,
+        f.t_so_c,
+        f.t_rh_c.map_or(String::new(), |t| format!(", panels {t:.1} °C")),
+        f.p_tot_w,
+        f.pmv
+    )?;
+    for d in &report.days {
         writeln!(
             out,
-            "  energy {:.3} kWh (HVAC {:.3}, panels {:.3}), peak {:.0} W",
-            s.energy_kwh, s.hvac_kwh, s.panels_kwh, s.peak_power_w
+            "  {}: {:.2} kWh, outside the window {:.2} h (by more than 0.1: {:.2} h), time to the window {}",
+            d.date,
+            d.summary.energy_kwh,
+            d.summary.outside_window_h,
+            d.summary.outside_window_by_0_1_h,
+            d.summary
+                .time_to_window_min
+                .map_or("never".to_string(), |m| format!("{m:.1} min"))
         )?;
-        let ttw = s
-            .time_to_window_min
-            .map_or("never".to_string(), |m| format!("{m:.1} min"));
-        writeln!(
-            out,
-            "  PMV outside the window {:.2} h (by more than 0.1: {:.2} h; {:.3} PMV·h), time to the window {ttw}, setpoint unmet {:.2} h",
-            s.outside_window_h, s.outside_window_by_0_1_h, s.pmv_hours_outside, s.unmet_h
-        )?;
-        let f = &s.last;
-        writeln!(
-            out,
-            "  at the end: cabin {:.2} °C, interior {:.2} °C, inner shell {:.2} °C, outer shell {:.2} °C{}, {:.0} W, PMV {:.2}",
-            f.t_cab_c,
-            f.t_int_c,
-            f.t_si_c,
-            f.t_so_c,
-            f.t_rh_c.map_or(String::new(), |t| format!(", panels {t:.1} °C")),
-            f.p_tot_w,
-            f.pmv
-        )?;
-        for d in &report.days {
-            writeln!(
-                out,
-                "  {}: {:.2} kWh, outside the window {:.2} h (by more than 0.1: {:.2} h), time to the window {}",
-                d.date,
-                d.summary.energy_kwh,
-                d.summary.outside_window_h,
-                d.summary.outside_window_by_0_1_h,
-                d.summary
-                    .time_to_window_min
-                    .map_or("never".to_string(), |m| format!("{m:.1} min"))
-            )?;
-        }
     }
-    out.flush()?;
     Ok(())
 }
 

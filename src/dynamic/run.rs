@@ -13,7 +13,7 @@ use super::reservoirs::{CAB, Capacities, Drive, INT, RH, SI, SO, Temps5};
 use crate::comfort::pmv::ppd_from_pmv;
 use crate::hvac::{Delivery, HvacSystem};
 use crate::physics::dynamics::Dynamics;
-use crate::physics::heat::BalanceTerms;
+use crate::physics::heat::{BalanceTerms, HeatFlows};
 use crate::physics::model::{BusModel, KELVIN_OFFSET, Scenario};
 use crate::solver::{Branch, PmvWindow};
 
@@ -291,29 +291,7 @@ pub fn simulate(
     start: Start,
     opts: RunOptions,
 ) -> Result<Run, SimError> {
-    let h = opts.step_s.unwrap_or_else(|| bus.step_s());
-    if !(h.is_finite() && h > 0.0) {
-        return Err(SimError::Input(format!("step {h} s must be a number > 0")));
-    }
-    if !(opts.duration_s.is_finite() && opts.duration_s >= 0.0) {
-        return Err(SimError::Input(format!(
-            "duration {} s must be a number ≥ 0",
-            opts.duration_s
-        )));
-    }
-    if let Some(p) = opts.max_electric_w
-        && !(p.is_finite() && p >= 0.0)
-    {
-        return Err(SimError::Input(format!("the power limit {p} W must be a number ≥ 0")));
-    }
-    let steps = (opts.duration_s / h).round() as usize;
-    let comfort_s = opts.comfort_sample_s.unwrap_or(COMFORT_SAMPLE_S);
-    if !(comfort_s.is_finite() && comfort_s > 0.0) {
-        return Err(SimError::Input(format!(
-            "comfort sample {comfort_s} s must be a number > 0"
-        )));
-    }
-    let comfort_every = ((comfort_s / h).round() as usize).max(1);
+    let (h, steps, comfort_every) = checked_steps(bus, &opts)?;
     let mut comfort_done = 0usize;
     let mut ros2 = Ros2::new();
     let model = bus.model;
@@ -345,35 +323,7 @@ pub fn simulate(
     let has_panels = model.has_radiant_heaters();
     let mut panels_were_on = false;
     let mut samples = Vec::with_capacity(opts.record_every.map_or(0, |k| steps / k.max(1) + 1));
-    let mut s = Summary {
-        hours: steps as f64 * h / 3600.0,
-        energy_kwh: 0.0,
-        hvac_kwh: 0.0,
-        panels_kwh: 0.0,
-        peak_power_w: 0.0,
-        outside_window_h: 0.0,
-        outside_window_by_0_1_h: 0.0,
-        pmv_hours_outside: 0.0,
-        time_to_window_min: None,
-        unmet_h: 0.0,
-        first_hour_kwh: 0.0,
-        first_hour_outside_window_h: 0.0,
-        boundary_j: 0.0,
-        stored_j: 0.0,
-        moved_j: 0.0,
-        last: Final {
-            t_cab_c: c(x[CAB]),
-            t_int_c: c(x[INT]),
-            t_rh_c: None,
-            t_si_c: c(x[SI]),
-            t_so_c: c(x[SO]),
-            q_hvac_w: 0.0,
-            p_hvac_w: 0.0,
-            p_rh_w: 0.0,
-            p_tot_w: 0.0,
-            pmv: f64::NAN,
-        },
-    };
+    let mut s = Summary::at_start(steps as f64 * h / 3600.0, &x);
     let (stored0_j, mut jumps_j) = (cap.stored_j(&x, false), 0.0);
     let mut terms: Option<((Scenario, bool), BalanceTerms)> = None;
     for k in 0..steps {
@@ -458,26 +408,7 @@ pub fn simulate(
             // This evaluation stands for the steps since the last one.
             let dt_h = (k + 1 - comfort_done) as f64 * h / 3600.0;
             comfort_done = k + 1;
-            let w = &bus.window;
-            let outside = if pmv < w.min {
-                w.min - pmv
-            } else if pmv > w.max {
-                pmv - w.max
-            } else {
-                0.0
-            };
-            if outside > 0.0 {
-                s.outside_window_h += dt_h;
-                if first_hour {
-                    s.first_hour_outside_window_h += dt_h;
-                }
-                s.pmv_hours_outside += outside * dt_h;
-                if outside > 0.1 {
-                    s.outside_window_by_0_1_h += dt_h;
-                }
-            } else if s.time_to_window_min.is_none() {
-                s.time_to_window_min = Some((t_s + h) / 60.0);
-            }
+            s.count_comfort(pmv, &bus.window, dt_h, first_hour, t_s + h);
         }
         let t_cab_c = c(x[CAB]);
         if t_cab_c < sp.heat_c - 0.2 || t_cab_c > sp.cool_c + 0.2 {
@@ -497,35 +428,7 @@ pub fn simulate(
         };
         if record {
             let f = cap.flows(&drive, &x);
-            samples.push(Sample {
-                t_s: t_s + h,
-                t_amb_c: sc.t_amb_c,
-                ghi_w_m2: m.ghi_w_m2,
-                passengers: sc.passengers,
-                door_open_frac: sc.door_open_frac,
-                heat_sp_c: sp.heat_c,
-                cool_sp_c: sp.cool_c,
-                mode: unit.mode,
-                t_cab_c,
-                t_int_c: c(x[INT]),
-                t_rh_c: panels_on.then(|| c(x[RH])),
-                t_si_c: c(x[SI]),
-                t_so_c: c(x[SO]),
-                t_mr_c,
-                pmv,
-                ppd: ppd_from_pmv(pmv),
-                q_hvac_w,
-                p_hvac_w,
-                p_rh_w,
-                p_tot_w,
-                q_door_w: f.q_door_w,
-                q_h_si_w: f.q_h_si_w,
-                q_k_w: f.q_k_w,
-                q_h_so_w: f.q_h_so_w,
-                q_r_so_w: f.q_r_so_w,
-                q_sol_w: f.q_sol_so_w + f.q_sol_cab_w + f.q_sol_si_w,
-                q_pass_w: f.q_pass_w,
-            });
+            samples.push(Sample::new(t_s + h, &m, &sp, unit.mode, &s.last, t_mr_c, &f));
         }
     }
     s.stored_j = cap.stored_j(&x, panels_were_on) - stored0_j - jumps_j;
@@ -534,4 +437,131 @@ pub fn simulate(
         summary: s,
         state: x,
     })
+}
+
+/// The step (the bus's own unless the options set one), the number of
+/// steps and how many steps one comfort evaluation stands for; each
+/// option out of its range is an input error naming it.
+fn checked_steps(bus: &DynamicBus, opts: &RunOptions) -> Result<(f64, usize, usize), SimError> {
+    let h = opts.step_s.unwrap_or_else(|| bus.step_s());
+    if !(h.is_finite() && h > 0.0) {
+        return Err(SimError::Input(format!("step {h} s must be a number > 0")));
+    }
+    if !(opts.duration_s.is_finite() && opts.duration_s >= 0.0) {
+        return Err(SimError::Input(format!(
+            "duration {} s must be a number ≥ 0",
+            opts.duration_s
+        )));
+    }
+    if let Some(p) = opts.max_electric_w
+        && !(p.is_finite() && p >= 0.0)
+    {
+        return Err(SimError::Input(format!("the power limit {p} W must be a number ≥ 0")));
+    }
+    let steps = (opts.duration_s / h).round() as usize;
+    let comfort_s = opts.comfort_sample_s.unwrap_or(COMFORT_SAMPLE_S);
+    if !(comfort_s.is_finite() && comfort_s > 0.0) {
+        return Err(SimError::Input(format!(
+            "comfort sample {comfort_s} s must be a number > 0"
+        )));
+    }
+    let comfort_every = ((comfort_s / h).round() as usize).max(1);
+    Ok((h, steps, comfort_every))
+}
+
+impl Summary {
+    /// Nothing counted yet, over `hours`, the last state the start's.
+    fn at_start(hours: f64, x: &Temps5) -> Summary {
+        Summary {
+            hours,
+            energy_kwh: 0.0,
+            hvac_kwh: 0.0,
+            panels_kwh: 0.0,
+            peak_power_w: 0.0,
+            outside_window_h: 0.0,
+            outside_window_by_0_1_h: 0.0,
+            pmv_hours_outside: 0.0,
+            time_to_window_min: None,
+            unmet_h: 0.0,
+            first_hour_kwh: 0.0,
+            first_hour_outside_window_h: 0.0,
+            boundary_j: 0.0,
+            stored_j: 0.0,
+            moved_j: 0.0,
+            last: Final {
+                t_cab_c: c(x[CAB]),
+                t_int_c: c(x[INT]),
+                t_rh_c: None,
+                t_si_c: c(x[SI]),
+                t_so_c: c(x[SO]),
+                q_hvac_w: 0.0,
+                p_hvac_w: 0.0,
+                p_rh_w: 0.0,
+                p_tot_w: 0.0,
+                pmv: f64::NAN,
+            },
+        }
+    }
+
+    /// One comfort evaluation `pmv` standing for `dt_h` hours that end at
+    /// `t_end_s`: the hours outside the window, by how much, and the first
+    /// time inside it.
+    fn count_comfort(&mut self, pmv: f64, w: &PmvWindow, dt_h: f64, first_hour: bool, t_end_s: f64) {
+        let outside = if pmv < w.min {
+            w.min - pmv
+        } else if pmv > w.max {
+            pmv - w.max
+        } else {
+            0.0
+        };
+        if outside > 0.0 {
+            self.outside_window_h += dt_h;
+            if first_hour {
+                self.first_hour_outside_window_h += dt_h;
+            }
+            self.pmv_hours_outside += outside * dt_h;
+            if outside > 0.1 {
+                self.outside_window_by_0_1_h += dt_h;
+            }
+        } else if self.time_to_window_min.is_none() {
+            self.time_to_window_min = Some(t_end_s / 60.0);
+        }
+    }
+}
+
+impl Sample {
+    /// The sample at `t_s`: the conditions, the setpoints and the unit's
+    /// mode of the step that ends there, its end state `last`, and the
+    /// heat flows at it.
+    fn new(t_s: f64, m: &Moment, sp: &Setpoints, mode: UnitMode, last: &Final, t_mr_c: f64, f: &HeatFlows) -> Sample {
+        Sample {
+            t_s,
+            t_amb_c: m.scenario.t_amb_c,
+            ghi_w_m2: m.ghi_w_m2,
+            passengers: m.scenario.passengers,
+            door_open_frac: m.scenario.door_open_frac,
+            heat_sp_c: sp.heat_c,
+            cool_sp_c: sp.cool_c,
+            mode,
+            t_cab_c: last.t_cab_c,
+            t_int_c: last.t_int_c,
+            t_rh_c: last.t_rh_c,
+            t_si_c: last.t_si_c,
+            t_so_c: last.t_so_c,
+            t_mr_c,
+            pmv: last.pmv,
+            ppd: ppd_from_pmv(last.pmv),
+            q_hvac_w: last.q_hvac_w,
+            p_hvac_w: last.p_hvac_w,
+            p_rh_w: last.p_rh_w,
+            p_tot_w: last.p_tot_w,
+            q_door_w: f.q_door_w,
+            q_h_si_w: f.q_h_si_w,
+            q_k_w: f.q_k_w,
+            q_h_so_w: f.q_h_so_w,
+            q_r_so_w: f.q_r_so_w,
+            q_sol_w: f.q_sol_so_w + f.q_sol_cab_w + f.q_sol_si_w,
+            q_pass_w: f.q_pass_w,
+        }
+    }
 }

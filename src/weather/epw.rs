@@ -45,6 +45,41 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
     let Some((_, location)) = lines.next() else {
         return Err(WeatherError::Empty { path: path.to_owned() });
     };
+    let (lat, lon, utc_offset_h, site) = parse_location(location, path)?;
+    skip_header(&mut lines, path)?;
+    let mut hours = Vec::with_capacity(8760);
+    for (idx, line) in lines {
+        let n = idx + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != FIELDS {
+            return Err(row_error(
+                path,
+                n,
+                format!(
+                    "{} fields; an EPW data row has {FIELDS} (a field lost or added would shift every value after it)",
+                    f.len()
+                ),
+            ));
+        }
+        hours.push(parse_row(&f, n, path, utc_offset_h)?);
+    }
+    Weather::parsed_typical(Format::Epw, hours, site, (lat, lon, utc_offset_h), path)
+}
+
+/// A field as a finite number, or an error naming it and the line.
+fn number(path: &Path, s: &str, n: usize, what: &str) -> Result<f64, WeatherError> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| row_error(path, n, format!("{what} {s:?} is not a number")))
+}
+
+/// The LOCATION line: latitude, longitude (°), the time zone (h from UTC)
+/// and the site's name.
+fn parse_location(location: &str, path: &Path) -> Result<(f64, f64, f64, Option<String>), WeatherError> {
     let loc: Vec<&str> = location
         .trim_start_matches('\u{feff}')
         .split(',')
@@ -57,14 +92,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             "the LOCATION line needs 10 fields: LOCATION,city,state,country,source,WMO,latitude,longitude,time zone,elevation",
         ));
     }
-    let number = |s: &str, n: usize, what: &str| -> Result<f64, WeatherError> {
-        s.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| row_error(path, n, format!("{what} {s:?} is not a number")))
-    };
-    let (lat, lon) = checked_place(path, 1, number(loc[6], 1, "latitude")?, number(loc[7], 1, "longitude")?)?;
-    let utc_offset_h = checked_utc_offset(path, 1, number(loc[8], 1, "time zone")?)?;
+    let (lat, lon) = checked_place(
+        path,
+        1,
+        number(path, loc[6], 1, "latitude")?,
+        number(path, loc[7], 1, "longitude")?,
+    )?;
+    let utc_offset_h = checked_utc_offset(path, 1, number(path, loc[8], 1, "time zone")?)?;
     let site = Some(
         [loc[1], loc[2], loc[3]]
             .iter()
@@ -73,7 +107,12 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             .collect::<Vec<_>>()
             .join(", "),
     );
-    // The header ends with DATA PERIODS.
+    Ok((lat, lon, utc_offset_h, site))
+}
+
+/// The header's lines up to and including DATA PERIODS, which must say
+/// one record per hour.
+fn skip_header<'a>(lines: &mut impl Iterator<Item = (usize, &'a str)>, path: &Path) -> Result<(), WeatherError> {
     loop {
         let Some((idx, line)) = lines.next() else {
             return Err(row_error(path, 1, "no `DATA PERIODS` line follows the header"));
@@ -106,101 +145,88 @@ pub fn parse(text: &str, path: &Path) -> Result<Weather, WeatherError> {
             ));
         }
     }
-    let mut hours = Vec::with_capacity(8760);
-    for (idx, line) in lines {
-        let n = idx + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != FIELDS {
-            return Err(row_error(
+    Ok(())
+}
+
+/// One data row of `FIELDS` fields, line `n`: its hour in UTC and the
+/// weather of it, each missing-value code an error naming the field.
+fn parse_row(f: &[&str], n: usize, path: &Path, utc_offset_h: f64) -> Result<WeatherHour, WeatherError> {
+    let int = |i: usize, what: &str| -> Result<i64, WeatherError> {
+        f[i].parse::<i64>()
+            .map_err(|_| row_error(path, n, format!("{what} {:?} is not a whole number", f[i])))
+    };
+    let (year, month, day, hour) = (int(0, "year")?, int(1, "month")?, int(2, "day")?, int(3, "hour")?);
+    let date = i32::try_from(year)
+        .ok()
+        .zip(u32::try_from(month).ok())
+        .zip(u32::try_from(day).ok())
+        .and_then(|((y, m), d)| NaiveDate::from_ymd_opt(y, m, d))
+        .ok_or_else(|| row_error(path, n, format!("{year}-{month:02}-{day:02} is no date")))?;
+    let (time_utc, sun_time_utc) = u32::try_from(hour)
+        .ok()
+        .and_then(|h| hour_ending_to_utc(date, h, utc_offset_h))
+        .ok_or_else(|| row_error(path, n, format!("hour {hour} is not an hour ending 1 … 24")))?;
+    let t = number(path, f[DRY_BULB], n, "dry-bulb temperature")?;
+    if t >= 99.9 {
+        let what = if t == 99.9 {
+            "is the missing-value code 99.9"
+        } else {
+            "is above the missing-value code 99.9 and no air temperature"
+        };
+        return Err(row_error(
+            path,
+            n,
+            format!("dry-bulb temperature {} °C {what}", f[DRY_BULB]),
+        ));
+    }
+    let rad = |i: usize, what: &str| -> Result<f64, WeatherError> {
+        let v = number(path, f[i], n, what)?;
+        if v == 9999.0 {
+            Err(row_error(
+                path,
+                n,
+                format!("{what} {} is the missing-value code 9999", f[i]),
+            ))
+        } else if v > 9999.0 {
+            Err(row_error(
                 path,
                 n,
                 format!(
-                    "{} fields; an EPW data row has {FIELDS} (a field lost or added would shift every value after it)",
-                    f.len()
+                    "{what} {} Wh/m² is above the missing-value code 9999 and no irradiance",
+                    f[i]
                 ),
-            ));
+            ))
+        } else {
+            Ok(v)
         }
-        let int = |i: usize, what: &str| -> Result<i64, WeatherError> {
-            f[i].parse::<i64>()
-                .map_err(|_| row_error(path, n, format!("{what} {:?} is not a whole number", f[i])))
-        };
-        let (year, month, day, hour) = (int(0, "year")?, int(1, "month")?, int(2, "day")?, int(3, "hour")?);
-        let date = i32::try_from(year)
-            .ok()
-            .zip(u32::try_from(month).ok())
-            .zip(u32::try_from(day).ok())
-            .and_then(|((y, m), d)| NaiveDate::from_ymd_opt(y, m, d))
-            .ok_or_else(|| row_error(path, n, format!("{year}-{month:02}-{day:02} is no date")))?;
-        let (time_utc, sun_time_utc) = u32::try_from(hour)
-            .ok()
-            .and_then(|h| hour_ending_to_utc(date, h, utc_offset_h))
-            .ok_or_else(|| row_error(path, n, format!("hour {hour} is not an hour ending 1 … 24")))?;
-        let t = number(f[DRY_BULB], n, "dry-bulb temperature")?;
-        if t >= 99.9 {
-            let what = if t == 99.9 {
-                "is the missing-value code 99.9"
-            } else {
-                "is above the missing-value code 99.9 and no air temperature"
-            };
-            return Err(row_error(
-                path,
-                n,
-                format!("dry-bulb temperature {} °C {what}", f[DRY_BULB]),
-            ));
-        }
-        let rad = |i: usize, what: &str| -> Result<f64, WeatherError> {
-            let v = number(f[i], n, what)?;
-            if v == 9999.0 {
-                Err(row_error(
-                    path,
-                    n,
-                    format!("{what} {} is the missing-value code 9999", f[i]),
-                ))
-            } else if v > 9999.0 {
-                Err(row_error(
-                    path,
-                    n,
-                    format!(
-                        "{what} {} Wh/m² is above the missing-value code 9999 and no irradiance",
-                        f[i]
-                    ),
-                ))
-            } else {
-                Ok(v)
-            }
-        };
-        // Humidity fields at their missing-value codes are unknown.
-        let known = |i: usize, what: &str, code: f64| -> Result<Option<f64>, WeatherError> {
-            let v = number(f[i], n, what)?;
-            Ok((v < code).then_some(v))
-        };
-        let air = checked_air(
-            path,
-            n,
-            t,
-            known(RH, "relative humidity", 999.0)?,
-            known(DEW_POINT, "dew point", 99.9)?,
-            known(PRESSURE, "station pressure", 999_999.0)?,
-        )?;
-        let ghi = rad(GHI, "global horizontal radiation")?;
-        let (t_amb_c, dni_w_m2, dhi_w_m2) = checked_values(
-            path,
-            n,
-            t,
-            rad(DNI, "direct normal radiation")?,
-            rad(DHI, "diffuse horizontal radiation")?,
-        )?;
-        hours.push(WeatherHour::of_row(
-            (time_utc, sun_time_utc),
-            (t_amb_c, dni_w_m2, dhi_w_m2),
-            ghi,
-            air,
-        ));
-    }
-    Weather::parsed_typical(Format::Epw, hours, site, (lat, lon, utc_offset_h), path)
+    };
+    // Humidity fields at their missing-value codes are unknown.
+    let known = |i: usize, what: &str, code: f64| -> Result<Option<f64>, WeatherError> {
+        let v = number(path, f[i], n, what)?;
+        Ok((v < code).then_some(v))
+    };
+    let air = checked_air(
+        path,
+        n,
+        t,
+        known(RH, "relative humidity", 999.0)?,
+        known(DEW_POINT, "dew point", 99.9)?,
+        known(PRESSURE, "station pressure", 999_999.0)?,
+    )?;
+    let ghi = rad(GHI, "global horizontal radiation")?;
+    let (t_amb_c, dni_w_m2, dhi_w_m2) = checked_values(
+        path,
+        n,
+        t,
+        rad(DNI, "direct normal radiation")?,
+        rad(DHI, "diffuse horizontal radiation")?,
+    )?;
+    Ok(WeatherHour::of_row(
+        (time_utc, sun_time_utc),
+        (t_amb_c, dni_w_m2, dhi_w_m2),
+        ghi,
+        air,
+    ))
 }
 
 #[cfg(test)]
