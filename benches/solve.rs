@@ -42,6 +42,7 @@ fn benches(c: &mut Criterion) {
             v_door_m3_h: 300.0,
             v_coil_m3_h: 6000.0,
             q_hvac_w: -12_000.0,
+            latent_into_hvac: false,
             bypass_factor: 0.1,
             rho_kg_per_m3: 1.25,
             c_p_j_per_kgk: 1005.0,

@@ -23,9 +23,10 @@ use std::process::Command;
 
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/instructions.toml");
 /// Kernels and their n (2n iterations are run too).
-const KERNELS: [(&str, u64); 4] = [
+const KERNELS: [(&str, u64); 5] = [
     ("solve-rh-off", 100),
     ("solve-rh-on", 20),
+    ("solve-humid", 50),
     ("table-query", 2000),
     ("pmv", 2000),
 ];

@@ -55,6 +55,9 @@ pub enum Kernel {
     SolveRhOff,
     /// One scenario, root method, radiant heaters on (30 passengers).
     SolveRhOn,
+    /// solve-rh-off with the cabin's water balance and 15 m³/h of fresh
+    /// air per passenger (the bus file's [cabin_air], 60 % outside).
+    SolveHumid,
     /// One query of the setpoint table, all fields.
     TableQuery,
     /// One PMV and PPD (EN ISO 7730), clothing temperature iteration included.
@@ -123,6 +126,19 @@ fn run_kernel(work: &Work, n: u64) -> f64 {
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let (work, default_n) = match args.kernel {
+        Kernel::SolveHumid => {
+            let mut cfg = crate::physics::config::BusConfig::bundled();
+            let Some(air) = cfg.cabin_air.as_mut() else {
+                anyhow::bail!("the built-in bus file has no [cabin_air] section");
+            };
+            air.humidity = crate::physics::cabin_air_config::Humidity::Balance;
+            air.fresh_air = crate::physics::cabin_air_config::FreshAir::Fixed;
+            let opts = SolveOptions {
+                method: Method::Root,
+                radiant: RadiantChoice::Off,
+            };
+            (Work::Solve(Box::new(BusModel::new(cfg)?), opts), 20_000)
+        }
         Kernel::SolveRhOff | Kernel::SolveRhOn => {
             let radiant = if args.kernel == Kernel::SolveRhOn {
                 RadiantChoice::On

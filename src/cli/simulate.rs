@@ -374,7 +374,7 @@ impl Runner<'_> {
         let mut runs = Vec::new();
         for day in days(&hours) {
             let r = simulate(
-                &dynbus,
+                dynbus,
                 &mut ServiceDay { hours: day },
                 policy,
                 start,
@@ -432,7 +432,7 @@ impl Runner<'_> {
         sc.validate(model.capacity())
             .context("the conditions (--ambient, --passengers, --door)")?;
         let r = simulate(
-            &dynbus,
+            dynbus,
             &mut Constant(Moment {
                 scenario: sc,
                 ghi_w_m2: a.ghi,

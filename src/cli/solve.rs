@@ -94,6 +94,21 @@ pub struct SolveArgs {
     /// then not used). The panels are off unless --radiant on.
     #[arg(long, allow_hyphen_values = true, conflicts_with = "method")]
     pub t_cab: Option<f64>,
+    /// Cabin humidity: fixed at the bus file's comfort.phi_cab_pct (the
+    /// paper), or the result of the cabin's water balance (passengers'
+    /// vapour, door and fresh air, the evaporator's condensation), the PMV
+    /// taken at it. Overrides [cabin_air] humidity.
+    #[arg(long, value_enum)]
+    pub humidity: Option<HumidityArg>,
+    /// Outdoor air through the unit: none (the paper) or the bus file's
+    /// [cabin_air] rate per passenger within its minimum and maximum.
+    /// Overrides [cabin_air] fresh_air.
+    #[arg(long, value_enum)]
+    pub fresh_air: Option<FreshAirArg>,
+    /// Ambient relative humidity (%) for the water balance (default: the
+    /// bus file's [cabin_air] rh_amb_pct).
+    #[arg(long)]
+    pub rh_amb: Option<f64>,
     /// Bus parameter file (default: the first of config/bus.toml,
     /// /etc/hvac-setpoint/bus.toml, the built-in copy; see `hvac-setpoint
     /// defaults`).
@@ -110,6 +125,56 @@ pub enum HvacArg {
     Hp,
     /// PTC resistive heating (COP 1).
     Ptc,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum HumidityArg {
+    /// At comfort.phi_cab_pct, all of the passengers' heat sensible.
+    Fixed,
+    /// From the cabin's water balance.
+    Balance,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum FreshAirArg {
+    /// No outdoor air through the unit.
+    None,
+    /// [cabin_air] fresh_air_m3_h_per_passenger, within its min and max.
+    Fixed,
+}
+
+/// The bus file's `[cabin_air]` with the command line's overrides; an
+/// override without the section is an error saying where to get one.
+fn cabin_air_overrides(cfg: &mut BusConfig, a: &SolveArgs, bus_path: &std::path::Path) -> anyhow::Result<()> {
+    use crate::physics::cabin_air_config::{FreshAir, Humidity};
+    if a.humidity.is_none() && a.fresh_air.is_none() && a.rh_amb.is_none() {
+        return Ok(());
+    }
+    let Some(air) = cfg.cabin_air.as_mut() else {
+        bail!(
+            "{}: --humidity, --fresh-air and --rh-amb need a [cabin_air] section in the bus file; copy it from the built-in bus file (`hvac-setpoint defaults write`)",
+            bus_path.display()
+        );
+    };
+    if let Some(h) = a.humidity {
+        air.humidity = match h {
+            HumidityArg::Fixed => Humidity::Fixed,
+            HumidityArg::Balance => Humidity::Balance,
+        };
+    }
+    if let Some(f) = a.fresh_air {
+        air.fresh_air = match f {
+            FreshAirArg::None => FreshAir::None,
+            FreshAirArg::Fixed => FreshAir::Fixed,
+        };
+    }
+    if let Some(rh) = a.rh_amb {
+        if !(0.0..=100.0).contains(&rh) {
+            bail!("--rh-amb {rh}: give a relative humidity in 0 … 100 %");
+        }
+        air.rh_amb_pct = rh;
+    }
+    Ok(())
 }
 
 #[derive(Serialize)]
@@ -130,6 +195,10 @@ struct Report<'a> {
     /// Local discomfort at the state (the bus file's `[local_comfort]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     local: Option<crate::comfort::local::LocalDiscomfort>,
+    /// The cabin air (the bus file's `[cabin_air]`): `rh_cab_pct`,
+    /// `co2_ppm`, `fresh_air_m3_h`, `door_air_m3_h`, `q_latent_w`, …
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    cabin_air: Option<solver::CabinAirReport>,
     /// The bus file read (`embedded:/bus.toml` for the built-in copy).
     bus_file: String,
     /// The grid config read for --ghi.
@@ -142,7 +211,8 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
     if !a.json {
         super::defaults::using("bus file", &bus);
     }
-    let cfg = BusConfig::load(&bus.path)?;
+    let mut cfg = BusConfig::load(&bus.path)?;
+    cabin_air_overrides(&mut cfg, &a, &bus.path)?;
     let mut model = BusModel::new(cfg).with_context(|| bus.path.display().to_string())?;
     let mut grid_file = None;
     if let Some(h) = a.hvac {
@@ -216,6 +286,7 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
         )?,
     };
     let local = solver::local_discomfort(&model, &scenario, &sol.best);
+    let cabin_air = solver::cabin_air(&model, &scenario, &sol.best);
     let mut out = super::stdout();
     if a.json {
         let report = Report {
@@ -229,13 +300,22 @@ pub fn run(a: SolveArgs) -> anyhow::Result<()> {
             rh_off_p_tot_w: sol.rh_off.map(|s| s.p_tot_w),
             rh_on_p_tot_w: sol.rh_on.map(|s| s.p_tot_w),
             local,
+            cabin_air,
             bus_file: bus.path.display().to_string(),
             grid_file,
         };
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        let text = table(&sol, &scenario, window, model.cop.heating, a.t_cab, local.as_ref());
+        let text = table(
+            &sol,
+            &scenario,
+            window,
+            model.cop.heating,
+            a.t_cab,
+            local.as_ref(),
+            cabin_air.as_ref(),
+        );
         write!(out, "{text}")?;
     }
     out.flush()?;
@@ -249,6 +329,7 @@ fn table(
     heating: Heating,
     held_t_cab_c: Option<f64>,
     local: Option<&crate::comfort::local::LocalDiscomfort>,
+    air: Option<&solver::CabinAirReport>,
 ) -> String {
     let s = &sol.best;
     let f = &s.flows;
@@ -296,6 +377,7 @@ fn table(
         ("outer shell → ambient, conv.", "Q_h,so", f.q_h_so_w, "(4)"),
         ("conduction through shell", "Q_k", f.q_k_w, "(5)"),
         ("doors", "Q_door", f.q_door_w, "(6)"),
+        ("fresh air and leakage", "Q_vent", f.q_vent_w, ""),
         ("solar on outer shell", "Q_sol,so", f.q_sol_so_w, "(10)"),
         ("solar into cabin air", "Q_sol,cab", f.q_sol_cab_w, "(11)"),
         ("solar on inner shell", "Q_sol,si", f.q_sol_si_w, "(12)"),
@@ -304,6 +386,13 @@ fn table(
         ("HVAC heat (+ heats)", "Q_hvac", s.q_hvac_w, "(16)"),
     ];
     for (name, sym, v, eq) in rows {
+        if eq.is_empty() {
+            // The fresh air's row only where the bus file has some.
+            if v != 0.0 {
+                line(format!("  {name:<30} {sym:<10} {v:10.1}"));
+            }
+            continue;
+        }
         line(format!("  {name:<30} {sym:<10} {v:10.1}  eq. {eq}"));
     }
     line(String::new());
@@ -327,6 +416,28 @@ fn table(
             l.pd_radiant_asymmetry_pct,
             l.draught_rate_pct,
             if l.within_category { "within" } else { "outside" }
+        ));
+    }
+    if let Some(a) = air {
+        let co2 = a.co2_ppm.map_or("no outdoor air".to_string(), |c| {
+            format!("CO2 {c:.0} ppm (limit {:.0})", a.co2_limit_ppm)
+        });
+        line(format!(
+            "cabin air  RH {:.1} % ({}), {co2}, outdoor air {:.0} m³/h + doors {:.0} m³/h, latent: coil {:.0} W, passengers {:.0} W{}",
+            a.rh_cab_pct,
+            match a.humidity {
+                crate::physics::cabin_air_config::Humidity::Fixed => "fixed",
+                crate::physics::cabin_air_config::Humidity::Balance => "water balance",
+            },
+            a.fresh_air_m3_h,
+            a.door_air_m3_h,
+            a.q_latent_w,
+            a.q_latent_pass_w,
+            if a.window_condensate_kg_h > 0.0 {
+                format!(", {:.2} kg/h condensing on the windows", a.window_condensate_kg_h)
+            } else {
+                String::new()
+            }
         ));
     }
     if let (Some(off), Some(on)) = (&sol.rh_off, &sol.rh_on) {

@@ -118,7 +118,7 @@ impl Capacities {
     pub fn jacobian(&self, drive: &Drive, x: &Temps5) -> Mat5 {
         let t = &drive.terms;
         let mut j = Mat5::zeros();
-        let door_w_per_k = t.door_loss_w(x[CAB]).1;
+        let door_w_per_k = t.exchange_loss_w(x[CAB]).1;
         let h_int = self.h_int_a_w_per_k;
         let (hrh, hsi, hso, k) = if drive.panels_on() {
             (t.hrh_a_w_per_k, t.hsi_a_w_per_k, t.hso_a_w_per_k, t.k_a_w_per_k)
@@ -129,7 +129,7 @@ impl Capacities {
         let r_rh = |tk: f64| 4.0 * SIGMA_W_PER_M2K4 * t.a_rh_m2 * tk.powi(3);
         // Eq. (13): 4σA_body·T_so³.
         let r_so = 4.0 * t.sigma_a_body_w_per_k4 * x[SO].powi(3);
-        // Cabin air: Q_pass + Q_h,rh − Q_h,si − Q_door + Q_sol,cab + Q_hvac + Q_int.
+        // Cabin air: Q_pass + Q_h,rh − Q_h,si − Q_door − Q_vent + Q_sol,cab + Q_hvac + Q_int.
         j[(CAB, CAB)] = -hrh - hsi - door_w_per_k - h_int;
         j[(CAB, INT)] = h_int;
         j[(CAB, RH)] = hrh;
@@ -162,7 +162,8 @@ impl Capacities {
 
     /// Heat crossing the bus's boundary (W, into the bus), written out from
     /// the flows, not summed from the rows: passengers, sun, HVAC and
-    /// panels in; doors, the outer shell's convection and radiation out.
+    /// panels in; doors, outdoor air, the outer shell's convection and
+    /// radiation out.
     /// Every internal flow leaves one reservoir and enters another, so the
     /// stored heat changes by exactly this; the tests hold the rows to it.
     pub fn boundary_w(&self, drive: &Drive, x: &Temps5) -> f64 {
@@ -173,16 +174,17 @@ impl Capacities {
         let p_rh_w = if drive.panels_on() { drive.p_rh_w } else { 0.0 };
         f.q_pass_w + f.q_sol_cab_w + f.q_sol_si_w + f.q_sol_so_w + drive.q_hvac_w + p_rh_w
             - f.q_door_w
+            - f.q_vent_w
             - f.q_h_so_w
             - f.q_r_so_w
     }
 
-    /// ∂(boundary_w)/∂T_j (W/K): only the doors (T_cab) and the outer
+    /// ∂(boundary_w)/∂T_j (W/K): only the doors and outdoor air (T_cab) and the outer
     /// shell (T_so) depend on the state.
     pub fn boundary_gradient(&self, drive: &Drive, x: &Temps5) -> Temps5 {
         let t = &drive.terms;
         let mut g = Temps5::zeros();
-        g[CAB] = -t.door_loss_w(x[CAB]).1;
+        g[CAB] = -t.exchange_loss_w(x[CAB]).1;
         g[SO] = -t.hso_a_w_per_k - 4.0 * t.sigma_a_body_w_per_k4 * x[SO].powi(3);
         g
     }

@@ -23,6 +23,10 @@ pub enum SimError {
         "the bus file has no [dynamic] section (heat capacities and the unit's controller); copy it from the bundled config/bus.toml (`hvac-setpoint defaults`) and adapt it"
     )]
     NoDynamics,
+    #[error(
+        "the dynamic bus does not yet carry the cabin's water balance: set [cabin_air] humidity = \"fixed\" in the bus file for simulate and study --dynamic (the fresh air's sensible load is simulated either way)"
+    )]
+    HumidityBalance,
     #[error("at t = {t_s} s: {message}")]
     Conditions { t_s: f64, message: String },
     #[error("at t = {t_s} s the integration failed (a singular step matrix); check the capacities and conductances")]
@@ -209,6 +213,14 @@ pub struct DynamicBus<'a> {
 impl<'a> DynamicBus<'a> {
     pub fn new(model: &'a BusModel, hvac: &'a HvacSystem, window: PmvWindow) -> Result<Self, SimError> {
         let dynamics = model.config.dynamic.as_ref().ok_or(SimError::NoDynamics)?;
+        if model
+            .config
+            .cabin_air
+            .as_ref()
+            .is_some_and(|a| a.humidity == crate::physics::cabin_air_config::Humidity::Balance)
+        {
+            return Err(SimError::HumidityBalance);
+        }
         Ok(DynamicBus {
             model,
             hvac,

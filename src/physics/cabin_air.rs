@@ -108,7 +108,15 @@ pub struct AirInputs {
     pub v_coil_m3_h: f64,
     /// The unit's sensible heat into the air it treats, Q_hvac (W): < 0
     /// cools (and may condense), ≥ 0 heats or idles (no condensation).
+    /// With [`AirInputs::latent_into_hvac`], the value that counts all of
+    /// the passengers' heat as sensible (the dry balance's).
     pub q_hvac_w: f64,
+    /// The passengers' latent heat leaves the cabin air's heat balance, so
+    /// the unit's heat is `q_hvac_w` plus it (the root solver, which finds
+    /// Q_hvac from the dry balance at a cabin temperature): the coil and
+    /// the water balance are then solved together. Without it, `q_hvac_w`
+    /// is the unit's heat as it is.
+    pub latent_into_hvac: bool,
     /// Coil bypass factor (0…1).
     pub bypass_factor: f64,
     /// Air density ρ∞ (kg/m³) and specific heat (J/kg·K) of eq. (6).
@@ -164,21 +172,24 @@ pub struct AirState {
     /// The CO2 balance's residual (m³/h).
     pub co2_residual_m3_h: f64,
     pub coil: Option<CoilState>,
+    /// The unit's sensible heat at this state (W): `q_hvac_w` of the
+    /// inputs, plus the passengers' latent heat with `latent_into_hvac`.
+    pub q_hvac_w: f64,
 }
 
 /// The coil at cabin humidity `w_cab`: inlet mixed from return and fresh
 /// air, outlet from the unit's sensible heat, the ADP on the coil line
 /// (T_out = BF·T_in + (1 − BF)·T_adp), and the outlet humidity by the same
 /// bypass factor where the ADP is below the inlet's dew point.
-fn coil(inp: &AirInputs, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
-    if inp.q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0 {
+fn coil(inp: &AirInputs, q_hvac_w: f64, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
+    if q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0 {
         return (0.0, None);
     }
     let fresh = (inp.v_fresh_m3_h / inp.v_coil_m3_h).clamp(0.0, 1.0);
     let t_in = fresh * inp.t_amb_c + (1.0 - fresh) * inp.t_cab_c;
     let w_in = fresh * w_amb + (1.0 - fresh) * w_cab;
     let m_coil = inp.rho_kg_per_m3 * inp.v_coil_m3_h / 3600.0;
-    let t_out = t_in + inp.q_hvac_w / (m_coil * inp.c_p_j_per_kgk);
+    let t_out = t_in + q_hvac_w / (m_coil * inp.c_p_j_per_kgk);
     let bf = inp.bypass_factor;
     let t_adp = (t_out - bf * t_in) / (1.0 - bf);
     let w_adp = psychro::saturation_humidity_ratio(t_adp.max(psychro::T_MIN_C), inp.p_pa);
@@ -189,7 +200,7 @@ fn coil(inp: &AirInputs, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
     };
     let m_cond = m_coil * (w_in - w_out);
     let q_lat = m_cond * H_FG_J_PER_KG;
-    let q_sens = -inp.q_hvac_w;
+    let q_sens = -q_hvac_w;
     let state = CoilState {
         t_in_c: t_in,
         w_in,
@@ -216,7 +227,7 @@ fn coil(inp: &AirInputs, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
 ///     passengers: 50.0, met: 1.2, a_du_m2: 1.79,
 ///     v_fresh_m3_h: 750.0, v_leak_m3_h: 50.0, v_door_m3_h: 300.0,
 ///     v_coil_m3_h: 6000.0, q_hvac_w: -12_000.0, bypass_factor: 0.1,
-///     rho_kg_per_m3: 1.25, c_p_j_per_kgk: 1005.0,
+///     latent_into_hvac: false, rho_kg_per_m3: 1.25, c_p_j_per_kgk: 1005.0,
 ///     co2_l_h_per_passenger: 17.0, co2_outdoor_ppm: 420.0,
 /// };
 /// let a = solve(&inp);
@@ -226,8 +237,25 @@ fn coil(inp: &AirInputs, w_cab: f64, w_amb: f64) -> (f64, Option<CoilState>) {
 /// assert!((a.co2_ppm.unwrap() - (420.0 + 1e6 * 0.85 / 1100.0)).abs() < 1e-6);
 /// ```
 pub fn solve(inp: &AirInputs) -> AirState {
+    let w_amb = ambient_humidity_ratio(inp);
+    let mut a = solve_with(inp, w_amb);
+    a.rh_cab_pct = 100.0 * psychro::relative_humidity(inp.t_cab_c, a.w_cab, inp.p_pa);
+    a.t_dew_c = psychro::dew_point_c(a.p_a_pa);
+    a
+}
+
+/// The ambient humidity ratio (kg/kg) of the inputs: constant over a
+/// scenario, so a caller solving many states of one may keep it.
+pub fn ambient_humidity_ratio(inp: &AirInputs) -> f64 {
+    psychro::humidity_ratio(inp.t_amb_c, inp.rh_amb.clamp(0.0, 1.0), inp.p_pa)
+}
+
+/// [`solve`] with the ambient humidity ratio `w_amb` given, and without
+/// what only a report needs: `rh_cab_pct` and `t_dew_c` are NaN and
+/// `None` (the solvers' inner loop, which needs the vapour pressure and
+/// the latent heats only).
+pub fn solve_with(inp: &AirInputs, w_amb: f64) -> AirState {
     let p = inp.p_pa;
-    let w_amb = psychro::humidity_ratio(inp.t_amb_c, inp.rh_amb.clamp(0.0, 1.0), p);
     let v_out = inp.v_fresh_m3_h + inp.v_leak_m3_h + inp.v_door_m3_h;
     let m_ex = inp.rho_kg_per_m3 * v_out / 3600.0;
     let n = inp.passengers.max(0.0);
@@ -235,17 +263,28 @@ pub fn solve(inp: &AirInputs) -> AirState {
         let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
         n * latent_heat_per_passenger_w(p_a, inp.met, inp.a_du_m2) / H_FG_J_PER_KG
     };
-    // f(w) = generation + exchange − coil: decreasing in w.
-    let f = |w: f64| vapour(w) + m_ex * (w_amb - w) - coil(inp, w, w_amb).0;
+    // The unit's heat at cabin humidity w: the passengers' latent heat
+    // (vapour · h_fg) is what the cabin air's heat balance no longer gets.
+    let q_at = |w: f64| {
+        if inp.latent_into_hvac {
+            inp.q_hvac_w + vapour(w) * H_FG_J_PER_KG
+        } else {
+            inp.q_hvac_w
+        }
+    };
+    // f(w) = generation + exchange − coil: decreasing in w (more vapour
+    // in the air gives less latent heat, so a colder coil as well).
+    let f = |w: f64| vapour(w) + m_ex * (w_amb - w) - coil(inp, q_at(w), w, w_amb).0;
     let w_sat = psychro::saturation_humidity_ratio(inp.t_cab_c.clamp(psychro::T_MIN_C, psychro::T_MAX_C), p);
     let (w_cab, m_window) = if f(w_sat) >= 0.0 {
         // Even saturated air cannot carry the water away: the rest
         // condenses on the windows.
         (w_sat, f(w_sat))
     } else {
-        (root_decreasing(&f, 0.0, w_sat, inp, w_amb, m_ex, n), 0.0)
+        (root_decreasing(&f, &q_at, 0.0, w_sat, inp, w_amb, m_ex, n), 0.0)
     };
-    let (m_coil, coil_state) = coil(inp, w_cab, w_amb);
+    let q_hvac_w = q_at(w_cab);
+    let (m_coil, coil_state) = coil(inp, q_hvac_w, w_cab, w_amb);
     let m_pass = vapour(w_cab);
     let m_exchange = m_ex * (w_cab - w_amb);
     let p_a = psychro::vapour_pressure_from_humidity_ratio(w_cab, p);
@@ -257,9 +296,9 @@ pub fn solve(inp: &AirInputs) -> AirState {
     };
     AirState {
         w_cab,
-        rh_cab_pct: 100.0 * psychro::relative_humidity(inp.t_cab_c, w_cab, p),
+        rh_cab_pct: f64::NAN,
         p_a_pa: p_a,
-        t_dew_c: psychro::dew_point_c(p_a),
+        t_dew_c: None,
         w_amb,
         co2_ppm: co2,
         m_pass_kg_s: m_pass,
@@ -271,14 +310,17 @@ pub fn solve(inp: &AirInputs) -> AirState {
         water_residual_kg_s: m_pass - m_exchange - m_coil - m_window,
         co2_residual_m3_h: co2_residual,
         coil: coil_state,
+        q_hvac_w,
     }
 }
 
 /// The root of a decreasing `f` on [lo, hi] with f(lo) > 0 > f(hi):
 /// Newton steps on the smooth parts (the coil's wet/dry switch is a kink),
 /// kept inside a shrinking bracket, to the last bit.
+#[allow(clippy::too_many_arguments)]
 fn root_decreasing(
     f: &dyn Fn(f64) -> f64,
+    q_at: &dyn Fn(f64) -> f64,
     mut lo: f64,
     mut hi: f64,
     inp: &AirInputs,
@@ -310,7 +352,7 @@ fn root_decreasing(
         let dpa_dw = p * psychro::MOLAR_RATIO / (psychro::MOLAR_RATIO + w).powi(2);
         let d_gen = n * latent_slope_w_per_pa(p_a, inp.met, inp.a_du_m2) * dpa_dw / H_FG_J_PER_KG;
         let h = 1e-9_f64.max(w * 1e-7);
-        let d_coil = (coil(inp, w + h, w_amb).0 - coil(inp, w, w_amb).0) / h;
+        let d_coil = (coil(inp, q_at(w + h), w + h, w_amb).0 - coil(inp, q_at(w), w, w_amb).0) / h;
         let slope = d_gen - m_ex - d_coil;
         let mut next = if slope < 0.0 { w - fw / slope } else { f64::NAN };
         if !(next > lo && next < hi) {
@@ -343,6 +385,7 @@ mod tests {
             v_door_m3_h: 0.0,
             v_coil_m3_h: 6000.0,
             q_hvac_w: 10_000.0,
+            latent_into_hvac: false,
             bypass_factor: 0.1,
             rho_kg_per_m3: 1.25,
             c_p_j_per_kgk: 1005.0,
@@ -403,12 +446,16 @@ mod tests {
             t_amb in -30.0..45.0f64, rh_amb in 0.0..1.0f64, t_cab in 10.0..32.0f64,
             n in 0.0..160.0f64, fresh in 0.0..3000.0f64, leak in 0.0..200.0f64,
             door in 0.0..2000.0f64, q in -40_000.0..30_000.0f64, bf in 0.02..0.3f64,
+            latent in proptest::bool::ANY,
         ) {
             let a = solve(&AirInputs {
                 t_amb_c: t_amb, rh_amb, t_cab_c: t_cab, passengers: n,
                 v_fresh_m3_h: fresh, v_leak_m3_h: leak, v_door_m3_h: door,
-                q_hvac_w: q, bypass_factor: bf, ..base()
+                q_hvac_w: q, bypass_factor: bf, latent_into_hvac: latent, ..base()
             });
+            // The unit's heat is the one the coil saw.
+            let expected_q = if latent { q + a.q_latent_pass_w } else { q };
+            prop_assert!((a.q_hvac_w - expected_q).abs() <= 1e-9 * q.abs().max(1.0));
             let scale = a.m_pass_kg_s.abs() + a.m_exchange_kg_s.abs() + a.m_coil_kg_s + a.m_window_kg_s;
             prop_assert!(a.water_residual_kg_s.abs() <= 1e-9 * scale.max(1e-12),
                 "water residual {} of {scale}: {a:?}", a.water_residual_kg_s);

@@ -170,6 +170,11 @@ pub struct BusConfig {
     /// clause 6) is reported; optional (without it, none is).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local_comfort: Option<crate::physics::local_comfort::LocalComfortConfig>,
+    /// Humidity, fresh air, leakage, the coil and CO2
+    /// ([`crate::physics::cabin_air_config`]); optional (without it, the
+    /// paper's dry cabin with the doors its only air exchange).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cabin_air: Option<crate::physics::cabin_air_config::CabinAirConfig>,
 }
 
 /// Read a config file; the error names it and says, by `hint`, where its
@@ -229,6 +234,9 @@ impl BusConfig {
         self.check_hvac(&c)?;
         if let Some(l) = &self.local_comfort {
             l.validate(path, self.cabin.height_m)?;
+        }
+        if let Some(a) = &self.cabin_air {
+            a.validate(path)?;
         }
         match &self.dynamic {
             Some(d) => d.validate(path),

@@ -34,6 +34,11 @@ pub struct HeatFlows {
     pub q_k_w: f64,
     /// Door losses cabin → ambient, eq. (6).
     pub q_door_w: f64,
+    /// Sensible loss of the outdoor air the unit takes in and the shell
+    /// lets in, cabin → ambient: ρ∞·c_p·(V_fresh + V_leak)·(T_cab − T∞).
+    /// Zero, and not written, without the bus file's `[cabin_air]`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub q_vent_w: f64,
     /// Solar heat on the outer shell, eq. (10).
     pub q_sol_so_w: f64,
     /// Solar heat absorbed by the cabin air, eq. (11).
@@ -46,6 +51,10 @@ pub struct HeatFlows {
     pub q_r_rh_w: f64,
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 /// The scenario-dependent constants of the balance, computed once per
 /// scenario and radiant-heater choice.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +64,9 @@ pub struct BalanceTerms {
     pub gains: SolarGains,
     /// Door coefficient times ζ_door (W/K), eq. (6).
     pub door_w_per_k: f64,
+    /// ρ∞·c_p·(V_fresh + V_leak) (W/K): the fresh air and leakage
+    /// ([`crate::physics::cabin_air_config`]), 0 without them.
+    pub vent_w_per_k: f64,
     /// h_si·A_body, inner shell ↔ cabin air convection (W/K), eq. (3).
     pub hsi_a_w_per_k: f64,
     /// h_so·A_body, outer shell ↔ ambient convection (W/K), eq. (4).
@@ -81,6 +93,13 @@ impl BalanceTerms {
             q_pass_w: sc.passengers * c.passengers.q_met_w,
             gains: solar::solar_gains(&c.shell, sc.dni_w_m2, sc.dhi_w_m2, sc.sun_altitude_deg, sc.zeta_sh),
             door_w_per_k: model.door_coeff_w_per_k * sc.door_open_frac,
+            vent_w_per_k: c.cabin_air.as_ref().map_or(0.0, |a| {
+                crate::physics::cabin_air::ventilation_w_per_k(
+                    c.air.rho_inf_kg_per_m3,
+                    c.air.c_p_air_j_per_kgk,
+                    a.fresh_air_m3_h(sc.passengers) + a.leakage_m3_h,
+                )
+            }),
             hsi_a_w_per_k: c.convection.h_si_w_per_m2k * a_body,
             hso_a_w_per_k: c.convection.h_so_w_per_m2k * a_body,
             k_a_w_per_k: c.shell.k_body_w_per_m2k * a_body,
@@ -97,6 +116,18 @@ impl BalanceTerms {
         let dt = t_cab_k - self.t_inf_k;
         let root = (dt.abs() / self.t_inf_k).sqrt();
         (self.door_w_per_k * root * dt, 1.5 * self.door_w_per_k * root)
+    }
+
+    /// Everything the cabin air loses to outdoor air (W) and its
+    /// derivative in T_cab (W/K): the doors' eq. (6) and the fresh air and
+    /// leakage's ρ∞·c_p·V·(T_cab − T∞). The door loss alone without
+    /// `[cabin_air]`, to the bit.
+    pub fn exchange_loss_w(&self, t_cab_k: f64) -> (f64, f64) {
+        let (q_door, d_door) = self.door_loss_w(t_cab_k);
+        (
+            q_door + self.vent_w_per_k * (t_cab_k - self.t_inf_k),
+            d_door + self.vent_w_per_k,
+        )
     }
 
     /// Radiation panels → inner shell (W), eq. (14).
@@ -123,6 +154,7 @@ impl BalanceTerms {
             q_h_so_w: self.hso_a_w_per_k * (t.t_so_k - self.t_inf_k),
             q_k_w: self.k_a_w_per_k * (t.t_si_k - t.t_so_k),
             q_door_w: self.door_loss_w(t.t_cab_k).0,
+            q_vent_w: self.vent_w_per_k * (t.t_cab_k - self.t_inf_k),
             q_sol_so_w: self.gains.q_sol_so_w,
             q_sol_cab_w: self.gains.q_sol_cab_w,
             q_sol_si_w: self.gains.q_sol_si_w,
@@ -166,7 +198,7 @@ impl BalanceTerms {
 /// ```
 pub fn balance_residuals_w(f: &HeatFlows, q_hvac_w: f64, p_rh_w: f64) -> [f64; 4] {
     [
-        f.q_pass_w + f.q_h_rh_w - f.q_h_si_w - f.q_door_w + f.q_sol_cab_w + q_hvac_w,
+        f.q_pass_w + f.q_h_rh_w - f.q_h_si_w - f.q_door_w - f.q_vent_w + f.q_sol_cab_w + q_hvac_w,
         p_rh_w - f.q_r_rh_w - f.q_h_rh_w,
         f.q_r_rh_w + f.q_h_si_w + f.q_sol_si_w - f.q_k_w,
         f.q_k_w - f.q_h_so_w - f.q_r_so_w + f.q_sol_so_w,

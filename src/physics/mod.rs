@@ -22,6 +22,7 @@
 //! [`crate::solver`]; neither is needed to change a heat flow here.
 
 pub mod cabin_air;
+pub mod cabin_air_config;
 pub mod config;
 pub mod config_error;
 pub mod cop;

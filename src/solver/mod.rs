@@ -19,6 +19,8 @@
 //! share, with the argument for its pruning beside the code it licenses;
 //! the methods themselves are `root.rs` and `optimize.rs`.
 
+mod humid;
+pub use humid::{CabinAirReport, report as cabin_air};
 pub mod numeric;
 mod optimize;
 mod root;
@@ -544,6 +546,9 @@ pub(crate) struct Branch<'a> {
     /// The last [`Self::comfort`]: (t_cab °C, t_si °C) → (PMV, T_mr °C).
     /// A search's root is asked for again by the state built on it.
     last_comfort: std::cell::Cell<[f64; 4]>,
+    /// The cabin's water balance, where the bus file asks for it.
+    /// (Boxed: the dry model's branch stays as small as it was.)
+    pub air: Option<Box<humid::AirBalance>>,
 }
 
 impl<'a> Branch<'a> {
@@ -582,6 +587,7 @@ impl<'a> Branch<'a> {
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
             tcl_c,
             last_comfort: std::cell::Cell::new([f64::NAN; 4]),
+            air: humid::AirBalance::new(model, sc).map(Box::new),
         }
     }
 
@@ -611,12 +617,28 @@ impl<'a> Branch<'a> {
         self.comfort_at_panels(t_cab_c, t_si_c, fourth_power_k4(t_rh_c))
     }
 
+    /// [`Self::comfort`] at the cabin's water vapour pressure `p_a_pa`
+    /// (Pa) from the water balance; NaN (no balance) takes the bus file's
+    /// fixed relative humidity.
+    #[inline(never)]
+    pub fn comfort_at_vapour_pressure(&self, t_cab_c: f64, t_si_c: f64, p_a_pa: f64) -> (f64, f64) {
+        if p_a_pa.is_nan() {
+            return self.comfort(t_cab_c, t_si_c);
+        }
+        let ctx = self.pmv_base.with_air_temperature_and_vapour_pressure(t_cab_c, p_a_pa);
+        self.comfort_in(&ctx, t_si_c, self.t_rh_k4)
+    }
+
     fn comfort_at(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
         self.comfort_at_panels(t_cab_c, t_si_c, self.t_rh_k4)
     }
 
     fn comfort_at_panels(&self, t_cab_c: f64, t_si_c: f64, t_rh_k4: f64) -> (f64, f64) {
         let ctx = self.pmv_base.with_air_temperature(t_cab_c);
+        self.comfort_in(&ctx, t_si_c, t_rh_k4)
+    }
+
+    fn comfort_in(&self, ctx: &PmvContext, t_si_c: f64, t_rh_k4: f64) -> (f64, f64) {
         let t_si_k4 = fourth_power_k4(t_si_c);
         let (mut pmv, mut tmr) = (0.0, 0.0);
         let mut tcl = self.tcl_c.borrow_mut();
@@ -677,12 +699,22 @@ pub(crate) fn finish_state(
     p_rh_w: f64,
     iterations: u32,
 ) -> Result<State, SolveError> {
-    let flows = b.terms.flows(&temps);
+    let mut flows = b.terms.flows(&temps);
+    // With the water balance: the passengers' latent heat is not the
+    // cabin air's, and the coil's latent load is the unit's too.
+    let air = b.air.as_ref().map(|a| a.at(&b.terms, temps.t_cab_k, q_hvac_w, false));
+    if let Some(a) = &air {
+        flows.q_pass_w -= a.q_latent_pass_w;
+    }
+    let q_coil_latent_w = air.as_ref().map_or(0.0, |a| a.q_latent_coil_w);
     let residuals_w = balance_residuals_w(&flows, q_hvac_w, p_rh_w);
     let t_cab_c = temps.t_cab_k - KELVIN_OFFSET;
     let t_si_c = temps.t_si_k - KELVIN_OFFSET;
     let dt_k = temps.t_cab_k - b.terms.t_inf_k;
-    let (pmv, t_mr_c) = b.comfort(t_cab_c, t_si_c);
+    let (pmv, t_mr_c) = match &air {
+        Some(a) => b.comfort_at_vapour_pressure(t_cab_c, t_si_c, a.p_a_pa),
+        None => b.comfort(t_cab_c, t_si_c),
+    };
     let mode = if q_hvac_w > PASSIVE_TOLERANCE_W {
         Mode::Heating
     } else if q_hvac_w < -PASSIVE_TOLERANCE_W {
@@ -695,7 +727,8 @@ pub(crate) fn finish_state(
         Mode::Cooling => Some(b.model.cop.cooling_cop(dt_k)),
         Mode::Passive => None,
     };
-    let p_hvac_w = b.model.cop.electric_power_w(q_hvac_w, dt_k);
+    // The COP applies to the coil's whole load, sensible and latent.
+    let p_hvac_w = b.model.cop.electric_power_w(q_hvac_w - q_coil_latent_w, dt_k);
     let (q_heat_max, q_cool_max, p_rh_max) = b.heat_limit();
     if q_hvac_w > q_heat_max {
         return Err(SolveError::Capacity {

@@ -27,10 +27,20 @@ struct Forward {
     temps: Temps,
     p_rh_w: f64,
     pmv: f64,
+    /// The coil's latent load (W), priced with the sensible.
+    q_coil_latent_w: f64,
 }
 
+/// The cabin air at a forward solution (with the water balance): its
+/// vapour pressure (Pa) and the coil's latent load (W); (NaN, 0) without.
+type Moist = (f64, f64);
+
 /// Solve eq. (16) for x = (T_cab, T_si, T_so, P_rh) at a given Q_hvac.
-fn forward(b: &Branch, q_hvac_w: f64, start: &Vector4<f64>) -> Result<Vector4<f64>, SolveError> {
+/// With the water balance, the cabin row gets the passengers' sensible
+/// heat only, their latent heat taken at each iterate's cabin air (a
+/// fixed point inside Newton's steps: it depends on T_cab only through
+/// the coil's inlet and saturation, and the Jacobian leaves it out).
+fn forward(b: &Branch, q_hvac_w: f64, start: &Vector4<f64>) -> Result<(Vector4<f64>, Moist), SolveError> {
     let t = &b.terms;
     let s_rh = SIGMA_W_PER_M2K4 * t.a_rh_m2;
     let mut x = *start;
@@ -41,10 +51,16 @@ fn forward(b: &Branch, q_hvac_w: f64, start: &Vector4<f64>) -> Result<Vector4<f6
             t_si_k: x[1],
             t_so_k: x[2],
         };
-        let f = t.flows(&temps);
+        let mut f = t.flows(&temps);
+        let mut moist = (f64::NAN, 0.0);
+        if let Some(air) = &b.air {
+            let a = air.at(t, x[0], q_hvac_w, false);
+            f.q_pass_w -= a.q_latent_pass_w;
+            moist = (a.p_a_pa, a.q_latent_coil_w);
+        }
         let p_rh = if b.rh_on { x[3] } else { 0.0 };
         let r = balance_residuals_w(&f, q_hvac_w, p_rh);
-        let (_, d_door) = t.door_loss_w(x[0]);
+        let (_, d_door) = t.exchange_loss_w(x[0]);
         // ∂(rows 1–4)/∂(T_cab, T_si, T_so, P_rh).
         let j = Matrix4::new(
             -t.hrh_a_w_per_k - t.hsi_a_w_per_k - d_door,
@@ -76,7 +92,7 @@ fn forward(b: &Branch, q_hvac_w: f64, start: &Vector4<f64>) -> Result<Vector4<f6
             break;
         }
         if dx.fixed_rows::<3>(0).amax() < 1e-10 && scale == 1.0 {
-            return Ok(x);
+            return Ok((x, moist));
         }
     }
     Err(SolveError::NotConverged {
@@ -107,7 +123,7 @@ pub(super) fn solve_branch(b: &Branch, window: PmvWindow) -> Result<State, Solve
         let q_hvac = 1000.0 * (u[0] - u[1]);
         let x0 = *last_x.borrow();
         match forward(b, q_hvac, &x0) {
-            Ok(x) => {
+            Ok((x, (p_a_pa, q_coil_latent_w))) => {
                 *last_x.borrow_mut() = x;
                 *evaluations.borrow_mut() += 1;
                 let fw = Forward {
@@ -118,7 +134,10 @@ pub(super) fn solve_branch(b: &Branch, window: PmvWindow) -> Result<State, Solve
                         t_so_k: x[2],
                     },
                     p_rh_w: if b.rh_on { x[3] } else { 0.0 },
-                    pmv: b.comfort(x[0] - KELVIN_OFFSET, x[1] - KELVIN_OFFSET).0,
+                    pmv: b
+                        .comfort_at_vapour_pressure(x[0] - KELVIN_OFFSET, x[1] - KELVIN_OFFSET, p_a_pa)
+                        .0,
+                    q_coil_latent_w,
                 };
                 *cache.borrow_mut() = Some((key, fw));
                 Some(fw)
@@ -133,7 +152,9 @@ pub(super) fn solve_branch(b: &Branch, window: PmvWindow) -> Result<State, Solve
         match eval(u) {
             Some(fw) => {
                 let dt = fw.temps.t_cab_k - t_inf;
-                1000.0 * u[0] / b.model.cop.heating_cop(dt) + 1000.0 * u[1] / b.model.cop.cooling_cop(dt) + fw.p_rh_w
+                1000.0 * u[0] / b.model.cop.heating_cop(dt)
+                    + (1000.0 * u[1] + fw.q_coil_latent_w) / b.model.cop.cooling_cop(dt)
+                    + fw.p_rh_w
             }
             None => 1e12,
         }

@@ -17,7 +17,7 @@
 use std::cell::Cell;
 
 use super::{Branch, PmvWindow, SolveError, State, finish_state};
-use crate::physics::heat::Temps;
+use crate::physics::heat::{BalanceTerms, Temps};
 use crate::physics::model::{KELVIN_OFFSET, SIGMA_W_PER_M2K4};
 use crate::solver::numeric::{RootError, Tolerance, bracket_increasing, bracket_secant, brent};
 
@@ -89,7 +89,7 @@ fn t_si_slope(b: &Branch) -> f64 {
 /// the Q_hvac searches.
 fn q_hvac_slope_w_per_k(b: &Branch, t_cab_k: f64) -> f64 {
     let t = &b.terms;
-    1.0 / series_r_k_per_w(b) + t.door_loss_w(t_cab_k).1 + t.hrh_a_w_per_k
+    1.0 / series_r_k_per_w(b) + t.exchange_loss_w(t_cab_k).1 + t.hrh_a_w_per_k
 }
 
 /// Everything that follows from a cabin temperature by rows 1–4.
@@ -98,6 +98,18 @@ struct Reduced {
     temps: Temps,
     q_hvac_w: f64,
     p_rh_w: f64,
+    /// The cabin's water vapour pressure (Pa) from the water balance, NaN
+    /// without it.
+    p_a_pa: f64,
+}
+
+/// The unit's heat and the cabin's vapour pressure at `t_cab_k` from the
+/// dry balance's `q_hvac_dry_w` (kept out of line: the dry model's
+/// evaluation stays as small as it was).
+#[inline(never)]
+fn with_latent(air: &super::humid::AirBalance, t: &BalanceTerms, t_cab_k: f64, q_hvac_dry_w: f64) -> (f64, f64) {
+    let a = air.at(t, t_cab_k, q_hvac_dry_w, true);
+    (a.q_hvac_w, a.p_a_pa)
 }
 
 /// Points kept of a search: the root a search returns is one of the
@@ -172,9 +184,16 @@ impl<'b, 'a> Reducer<'b, 'a> {
         self.evaluations.set(self.evaluations.get() + 1);
         let q_h_rh = t.hrh_a_w_per_k * (t.t_rh_k - t_cab_k);
         let q_h_si = t.hsi_a_w_per_k * (t_cab_k - t_si);
-        let (q_door, _) = t.door_loss_w(t_cab_k);
+        let (q_exchange, _) = t.exchange_loss_w(t_cab_k);
         // Row 1 of eq. (16) solved for Q_hvac; row 2 for P_rh.
-        let q_hvac = q_h_si + q_door - t.q_pass_w - t.gains.q_sol_cab_w - q_h_rh;
+        let mut q_hvac = q_h_si + q_exchange - t.q_pass_w - t.gains.q_sol_cab_w - q_h_rh;
+        // With the water balance, the passengers' latent heat is not the
+        // cabin air's: the unit makes up for it, and the coil it cools
+        // condenses water by the heat it then moves.
+        let mut p_a_pa = f64::NAN;
+        if let Some(air) = &b.air {
+            (q_hvac, p_a_pa) = with_latent(air, t, t_cab_k, q_hvac);
+        }
         let p_rh = if b.rh_on { t.q_r_rh_w(t_si) + q_h_rh } else { 0.0 };
         let r = Reduced {
             temps: Temps {
@@ -185,6 +204,7 @@ impl<'b, 'a> Reducer<'b, 'a> {
             },
             q_hvac_w: q_hvac,
             p_rh_w: p_rh,
+            p_a_pa,
         };
         let i = self.kept_next.get();
         self.kept[i % KEPT].set(Some((t_cab_k, r)));
@@ -283,9 +303,13 @@ pub(super) fn state_at_pmv(b: &Branch, p: &State, target: f64) -> Result<State, 
         1.0 / 3.0,
         || format!("mean PMV = {target}"),
         |x| {
-            b.comfort(x.temps.t_cab_k - KELVIN_OFFSET, x.temps.t_si_k - KELVIN_OFFSET)
-                .0
-                - target
+            let (t_cab_c, t_si_c) = (x.temps.t_cab_k - KELVIN_OFFSET, x.temps.t_si_k - KELVIN_OFFSET);
+            let pmv = if b.air.is_none() {
+                b.comfort(t_cab_c, t_si_c).0
+            } else {
+                b.comfort_at_vapour_pressure(t_cab_c, t_si_c, x.p_a_pa).0
+            };
+            pmv - target
         },
     )?;
     finish_state(b, s.temps, s.q_hvac_w, s.p_rh_w, r.evaluations.get() + p.iterations)

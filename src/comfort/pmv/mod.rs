@@ -313,8 +313,14 @@ impl PmvContext {
     /// reused rather than recomputed (the solvers evaluate the PMV at many
     /// cabin temperatures of one scenario).
     pub fn with_air_temperature(&self, ta_c: f64) -> Self {
+        self.with_air_temperature_and_vapour_pressure(ta_c, vapour_pressure_pa(ta_c, self.rh_pct))
+    }
+
+    /// [`Self::with_air_temperature`] at a water vapour partial pressure
+    /// `pa` (Pa) given directly (a cabin humidity from a water balance)
+    /// instead of from the context's relative humidity.
+    pub fn with_air_temperature_and_vapour_pressure(&self, ta_c: f64, pa: f64) -> Self {
         let (m, mw) = (self.m_w_m2, self.mw_w_m2);
-        let pa = vapour_pressure_pa(ta_c, self.rh_pct);
         // Eq. (1): skin diffusion, sweating, latent and dry respiration.
         let hl1 = 3.05e-3 * (5733.0 - 6.99 * mw - pa);
         let hl2 = if mw > 58.15 { 0.42 * (mw - 58.15) } else { 0.0 };
