@@ -106,7 +106,7 @@ fn a_timestamp_in_the_year_9999_gives_no_absurd_figures() {
 #[test]
 fn frames_from_the_daemons_own_address_are_an_address_conflict() {
     // Someone else sends CM1 and HVAC_SETPOINT from 0x27, the daemon's
-    // address as shipped (output.cm1.source_address).
+    // address as shipped (j1939.address).
     let dir = TempDir::new("replay-own");
     let log = dir.0.join("own.log");
     let mut text = String::new();

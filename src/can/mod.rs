@@ -10,6 +10,8 @@
 //!
 //! - [`frame`]: [`RawFrame`], the classic CAN frame as decoded here, and
 //!   its conversions to and from `socketcan::CanFrame`.
+//! - [`address_claim`]: the J1939-81 NAME and address claim procedure,
+//!   a pure state machine.
 //! - [`j1939`]: 29-bit identifiers (priority, PGN, source address) and
 //!   the SAE J1939-71 "error" / "not available" ranges.
 //! - [`layout`]: where a signal's bits sit in the 8 data bytes (Intel and
@@ -31,6 +33,7 @@
 //! AMB2, DC1, DC2, the passenger counter, and the proprietary
 //! `HVAC_SETPOINT` output); [`DEFAULT_DBC`] holds its text.
 
+pub mod address_claim;
 pub mod candump;
 pub mod dbc;
 pub mod decode;

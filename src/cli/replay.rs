@@ -37,7 +37,7 @@ then counted): a malformed line (too long, not UTF-8, not a frame) is
 skipped; a timestamp that goes back is taken at the previous time; a gap
 longer than --max-gap-s is bridged without period ticks and is not
 service time (the summary gives its length apart). Frames from the
-daemon's own source address (output.cm1.source_address) are reported as
+daemon's own source address (j1939.address) are reported as
 an address conflict.
 
 Exit status: 0; 1 if lines were skipped, timestamps went back, frames
@@ -190,7 +190,7 @@ pub fn run(a: ReplayArgs) -> anyhow::Result<()> {
     if summary.own_address_frames > 0 {
         eprintln!(
             "hvac-setpoint: warning: {name}: address conflict: {} frame(s) from the daemon's own source address \
-             (output.cm1.source_address); give the daemon a free address, or check that the log was not recorded \
+             (j1939.address); give the daemon a free address, or check that the log was not recorded \
              with this daemon on the bus",
             summary.own_address_frames
         );

@@ -16,6 +16,8 @@
 //!   target and the live baseline;
 //! - [`counters`]: everything accounted for; [`status`]: what the status
 //!   queryable answers;
+//! - [`commanders`]: other nodes that send CM1 or HVAC_SETPOINT, and the
+//!   `yield` policy;
 //! - [`can_mapping`]: DBC signals → inputs, every frame in one bucket, the
 //!   output frames (HVAC_SETPOINT, CM1);
 //! - [`depot`]: depot preconditioning: plugged in, the next departure,
@@ -33,6 +35,7 @@
 
 pub mod can_mapping;
 pub mod clock;
+pub mod commanders;
 pub mod condition;
 pub mod config;
 pub mod counters;

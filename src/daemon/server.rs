@@ -42,11 +42,13 @@ use crate::daemon::event::Event;
 use crate::daemon::io::can_socket::OutFrame;
 use crate::daemon::io::fd_limit;
 use crate::daemon::io::guard::{self, GuardedEndpoint};
+use crate::daemon::io::j1939_node;
 use crate::daemon::io::notify::{Note, Notifier};
 use crate::daemon::io::zenoh_io::{self, DepotSample, Latest};
 use crate::daemon::load::{Loaded, load_all};
 use crate::daemon::pipeline::Pipeline;
 use crate::daemon::shutdown::CancellationToken;
+use crate::daemon::status::{NodeShared, SharedNode};
 use crate::daemon::tasks::{TaskKind, Tasks};
 use crate::wire::Template;
 use crate::wire::setpoint::{SetpointMessage, Status};
@@ -86,6 +88,8 @@ pub struct Daemon {
     events_tx: mpsc::Sender<Event>,
     events_rx: mpsc::Receiver<Event>,
     can_out: Option<mpsc::Sender<OutFrame>>,
+    /// The J1939 node's status (address claim, other commanders).
+    node: SharedNode,
     /// The CM1 period, and the period it was set for.
     cm1_timer: tokio::time::Interval,
     cm1_period_ms: u64,
@@ -238,6 +242,10 @@ impl Daemon {
             events_tx,
             events_rx,
             can_out: None,
+            node: Arc::new(std::sync::Mutex::new(NodeShared {
+                j1939: j1939_node::initial_status(&cfg),
+                commanders_seen: Vec::new(),
+            })),
             cm1_timer: cm1_interval(cfg.output.cm1.period_ms),
             cm1_period_ms: cfg.output.cm1.period_ms,
             tasks: Tasks::default(),
@@ -294,6 +302,7 @@ impl Daemon {
             }
         }
         self.depot_step().await;
+        self.node_reason();
         if let Some(msg) = self.pipeline.poll(self.clock.now_s(), unix_now_s()) {
             self.publish(msg).await;
         }
@@ -304,9 +313,22 @@ impl Daemon {
         // The timer fires at or after the deadline; never judge it early.
         let now_s = self.clock.now_s().max(self.pipeline.next_due_s());
         self.depot_step().await;
+        self.node_reason();
         if let Some(msg) = self.pipeline.poll(now_s, unix_now_s()) {
             self.publish(msg).await;
         }
+    }
+
+    /// The J1939 node's reason for a degraded status (no address), into
+    /// the pipeline.
+    fn node_reason(&mut self) {
+        let reason = self
+            .node
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .j1939
+            .degraded_reason();
+        self.pipeline.set_node_reason(reason);
     }
 
     /// The CM1 period: the latest published setpoint's target as the CM1
@@ -323,7 +345,7 @@ impl Daemon {
         let cfg = &self.loaded.cfg.output.cm1;
         if let Some(out) = &self.can_out
             && cfg.enabled
-            && let Some(raw) = current(&self.mapping).cm1_frame(target_c, cfg)
+            && let Some(raw) = current(&self.mapping).cm1_frame(target_c, cfg, self.loaded.cfg.j1939_address())
             && out.try_send(OutFrame { raw, cm1: true }).is_err()
         {
             Counters::inc(&self.counters.can_out_dropped);

@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::daemon::commanders::CommanderSeen;
 use crate::daemon::counters::CounterSnapshot;
 use crate::daemon::pipeline::health::SignalHealth;
 use crate::wire::SetpointMessage;
@@ -42,6 +43,54 @@ impl EnergyTally {
     }
 }
 
+/// The daemon as a J1939 node (`daemon::io::j1939_node`), as the status
+/// lists it.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct J1939Status {
+    /// The NAME, 16 hex digits.
+    pub name: String,
+    /// The address the daemon holds now (None: none).
+    pub address: Option<u8>,
+    pub preferred_address: u8,
+    /// "unclaimed" (nothing sent on CAN yet, so nothing claimed),
+    /// "claiming" (the 250 ms after Address Claimed), "claimed", "lost" (the
+    /// address lost to a lower NAME, another being claimed), "cannot_claim"
+    /// (no address: nothing is sent on CAN).
+    pub claim: &'static str,
+    /// Why the daemon does not hold its preferred address (None: it does).
+    pub reason: Option<String>,
+    /// "yield" or "warn".
+    pub cm1_policy: &'static str,
+    /// Under "yield": the commander the daemon's CM1 is held back for.
+    pub cm1_yielding_to: Option<u8>,
+    /// Frames from the daemon's address by another node, and the last.
+    pub address_conflicts: u64,
+    pub last_conflict: Option<String>,
+}
+
+impl J1939Status {
+    /// The reason that makes the status degraded (no address: nothing on
+    /// CAN).
+    pub fn degraded_reason(&self) -> Option<String> {
+        (self.claim == "cannot_claim").then(|| {
+            format!(
+                "J1939: no source address ({}): not transmitting on CAN",
+                self.reason.as_deref().unwrap_or("cannot claim")
+            )
+        })
+    }
+}
+
+/// The J1939 node's status and the other commanders, shared by the node's
+/// task, the daemon's loop and the status queryable.
+#[derive(Debug, Clone, Default)]
+pub struct NodeShared {
+    pub j1939: J1939Status,
+    pub commanders_seen: Vec<CommanderSeen>,
+}
+
+pub type SharedNode = std::sync::Arc<std::sync::Mutex<NodeShared>>;
+
 /// What the status queryable answers.
 #[derive(Debug, Clone, Serialize)]
 pub struct StatusReply<'a> {
@@ -53,4 +102,8 @@ pub struct StatusReply<'a> {
     pub signals: &'a [SignalHealth],
     pub uptime_s: f64,
     pub config: String,
+    /// The daemon as a J1939 node: its address and claim.
+    pub j1939: J1939Status,
+    /// Other nodes that sent CM1 or HVAC_SETPOINT, by source address.
+    pub commanders_seen: Vec<CommanderSeen>,
 }

@@ -63,7 +63,7 @@ fn cm1_commands_carry_the_published_targets() {
         &[
             edit("output.cm1.enabled", true),
             edit("output.cm1.period_ms", 250),
-            edit("output.cm1.source_address", 0x28),
+            edit("j1939.address", 0x28),
             edit("output.cm1.destination_address", 0x1A),
             edit("output.can_message", "HVAC_SETPOINT"),
         ],

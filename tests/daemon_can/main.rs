@@ -28,6 +28,17 @@
 //!   daemon's setpoints taken by a Rust and a Python (`eclipse-zenoh`)
 //!   subscriber, compared with `hvac-setpoint replay` of the same file and
 //!   config, and with each other.
+//! - `claims_before_its_first_frame_and_yields_to_a_lower_name`,
+//!   `without_an_address_left_it_sends_cannot_claim_and_goes_quiet`,
+//!   `other_commanders_are_counted_by_source_and_yielded_to`: the daemon as
+//!   a J1939 node (SAE J1939-81 address claim, `[j1939]`) against
+//!   can-utils' `cansend` and `j1939acd` playing the other nodes, checked
+//!   on a `candump -L` recording of the bus: Address Claimed before the
+//!   first CM1, the address given up within 250 ms to a lower NAME (another
+//!   claimed, or Cannot Claim and silence on CAN while Zenoh goes on), a
+//!   request answered, bad frames survived, and other commanders' CM1
+//!   counted by source and yielded to (`cm1_policy = "yield"`) or not
+//!   (`"warn"`).
 //!
 //! The tests share vcan0 (and one takes it down), so they run one at a time
 //! (a lock), each with its own daemon, config and Zenoh port. Built only
@@ -132,6 +143,7 @@ fn next_where(rx: &mpsc::Receiver<Msg>, limit: Duration, pred: impl Fn(&Value) -
     None
 }
 
+mod address_claim;
 mod canplayer;
 mod cases;
 mod junk;

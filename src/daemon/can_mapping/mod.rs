@@ -217,15 +217,16 @@ impl CanMapping {
         })
     }
 
-    /// The CM1 command for a target (°C), from `cfg`'s addresses; `None`
+    /// The CM1 command for a target (°C), from `source_address` (the
+    /// writer puts the claimed one in) to `cfg`'s destination; `None`
     /// as the target sends "not available" (the daemon's last frame). The
     /// fan speed is always "not requested" (0xFF): the controller's own fan
     /// control runs. None without a CM1 output (or a DBC whose CM1 is no
     /// J1939 message).
-    pub fn cm1_frame(&self, target_c: Option<f64>, cfg: &Cm1Config) -> Option<RawFrame> {
+    pub fn cm1_frame(&self, target_c: Option<f64>, cfg: &Cm1Config, source_address: u8) -> Option<RawFrame> {
         let (decoder, out) = (self.decoder.as_ref()?, self.cm1.as_ref()?);
         let mut enc = decoder.encoder(out.message);
-        enc.source_address(cfg.source_address)
+        enc.source_address(source_address)
             .ok()?
             .destination(cfg.destination_address)
             .ok()?;

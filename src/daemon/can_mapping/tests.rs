@@ -58,20 +58,21 @@ fn cm1_carries_the_target_or_not_available_from_the_configured_addresses() {
             "enabled = false\nmessage = \"CM1\"",
             "enabled = true\nmessage = \"CM1\"",
         ),
-        ("source_address = 0x27", "source_address = 0x30"),
+        ("address = 0x27", "address = 0x30"),
     ]);
     let c = &cfg.output.cm1;
-    let fr = m.cm1_frame(Some(21.5), c).unwrap();
+    let sa = cfg.j1939_address();
+    let fr = m.cm1_frame(Some(21.5), c, sa).unwrap();
     // PGN 57344 (PF 0xE0), priority 6, DA 0x19, SA 0x30.
     assert_eq!((fr.id, fr.extended, fr.len), (0x18E0_1930, true, 8));
     // Byte 1 fan "not requested"; bytes 2-3 (21.5 + 273) / 0.03125 = 9424; bytes 4-8 ones.
     assert_eq!(fr.data, [0xFF, 0xD0, 0x24, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF]);
-    let na = m.cm1_frame(None, c).unwrap();
+    let na = m.cm1_frame(None, c, sa).unwrap();
     assert_eq!(na.data, [0xFF; 8]);
-    assert_eq!(m.cm1_frame(Some(f64::NAN), c).unwrap().data, [0xFF; 8]);
+    assert_eq!(m.cm1_frame(Some(f64::NAN), c, sa).unwrap().data, [0xFF; 8]);
     // Off: no frame; a DBC without the message: an error naming it.
     let (cfg, off) = shipped_mapping(&[]);
-    assert!(off.cm1_frame(Some(21.5), &cfg.output.cm1).is_none());
+    assert!(off.cm1_frame(Some(21.5), &cfg.output.cm1, 0x27).is_none());
     let text = crate::daemon::config::edit_bundled(&[
         (
             "dbc = \"bus.dbc\"",

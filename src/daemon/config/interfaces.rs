@@ -20,8 +20,11 @@ pub struct Cm1Config {
     /// The DBC message (CabInteriorTempCommand, RequestedPercentFanSpeed).
     pub message: String,
     pub period_ms: u64,
-    /// J1939 addresses: this daemon's, and the HVAC controller's.
-    pub source_address: u8,
+    /// The daemon's address as files before `[j1939]` gave it (None: see
+    /// `j1939.address`, which must agree where both are set).
+    #[serde(default)]
+    pub source_address: Option<u8>,
+    /// The HVAC controller's J1939 address.
     pub destination_address: u8,
 }
 
@@ -32,7 +35,7 @@ impl Default for Cm1Config {
             enabled: false,
             message: "CM1".into(),
             period_ms: 1000,
-            source_address: 0x27,
+            source_address: None,
             destination_address: 0x19,
         }
     }
@@ -201,12 +204,6 @@ pub(crate) fn validate(c: &Cm1Config, p: &PassengerCountConfig, f: &FeedbackConf
     }
     if c.enabled && c.message.is_empty() {
         return Err("output.cm1.message: name the DBC message of the CM1 command".into());
-    }
-    if c.source_address > 253 {
-        return Err(format!(
-            "output.cm1.source_address = {}: a J1939 source address is 0..=253 (254 null, 255 global)",
-            c.source_address
-        ));
     }
     for (k, v) in [
         ("passenger_count.drift_per_movement", p.drift_per_movement),

@@ -8,6 +8,7 @@
 pub mod depot;
 pub mod inputs;
 pub mod interfaces;
+pub mod j1939;
 
 use std::path::{Path, PathBuf};
 
@@ -19,6 +20,7 @@ use crate::wire::{self, Template};
 pub use depot::{DepotDaemonConfig, PluggedInConfig};
 pub use inputs::{InputSpec, Inputs, SignalHealthSpec, Source};
 pub use interfaces::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
+pub use j1939::{Cm1Policy, J1939Config, NameConfig};
 
 #[derive(Debug, Error)]
 pub enum DaemonConfigError {
@@ -231,6 +233,9 @@ pub struct DaemonConfig {
     /// Optional: without it (or with `enabled = false`) no preconditioning.
     #[serde(default)]
     pub depot: DepotDaemonConfig,
+    /// The daemon as a J1939 node (address claim, other commanders).
+    #[serde(default)]
+    pub j1939: J1939Config,
 }
 
 impl DaemonConfig {
@@ -384,7 +389,17 @@ impl DaemonConfig {
         }
         interfaces::validate(&cfg.output.cm1, &cfg.passenger_count, &cfg.feedback).map_err(invalid)?;
         depot::validate(&cfg.depot).map_err(invalid)?;
+        j1939::validate(&cfg.j1939, cfg.output.cm1.source_address).map_err(invalid)?;
         Ok(cfg)
+    }
+
+    /// The daemon's preferred J1939 source address: `j1939.address`, else
+    /// `output.cm1.source_address` (files from before `[j1939]`), else 0x27.
+    pub fn j1939_address(&self) -> u8 {
+        self.j1939
+            .address
+            .or(self.output.cm1.source_address)
+            .unwrap_or(j1939::DEFAULT_ADDRESS)
     }
 
     /// A key with `{vehicle}` replaced.
@@ -398,7 +413,8 @@ impl DaemonConfig {
     /// dotted name. Everything else (table, window, DBC and signal names,
     /// conditioning, output period and limits, the CAN output message, the
     /// fallback, `[output.cm1]`, the CAN signals and limits of
-    /// `[passenger_count]` and `[feedback]`) a reload applies.
+    /// `[passenger_count]` and `[feedback]`) a reload applies; not
+    /// `[j1939]` (the node's NAME and address are claimed once).
     pub fn restart_only_changes(&self, new: &DaemonConfig) -> Vec<String> {
         let mut changed = Vec::new();
         let mut check = |name: String, differs: bool| {
@@ -459,6 +475,11 @@ impl DaemonConfig {
             &mut check,
         );
         depot::restart_only_changes(&a.depot, &b.depot, &mut check);
+        // The node claims its address once, at its first frame.
+        check(
+            "j1939".into(),
+            a.j1939 != b.j1939 || a.j1939_address() != b.j1939_address(),
+        );
         changed
     }
 }

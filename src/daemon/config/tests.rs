@@ -89,6 +89,11 @@ fn the_bus_interface_sections_default_to_their_shipped_values() {
     assert_eq!(old.output.cm1, shipped.output.cm1);
     assert_eq!(old.passenger_count, shipped.passenger_count);
     assert_eq!(old.feedback, shipped.feedback);
+    // Without [j1939] (cut with [output.cm1]) the NAME, range and policy
+    // are the shipped ones, and so is the address the daemon claims.
+    assert_eq!(old.j1939_address(), shipped.j1939_address());
+    let mut old = old;
+    old.j1939.address = shipped.j1939.address;
     assert_eq!(old, shipped);
     // And the new keys are checked, naming the key.
     for (from, to, key) in [
@@ -97,9 +102,22 @@ fn the_bus_interface_sections_default_to_their_shipped_values() {
             "period_ms = 0\n# J1939",
             "output.cm1.period_ms",
         ),
+        ("address = 0x27", "address = 0xFE", "j1939.address"),
         (
-            "source_address = 0x27",
-            "source_address = 0xFE",
+            "address_range = [0x80, 0xF7]",
+            "address_range = [0xF7, 0x80]",
+            "j1939.address_range",
+        ),
+        (
+            "\nvehicle_system = 0",
+            "\nvehicle_system = 200",
+            "j1939.name.vehicle_system",
+        ),
+        ("cm1_yield_s = 5.0", "cm1_yield_s = -1.0", "j1939.cm1_yield_s"),
+        ("cm1_policy = \"yield\"", "cm1_policy = \"maybe\"", "cm1_policy"),
+        (
+            "destination_address = 0x19",
+            "destination_address = 0x19\nsource_address = 0x30",
             "output.cm1.source_address",
         ),
         ("max_drift = 10.0", "max_drift = -1.0", "passenger_count.max_drift"),
@@ -115,6 +133,23 @@ fn the_bus_interface_sections_default_to_their_shipped_values() {
             .to_string();
         assert!(e.contains(key) && e.contains("d.toml"), "{key}: {e}");
     }
+}
+
+#[test]
+fn the_j1939_node_takes_the_older_cm1_address_and_is_restart_only() {
+    let shipped = parse(BUNDLED);
+    assert_eq!(shipped.j1939_address(), 0x27);
+    assert_eq!(shipped.j1939.name.name().0, 0x9000_1508_0000_0000);
+    assert_eq!(shipped.j1939.cm1_policy, crate::daemon::config::Cm1Policy::Yield);
+    // A file from before [j1939] that set output.cm1.source_address.
+    let older = parse(&edited("address = 0x27\n", "").edit(
+        "destination_address = 0x19",
+        "destination_address = 0x19\nsource_address = 0x30",
+    ));
+    assert_eq!(older.j1939_address(), 0x30);
+    assert_eq!(shipped.restart_only_changes(&older), ["j1939"]);
+    let moved = parse(&edited("cm1_policy = \"yield\"", "cm1_policy = \"warn\""));
+    assert_eq!(shipped.restart_only_changes(&moved), ["j1939"]);
 }
 
 #[test]

@@ -1,11 +1,10 @@
 //! SocketCAN I/O: the reader task that receives every frame of the
 //! configured interface, hands it to the (pure) [`CanMapping`] and queues
 //! its readings for the pipeline, reopening the interface whenever it
-//! fails (down, deleted, not yet there) without the daemon restarting;
-//! and the writer task that sends the output frames (the optional setpoint
-//! message and the CM1 command). The reader stops when its cancellation
-//! token fires; the writer when its queue's senders are gone, after it has
-//! sent what is queued (the final "stopped" frame and CM1 among it).
+//! fails (down, deleted, not yet there) without the daemon restarting; and
+//! [`OutFrame`], what the writer (`j1939_node`, which claims the daemon's
+//! J1939 address before it sends) is given. The reader stops when its
+//! cancellation token fires.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -30,45 +29,6 @@ pub struct OutFrame {
     /// A CM1 command (counted also in `can_out_cm1_frames`), not the
     /// setpoint message.
     pub cm1: bool,
-}
-
-/// Write the output frames (setpoint messages, CM1 commands) to
-/// `cfg.interface` until the queue's senders are gone (at shutdown, after
-/// the final frames), opening the socket on the first frame and reopening
-/// it after a failure. A frame that cannot be written is dropped and
-/// counted (`can_out_dropped`): the next one supersedes it.
-pub async fn run_writer(cfg: CanConfig, mut rx: mpsc::Receiver<OutFrame>, counters: Arc<Counters>) {
-    let mut sock: Option<CanSocket> = None;
-    while let Some(OutFrame { raw, cm1 }) = rx.recv().await {
-        if sock.is_none() {
-            match CanSocket::open(&cfg.interface) {
-                Ok(s) => sock = Some(s),
-                Err(e) => {
-                    Counters::inc(&counters.can_out_open_errors);
-                    warn!(interface = %cfg.interface, error = %e, "cannot open the CAN interface to send the setpoint frame");
-                }
-            }
-        }
-        let sent = match (&sock, socketcan::CanFrame::try_from(raw)) {
-            (Some(s), Ok(frame)) => match s.write_frame(frame).await {
-                Ok(()) => true,
-                Err(e) => {
-                    warn!(interface = %cfg.interface, error = %e, "cannot send the setpoint frame, reopening");
-                    sock = None;
-                    false
-                }
-            },
-            _ => false,
-        };
-        Counters::inc(if sent {
-            &counters.can_out_frames
-        } else {
-            &counters.can_out_dropped
-        });
-        if sent && cm1 {
-            Counters::inc(&counters.can_out_cm1_frames);
-        }
-    }
 }
 
 /// How long a silent CAN socket waits before it checks its interface.

@@ -20,7 +20,7 @@ use crate::daemon::counters::Counters;
 use crate::daemon::error::DaemonError;
 use crate::daemon::event::{Event, InputId, PassengerCount, Reading};
 use crate::daemon::pipeline::health::SignalHealth;
-use crate::daemon::status::{EnergyTally, StatusReply};
+use crate::daemon::status::{EnergyTally, SharedNode, StatusReply};
 use crate::wire::SCHEMA;
 use crate::wire::setpoint::SetpointMessage;
 
@@ -287,6 +287,7 @@ pub async fn run_status_queryable(
     session: zenoh::Session,
     key: String,
     latest: Latest,
+    node: SharedNode,
     counters: Arc<Counters>,
     clock: Clock,
     config: String,
@@ -309,6 +310,7 @@ pub async fn run_status_queryable(
         };
         let body = {
             let guard = latest.lock().unwrap_or_else(|p| p.into_inner());
+            let node = node.lock().unwrap_or_else(|p| p.into_inner()).clone();
             serde_json::to_string(&StatusReply {
                 schema: SCHEMA,
                 latest: guard.0.as_ref(),
@@ -317,6 +319,8 @@ pub async fn run_status_queryable(
                 signals: &guard.2,
                 uptime_s: clock.now_s(),
                 config: config.clone(),
+                j1939: node.j1939,
+                commanders_seen: node.commanders_seen,
             })
             .unwrap_or_default()
         };

@@ -81,6 +81,8 @@ pub struct Pipeline {
     energy: EnergyTally,
     /// The depot plan's setpoint, while it is held.
     precondition: Option<PreconditionUsed>,
+    /// The J1939 node's reason for a degraded status (`set_node_reason`).
+    node_reason: Option<String>,
     /// Per signal, in [`Signal::ALL`] order: its CAN sources, whether it
     /// was stuck at the last evaluation, and how often it became so.
     sources: [SourceChoice; 6],
@@ -155,6 +157,7 @@ impl Pipeline {
             baseline: None,
             energy: EnergyTally::default(),
             precondition: None,
+            node_reason: None,
             sources: source_choices(&cfg),
             stuck_before: [false; 6],
             stuck_episodes: [0; 6],
@@ -554,7 +557,19 @@ impl Pipeline {
                 msg.status = Status::Degraded;
             }
         }
+        if let Some(r) = &self.node_reason {
+            msg.reasons.push(r.clone());
+            if msg.status == Status::Ok {
+                msg.status = Status::Degraded;
+            }
+        }
         msg
+    }
+
+    /// A reason of the daemon's J1939 node (no source address: nothing
+    /// sent on CAN) that makes the status degraded while it holds.
+    pub fn set_node_reason(&mut self, reason: Option<String>) {
+        self.node_reason = reason;
     }
 
     /// The depot plan's setpoint while it is held (`daemon::depot`; None:

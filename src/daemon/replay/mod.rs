@@ -17,7 +17,7 @@
 //! timestamps (candump's screen format recorded without `-t`) has no
 //! clock: it is reported, and its frames are not replayed.
 //!
-//! Frames from the daemon's own source address (`output.cm1.source_address`,
+//! Frames from the daemon's own source address (`j1939.address`,
 //! 0x27 as shipped: CM1 and HVAC_SETPOINT from it) are another node on
 //! the daemon's address, an address conflict (unless the log was recorded
 //! with this daemon on the bus): they are counted
@@ -131,7 +131,7 @@ impl std::fmt::Display for LogProblem {
             } => write!(
                 f,
                 "line {line}: frame {id:08X} (PGN {pgn:#06X}) comes from source address {source_address:#04X}, the daemon's own \
-                 (output.cm1.source_address): another node uses that address (an address conflict), unless the log was \
+                 (j1939.address): another node uses that address (an address conflict), unless the log was \
                  recorded with this daemon on the bus; further frames of this PGN are counted, not shown",
                 pgn = pgn_of(*id)
             ),
@@ -181,7 +181,7 @@ pub fn replay<R: BufRead>(
     let mut last_t = 0.0;
     let (mut messages, mut malformed, mut backwards, mut gaps) = (0u64, 0u64, 0u64, 0u64);
     let mut gap_s = 0.0;
-    let own_sa = loaded.cfg.output.cm1.source_address;
+    let own_sa = loaded.cfg.j1939_address();
     let (mut own_frames, mut own_pgns) = (0u64, Vec::<u32>::new());
     let mut untimed = false;
     let wall = Instant::now();

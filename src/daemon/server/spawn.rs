@@ -13,6 +13,7 @@ use tracing::{error, info, warn};
 use super::Daemon;
 use crate::daemon::counters::Counters;
 use crate::daemon::io::guard::{self, GuardedEndpoint};
+use crate::daemon::io::j1939_node::{self, NodeConfig};
 use crate::daemon::io::{can_socket, stdin_source, zenoh_io};
 use crate::daemon::tasks::{self, Action, Exit, TaskEnd, TaskKind};
 
@@ -38,8 +39,9 @@ impl Daemon {
             TaskKind::CanWriter => {
                 let (out_tx, out_rx) = mpsc::channel(CAN_OUT_QUEUE);
                 self.can_out = Some(out_tx);
+                let (node, shared) = (NodeConfig::from_config(&cfg), self.node.clone());
                 self.tasks.spawn(kind, delay, async move {
-                    can_socket::run_writer(cfg.can.clone(), out_rx, counters).await;
+                    j1939_node::run(node, out_rx, counters, shared, clock).await;
                     TaskEnd::Done
                 });
             }
@@ -63,6 +65,7 @@ impl Daemon {
                     self.session.clone(),
                     cfg.key(&cfg.output.status_key),
                     self.latest.clone(),
+                    self.node.clone(),
                     counters,
                     clock,
                     self.config_path.display().to_string(),
