@@ -261,7 +261,7 @@ fn without_an_address_left_it_sends_cannot_claim_and_goes_quiet() {
         msg["status"],
         msg["reasons"]
     ));
-    assert!(yield_ms >= 0.0 && yield_ms < 250.0, "{yield_ms:.1} ms");
+    assert!((0.0..250.0).contains(&yield_ms), "{yield_ms:.1} ms");
     assert!(after.is_empty(), "CM1 after losing the address: {after:?}");
 }
 

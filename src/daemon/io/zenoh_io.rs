@@ -286,8 +286,7 @@ pub async fn subscribe_depot(
 pub async fn run_status_queryable(
     session: zenoh::Session,
     key: String,
-    latest: Latest,
-    node: SharedNode,
+    (latest, node): (Latest, SharedNode),
     counters: Arc<Counters>,
     clock: Clock,
     config: String,

@@ -64,8 +64,7 @@ impl Daemon {
                 let task = zenoh_io::run_status_queryable(
                     self.session.clone(),
                     cfg.key(&cfg.output.status_key),
-                    self.latest.clone(),
-                    self.node.clone(),
+                    (self.latest.clone(), self.node.clone()),
                     counters,
                     clock,
                     self.config_path.display().to_string(),
