@@ -390,7 +390,15 @@ pub async fn run(
             _ = tokio::time::sleep(retry), if node.sock.is_none() => Wake::Retry,
         };
         match wake {
-            Wake::Out(None) => break,
+            Wake::Out(None) => {
+                // Stopping while the claim is pending: what is held cannot go.
+                for h in node.held.iter_mut() {
+                    if h.take().is_some() {
+                        Counters::inc(&node.counters.can_out_not_claimed);
+                    }
+                }
+                break;
+            }
             Wake::Out(Some(f)) => node.on_out(f).await,
             Wake::In(Ok(frame)) => node.on_in(RawFrame::from(frame)).await,
             Wake::In(Err(e)) => {
