@@ -252,6 +252,15 @@ impl AddressClaimer {
         step
     }
 
+    /// The Address Claimed frame of a claim is on the bus at `now_ms` (the
+    /// socket took it): the 250 ms run from then, never from before the
+    /// write, which a loaded system may hold up for milliseconds.
+    pub fn claim_sent(&mut self, now_ms: u64) {
+        if let State::Claiming { until_ms, .. } = &mut self.state {
+            *until_ms = (*until_ms).max(now_ms + CLAIM_TIMEOUT_MS);
+        }
+    }
+
     /// The 250 ms are over: the claim stands.
     pub fn poll(&mut self, now_ms: u64) -> Step {
         let mut step = Step::default();
@@ -465,11 +474,17 @@ mod tests {
         assert_eq!(s.send[0].id, 0x18EE_FF27);
         assert_eq!(c.address(), None);
         assert_eq!(c.deadline_ms(), Some(1250));
-        assert!(c.poll(1249).events.is_empty());
+        // The frame went out 6 ms later: the wait counts from then.
+        c.claim_sent(1006);
+        c.claim_sent(1000);
+        assert_eq!(c.deadline_ms(), Some(1256));
+        assert!(c.poll(1255).events.is_empty());
         assert_eq!(c.address(), None);
-        assert_eq!(c.poll(1250).events, vec![Event::Claimed { address: 0x27 }]);
+        assert_eq!(c.poll(1256).events, vec![Event::Claimed { address: 0x27 }]);
         assert_eq!(c.address(), Some(0x27));
         assert!(c.start(2000).send.is_empty(), "start is once");
+        c.claim_sent(3000);
+        assert_eq!(c.deadline_ms(), None, "a claim that stands is not re-armed");
     }
 
     #[test]

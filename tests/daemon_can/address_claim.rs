@@ -148,6 +148,9 @@ fn claims_before_its_first_frame_and_yields_to_a_lower_name() {
         first.is_claim() && first.sa() == 0x27,
         "the first frame is Address Claimed from 0x27: {first:?}"
     );
+    // The 250 ms of J1939-81 between a claim and the first frame from its
+    // address, on candump's kernel timestamps (5 ms allowed for them
+    // against the daemon's monotonic clock).
     let first_cm1 = daemon.iter().find(|h| h.is_cm1()).expect("a CM1");
     let wait_ms = (first_cm1.t - first.t) * 1000.0;
     assert!(

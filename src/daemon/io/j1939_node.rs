@@ -187,6 +187,11 @@ impl Node {
                 Counters::inc(&self.counters.j1939_claims_sent);
             }
         }
+        if step.events.iter().any(|e| matches!(e, Event::Claiming { .. })) {
+            // The 250 ms count from the frame on the bus, not from before
+            // the write.
+            self.n.claimer.claim_sent(self.now_ms());
+        }
         let mut flush = false;
         for ev in step.events {
             match ev {
