@@ -17,93 +17,13 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use common::fleet::{Router, bus_daemon, client};
-use common::{SLOW, TempDir, bin, edit, free_port};
+use common::influx::Influxd;
+use common::{SLOW, bin, edit, free_port};
 use serde_json::Value;
 use zenoh::Wait;
 
 const A: &str = "bus-4201";
 const B: &str = "bus-4202";
-
-/// influxd on a temp folder, its HTTP API on a free loopback port.
-struct Influxd {
-    child: Child,
-    url: String,
-    _dir: TempDir,
-}
-
-impl Influxd {
-    fn start() -> Influxd {
-        let dir = TempDir::new("influxd");
-        let (http, rpc) = (free_port(), free_port());
-        let d = dir.0.display();
-        let conf = format!(
-            "reporting-disabled = true\nbind-address = \"127.0.0.1:{rpc}\"\n\
-[meta]\n  dir = \"{d}/meta\"\n\
-[data]\n  dir = \"{d}/data\"\n  wal-dir = \"{d}/wal\"\n  query-log-enabled = false\n\
-[http]\n  enabled = true\n  bind-address = \"127.0.0.1:{http}\"\n  log-enabled = false\n\
-[monitor]\n  store-enabled = false\n\
-[continuous_queries]\n  enabled = false\n\
-[subscriber]\n  enabled = false\n"
-        );
-        let path = dir.0.join("influxdb.conf");
-        std::fs::write(&path, conf).unwrap();
-        let child = Command::new("influxd")
-            .arg("-config")
-            .arg(&path)
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(dir.0.join("influxd.log")).unwrap())
-            .spawn()
-            .expect("influxd on the PATH (tests/fleet/setup.sh installs it)");
-        let i = Influxd {
-            child,
-            url: format!("http://127.0.0.1:{http}"),
-            _dir: dir,
-        };
-        let t0 = Instant::now();
-        while http_get(&format!("{}/ping", i.url)).is_none() {
-            assert!(t0.elapsed() < SLOW, "influxd did not answer /ping");
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        i
-    }
-
-    /// A query's JSON answer, times in ns since the epoch.
-    fn query(&self, db: &str, q: &str) -> Value {
-        let url = format!("{}/query?db={db}&epoch=ns&q={}", self.url, urlencode(q));
-        serde_json::from_str(&http_get(&url).expect("an answer to the query")).unwrap()
-    }
-}
-
-impl Drop for Influxd {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn urlencode(s: &str) -> String {
-    s.bytes()
-        .map(|b| match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' => (b as char).to_string(),
-            _ => format!("%{b:02X}"),
-        })
-        .collect()
-}
-
-/// GET over plain HTTP/1.0 on loopback (the test's own client, so that it
-/// does not check the recorder with the recorder's code).
-fn http_get(url: &str) -> Option<String> {
-    use std::io::{Read, Write};
-    let rest = url.strip_prefix("http://")?;
-    let (host, path) = rest.split_at(rest.find('/')?);
-    let mut c = std::net::TcpStream::connect(host).ok()?;
-    c.set_read_timeout(Some(Duration::from_secs(10))).ok()?;
-    write!(c, "GET {path} HTTP/1.0\r\nHost: {host}\r\n\r\n").ok()?;
-    let mut text = String::new();
-    c.read_to_string(&mut text).ok()?;
-    let (head, body) = text.split_once("\r\n\r\n")?;
-    head.split(' ').nth(1)?.starts_with('2').then(|| body.to_owned())
-}
 
 #[test]
 fn setpoints_of_two_buses_land_once_with_their_source_times_across_a_router_restart() {

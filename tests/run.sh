@@ -41,9 +41,9 @@ export HVAC_TEST_PYTHON VM_ENV="${VM_ENV:-} HVAC_TEST_PYTHON"
 step "unit, integration and property tests (cargo test --release)"
 cargo test --release
 
-step "fleet recorder into a real InfluxDB, the depot page in chromium (tests/fleet/setup.sh, fleet_record, fleet_serve)"
+step "fleet recorder into a real InfluxDB, the depot page in chromium, a 200-bus load (tests/fleet/setup.sh, fleet_record, fleet_serve, fleet_load)"
 bash tests/fleet/setup.sh
-cargo test --release --features fleet-tests --test fleet_record --test fleet_serve
+cargo test --release --features fleet-tests --test fleet_record --test fleet_serve --test fleet_load
 
 if [[ "${SKIP_CAN_TESTS:-0}" == 1 ]]; then
     step "SocketCAN tests skipped (SKIP_CAN_TESTS=1)"

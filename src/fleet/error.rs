@@ -17,6 +17,9 @@ pub enum FleetError {
     Influx(String),
     #[error("--http {addr}: cannot listen there: {message}; give a free address (the default is loopback)")]
     Http { addr: String, message: String },
+    /// `fleet load` cannot run as asked (limits, endpoints, its table).
+    #[error("{0}")]
+    Load(String),
     #[error("writing the output: {0}")]
     Output(#[from] std::io::Error),
 }

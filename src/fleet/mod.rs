@@ -15,11 +15,14 @@
 //!   server-sent events, the last hour per bus, `series`, as plots);
 //! - `router`: `fleet router`, a Zenoh router for tests and small depots
 //!   (production runs `zenohd`);
+//! - `load`: `fleet load`, N simulated buses on loopback, to measure what
+//!   the rest holds;
 //! - `error`: why a fleet command cannot run.
 
 pub mod error;
 pub mod influx;
 pub mod line_protocol;
+pub mod load;
 pub mod publishers;
 pub mod record;
 pub mod router;

@@ -70,6 +70,10 @@ pub struct Tally {
     /// Not a setpoint message of a schema this build reads.
     pub bad: u64,
     pub written: u64,
+    /// HTTP writes that stored their batch whole, and the most points one
+    /// carried.
+    pub batches: u64,
+    pub largest_batch: u64,
     /// Refused by InfluxDB for good (4xx).
     pub rejected: u64,
     /// Dropped: the queue or the buffer was full.
@@ -297,6 +301,8 @@ impl Recorder {
                 } else {
                     self.buffer.drain(..n);
                     self.tally.written += n as u64;
+                    self.tally.batches += 1;
+                    self.tally.largest_batch = self.tally.largest_batch.max(n as u64);
                     // Only a write ends a backoff: a database created
                     // again that still refuses writes backs off too.
                     self.backoff = BACKOFF_MIN;

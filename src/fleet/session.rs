@@ -45,9 +45,18 @@ pub fn config(mode: &str, file: Option<&Path>, endpoints: &[String]) -> Result<z
     Ok(c)
 }
 
+/// How long a history or recovery query of the advanced subscriber may
+/// take (zenoh-ext's default is 10 s; the router applies the query's own
+/// timeout). When a whole fleet reconnects at once (a router restart, a
+/// depot's buses all starting), every bus's cache is queried in the same
+/// few seconds; replies that came after 10 s were measured there, and a
+/// query that ends before its reply counts its samples as missed.
+pub const QUERY_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(60);
+
 /// Subscribe on `s` to every bus's setpoints through zenoh-ext's advanced
 /// subscriber: the publishers' caches for late joiners
-/// (`detect_late_publishers`) and recovery of missed samples by heartbeat.
+/// (`detect_late_publishers`) and recovery of missed samples by heartbeat,
+/// each query given [`QUERY_TIMEOUT`].
 /// `on_sample` gets each sample, recovered ones included.
 pub async fn subscribe_setpoints(
     s: &zenoh::Session,
@@ -58,6 +67,7 @@ pub async fn subscribe_setpoints(
     s.declare_subscriber(&key)
         .history(HistoryConfig::default().detect_late_publishers())
         .recovery(RecoveryConfig::default().heartbeat())
+        .query_timeout(QUERY_TIMEOUT)
         .callback(on_sample)
         .await
         .map_err(FleetError::zenoh(format!("cannot subscribe to {key}")))

@@ -12,6 +12,8 @@
 
 pub mod bench;
 pub mod fleet;
+pub mod influx;
+pub mod load;
 pub mod python;
 pub mod vcan;
 

@@ -1,0 +1,75 @@
+//! The fleet under a city's load, small enough for the suite: `fleet
+//! load` (200 simulated buses at 1 Hz for 40 s, each on its own Zenoh
+//! session) → `fleet router` on loopback → `fleet watch --json` and `fleet
+//! record` into an influxd of its own. Needs `--features fleet-tests`
+//! (influxd: `tests/fleet/setup.sh`).
+//! What the load says each bus sent is compared with what arrived, bus by
+//! bus and sequence number by sequence number: a single sample lost, at
+//! the watcher or in InfluxDB, fails the test. The full figure (1,000
+//! buses for 10 min, a router restart) is `benches/fleet_load.rs`.
+//! `HVAC_LOAD_BUSES` and `HVAC_LOAD_SECONDS` change the size.
+
+mod common;
+
+use std::time::Duration;
+
+use common::load::{Spec, run};
+
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
+}
+
+#[test]
+fn two_hundred_buses_for_a_while_lose_no_sample() {
+    let spec = Spec {
+        buses: env_or("HVAC_LOAD_BUSES", 200),
+        rate_hz: 1.0,
+        seconds: env_or("HVAC_LOAD_SECONDS", 40.0),
+        record: true,
+        restart: None,
+        router_config: None,
+        sessions: None,
+        settle: Duration::from_secs(30),
+    };
+    let o = run(&spec);
+    o.print(&spec);
+    let r = &o.report;
+    assert_eq!(r["buses"], spec.buses, "{r}");
+    assert_eq!(r["failed"], 0, "puts refused: {r}");
+    assert_eq!(
+        r["sessions_opened"], spec.buses,
+        "one session per bus: {}",
+        r["session_limit"]
+    );
+    let per_bus = spec.rate_hz * spec.seconds;
+    for b in r["per_bus"].as_array().unwrap() {
+        let n = b["sent"].as_f64().unwrap();
+        assert!(
+            (n - per_bus - 1.0).abs() <= 1.0,
+            "{b}: about {per_bus} messages and the stopped one"
+        );
+    }
+    assert!(
+        o.lost_at_watch.is_empty() && o.short_at_watch.is_empty(),
+        "lost at the watcher (seqs not shown): {:?}; rows short (sent, messages, missed): {:?}",
+        o.lost_at_watch.iter().take(5).collect::<Vec<_>>(),
+        o.short_at_watch.iter().take(5).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        o.seen.latency_ms.len() as u64,
+        r["sent"].as_u64().unwrap(),
+        "one line per message"
+    );
+    let t = o.tally.as_ref().expect("the recorder's tally");
+    {
+        assert!(
+            o.lost_at_store.is_empty(),
+            "lost in InfluxDB: {:?}",
+            o.lost_at_store.iter().take(5).collect::<Vec<_>>()
+        );
+        for k in ["dropped", "rejected", "missed", "unflushed", "bad"] {
+            assert_eq!(t[k], 0, "{k}: {t}");
+        }
+        assert_eq!(t["written"], r["sent"], "{t}");
+    }
+}
