@@ -339,6 +339,13 @@ struct Snapshots {
     st: serde_json::Value,
 }
 
+/// The frames the daemon wrote, which its reader sees again: its setpoint
+/// and CM1 frames, and its J1939 Address Claimed frames (the claim at
+/// start, answers to requests).
+fn own_frames(st: &serde_json::Value) -> u64 {
+    counter(st, "can_out_frames") + counter(st, "j1939_claims_sent")
+}
+
 /// Two status snapshots, 300 ms apart.
 fn snapshots(d: &Daemon, s: &zenoh::Session) -> Snapshots {
     // Two snapshots: the daemon's own setpoint frame (1 a second) is
@@ -349,7 +356,7 @@ fn snapshots(d: &Daemon, s: &zenoh::Session) -> Snapshots {
     // snapshot is in both counters of the second, 300 ms later; so the
     // bounds compare across the two.
     let first = d.status(s);
-    let (own_before, frames_before) = (counter(&first, "can_out_frames"), counter(&first, "frames"));
+    let (own_before, frames_before) = (own_frames(&first), counter(&first, "frames"));
     std::thread::sleep(Duration::from_millis(300));
     let st = d.status(s);
     Snapshots {
@@ -388,7 +395,7 @@ fn check_final(
     let c = &st["counters"];
     let gaps: Vec<f64> = arrivals.lock().unwrap().windows(2).map(|w| w[1] - w[0]).collect();
     let max_gap = gaps.iter().copied().fold(0.0, f64::max);
-    let own = counter(st, "can_out_frames");
+    let own = own_frames(st);
     let frames = counter(st, "frames");
     let kernel = counter(st, "can_kernel_drops") + (backlog_drops() - backlog0);
     report(&format!(
@@ -447,6 +454,13 @@ fn the_daemon_survives_a_fault_soak() {
     arrivals.lock().unwrap().clear();
     let inj = inject_faults(&d, &s, &dbc, &ghi, soak_s, &configs);
     let rss_end = settle(&mut d, &configs.0, inj.link_up_at);
+    // The last SIGHUP may still be loading its table (a 10 MB file on the
+    // emulated VM): every reload sent is counted, ok or failed, before
+    // the counters are held against what was sent.
+    let sent = inj.reloads_good + inj.reloads_bad;
+    d.wait_status(&s, "every reload counted", common::SLOW, |st| {
+        counter(st, "reloads_ok") + counter(st, "reloads_failed") >= sent
+    });
     let snap = snapshots(&d, &s);
     check_final(&d, soak_s, &arrivals, &inj, &zenoh0, rss_end, &snap);
     d.terminate();
