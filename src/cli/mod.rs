@@ -10,6 +10,7 @@
 //! are 2 too).
 
 pub mod bench;
+mod cabin_air_year;
 mod curve;
 mod defaults;
 mod dynamic_year;
@@ -168,6 +169,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args),
         Command::Table(cmd) => table::run(cmd),
         Command::Study(args) if args.dynamic => dynamic_year::run(&args),
+        Command::Study(args) if args.cabin_air => cabin_air_year::run(&args),
         Command::Study(args) => study::run(args),
         Command::Curve(args) => curve::run(args),
         Command::Generate(cmd) => generate::run(cmd),

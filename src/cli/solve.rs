@@ -100,9 +100,12 @@ pub struct SolveArgs {
     /// taken at it. Overrides [cabin_air] humidity.
     #[arg(long, value_enum)]
     pub humidity: Option<HumidityArg>,
-    /// Outdoor air through the unit: none (the paper) or the bus file's
-    /// [cabin_air] rate per passenger within its minimum and maximum.
-    /// Overrides [cabin_air] fresh_air.
+    /// Outdoor air through the unit: none (the paper), the bus file's
+    /// [cabin_air] rate per passenger within its minimum and maximum, or
+    /// chosen on demand with the setpoints (the least power that keeps
+    /// CO2 at co2_limit_ppm or below, at least
+    /// fresh_air_demand_min_m3_h_per_passenger). Overrides
+    /// [cabin_air] fresh_air.
     #[arg(long, value_enum)]
     pub fresh_air: Option<FreshAirArg>,
     /// Ambient relative humidity (%) for the water balance (default: the
@@ -141,6 +144,8 @@ pub enum FreshAirArg {
     None,
     /// [cabin_air] fresh_air_m3_h_per_passenger, within its min and max.
     Fixed,
+    /// Chosen with the setpoints: least power, CO2 ≤ co2_limit_ppm.
+    Demand,
 }
 
 /// The bus file's `[cabin_air]` with the command line's overrides; an
@@ -166,6 +171,7 @@ fn cabin_air_overrides(cfg: &mut BusConfig, a: &SolveArgs, bus_path: &std::path:
         air.fresh_air = match f {
             FreshAirArg::None => FreshAir::None,
             FreshAirArg::Fixed => FreshAir::Fixed,
+            FreshAirArg::Demand => FreshAir::Demand,
         };
     }
     if let Some(rh) = a.rh_amb {

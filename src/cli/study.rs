@@ -79,6 +79,14 @@ pipeline) against the steady state for the same hours; --quick every 20th
 day. Outputs: dynamic_year.csv, dynamic_savings.csv, dynamic_summary.md,
 dynamic_summary.json.
 
+Cabin air (--cabin-air): every climate (or --weather file) × three
+cabins: the paper's dry one, the water and CO2 balances at the hour's
+own humidity with the bus file's fixed fresh air per passenger, and with
+the fresh air chosen on demand (CO2 within its limit, free cooling);
+energy, unmet hours, latent heat, cabin humidity and CO2. Outputs:
+cabin_air.csv, cabin_air_monthly.csv, cabin_air_summary.md,
+cabin_air_summary.json, fig13_cabin_air.svg.
+
 --quick runs the documented subset of the study file's [quick] table
 (every 20th scenario, 5 windows, one radiant configuration per concept,
 the full sensitivity) in a few seconds.
@@ -90,6 +98,7 @@ Examples:
   hvac-setpoint study --weather data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw --dst us --out chicago
   hvac-setpoint study --climates --out climates
   hvac-setpoint study --dynamic --out dynamic
+  hvac-setpoint study --cabin-air --out cabin-air
   hvac-setpoint study --weather a.epw --weather b.csv --out two-climates
   hvac-setpoint study --scenarios-only --out /tmp/sc")]
 pub struct StudyArgs {
@@ -120,6 +129,13 @@ pub struct StudyArgs {
     /// (dynamic_year.csv, dynamic_savings.csv, dynamic_summary.md/.json).
     #[arg(long, conflicts_with_all = ["climates", "scenarios_only"])]
     pub dynamic: bool,
+    /// The cabin air over the year instead: every climate (or --weather
+    /// file), the paper's dry cabin against the water and CO2 balances
+    /// with fixed and with demand-controlled fresh air (cabin_air.csv,
+    /// cabin_air_monthly.csv, cabin_air_summary.md/.json,
+    /// fig13_cabin_air.svg).
+    #[arg(long, conflicts_with_all = ["climates", "scenarios_only", "dynamic"])]
+    pub cabin_air: bool,
     /// The climate study's configuration: climates, HVAC systems (unit
     /// files of config/hvac/), variants, windows, sizing sweep (default:
     /// the first of config/climates.toml, /etc/hvac-setpoint/climates.toml,

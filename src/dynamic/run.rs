@@ -27,6 +27,10 @@ pub enum SimError {
         "the dynamic bus does not yet carry the cabin's water balance: set [cabin_air] humidity = \"fixed\" in the bus file for simulate and study --dynamic (the fresh air's sensible load is simulated either way)"
     )]
     HumidityBalance,
+    #[error(
+        "the dynamic bus does not yet choose the fresh air on demand: set [cabin_air] fresh_air = \"fixed\" (or \"none\") in the bus file for simulate and study --dynamic"
+    )]
+    DemandFreshAir,
     #[error("at t = {t_s} s: {message}")]
     Conditions { t_s: f64, message: String },
     #[error("at t = {t_s} s the integration failed (a singular step matrix); check the capacities and conductances")]
@@ -220,6 +224,9 @@ impl<'a> DynamicBus<'a> {
             .is_some_and(|a| a.humidity == crate::physics::cabin_air_config::Humidity::Balance)
         {
             return Err(SimError::HumidityBalance);
+        }
+        if crate::solver::fresh_air::is_demand(model) {
+            return Err(SimError::DemandFreshAir);
         }
         Ok(DynamicBus {
             model,

@@ -36,6 +36,48 @@ pub enum FreshAir {
     /// `fresh_air_m3_h_per_passenger` for every passenger, within
     /// `fresh_air_min_m3_h` … `fresh_air_max_m3_h`.
     Fixed,
+    /// Demand-controlled: chosen with the setpoints at every solve, the
+    /// flow of least power between `fresh_air_demand_min_m3_h_per_passenger`
+    /// for every passenger (at least `fresh_air_min_m3_h`) and
+    /// `fresh_air_max_m3_h` that keeps the cabin's CO2 at or below
+    /// `co2_limit_ppm` (more where outdoor air cools for free); see
+    /// [`crate::solver::fresh_air`].
+    Demand,
+}
+
+/// What one solve takes for the cabin air where it is not the bus file's
+/// `[cabin_air]`: the unit's outdoor-air flow (a demand-controlled choice,
+/// [`crate::solver::fresh_air`]) and the outdoor air's humidity and
+/// pressure (a weather hour's). `None` takes the bus file's; without the
+/// section none of it applies (the paper's dry cabin).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AirOverride {
+    /// The unit's outdoor air (m³/h at ρ∞).
+    pub v_fresh_m3_h: Option<f64>,
+    /// Ambient relative humidity (%).
+    pub rh_amb_pct: Option<f64>,
+    /// Ambient (station) pressure (Pa).
+    pub p_amb_pa: Option<f64>,
+}
+
+impl AirOverride {
+    /// The outdoor air of a weather hour (its humidity and pressure where
+    /// the file gives them).
+    pub fn weather(rh_amb_pct: Option<f64>, p_amb_pa: Option<f64>) -> Self {
+        AirOverride {
+            v_fresh_m3_h: None,
+            rh_amb_pct,
+            p_amb_pa,
+        }
+    }
+
+    /// This with the unit's outdoor air at `v_fresh_m3_h`.
+    pub fn with_fresh_air(self, v_fresh_m3_h: f64) -> Self {
+        AirOverride {
+            v_fresh_m3_h: Some(v_fresh_m3_h),
+            ..self
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -45,6 +87,10 @@ pub struct CabinAirConfig {
     pub fresh_air: FreshAir,
     /// Outdoor air per passenger (m³/h at ρ∞).
     pub fresh_air_m3_h_per_passenger: f64,
+    /// The least outdoor air per passenger under demand control (m³/h;
+    /// the CO2 limit may ask for more). Absent: 0.
+    #[serde(default)]
+    pub fresh_air_demand_min_m3_h_per_passenger: f64,
     /// Outdoor air however few ride (m³/h).
     pub fresh_air_min_m3_h: f64,
     /// The unit's most outdoor air (m³/h).
@@ -68,14 +114,18 @@ pub struct CabinAirConfig {
 }
 
 impl CabinAirConfig {
-    /// The outdoor air through the unit with `passengers` on board (m³/h).
+    /// The outdoor air through the unit with `passengers` on board (m³/h);
+    /// with demand control the least it may take (a solve chooses the
+    /// flow, [`crate::solver::fresh_air`]).
     pub fn fresh_air_m3_h(&self, passengers: f64) -> f64 {
-        match self.fresh_air {
-            FreshAir::None => 0.0,
-            FreshAir::Fixed => (self.fresh_air_m3_h_per_passenger * passengers.max(0.0))
-                .max(self.fresh_air_min_m3_h)
-                .min(self.fresh_air_max_m3_h),
-        }
+        let per_passenger = match self.fresh_air {
+            FreshAir::None => return 0.0,
+            FreshAir::Fixed => self.fresh_air_m3_h_per_passenger,
+            FreshAir::Demand => self.fresh_air_demand_min_m3_h_per_passenger,
+        };
+        (per_passenger * passengers.max(0.0))
+            .max(self.fresh_air_min_m3_h)
+            .min(self.fresh_air_max_m3_h)
     }
 
     /// Every flow ≥ 0 and the unit's range in order, the bypass factor
@@ -89,6 +139,10 @@ impl CabinAirConfig {
         };
         for (key, v) in [
             ("fresh_air_m3_h_per_passenger", self.fresh_air_m3_h_per_passenger),
+            (
+                "fresh_air_demand_min_m3_h_per_passenger",
+                self.fresh_air_demand_min_m3_h_per_passenger,
+            ),
             ("fresh_air_min_m3_h", self.fresh_air_min_m3_h),
             ("fresh_air_max_m3_h", self.fresh_air_max_m3_h),
             ("leakage_m3_h", self.leakage_m3_h),

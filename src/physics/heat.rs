@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::physics::cabin_air_config::AirOverride;
 use crate::physics::model::{BusModel, SIGMA_W_PER_M2K4, Scenario};
 use crate::physics::solar::{self, SolarGains};
 
@@ -67,6 +68,8 @@ pub struct BalanceTerms {
     /// ρ∞·c_p·(V_fresh + V_leak) (W/K): the fresh air and leakage
     /// ([`crate::physics::cabin_air_config`]), 0 without them.
     pub vent_w_per_k: f64,
+    /// V_fresh, the outdoor air through the unit (m³/h) in `vent_w_per_k`.
+    pub v_fresh_m3_h: f64,
     /// h_si·A_body, inner shell ↔ cabin air convection (W/K), eq. (3).
     pub hsi_a_w_per_k: f64,
     /// h_so·A_body, outer shell ↔ ambient convection (W/K), eq. (4).
@@ -85,7 +88,18 @@ pub struct BalanceTerms {
 
 impl BalanceTerms {
     pub fn new(model: &BusModel, sc: &Scenario, rh_on: bool) -> Self {
+        Self::with_air(model, sc, rh_on, &AirOverride::default())
+    }
+
+    /// [`Self::new`] with the unit's outdoor air `air.v_fresh_m3_h` (m³/h)
+    /// instead of the bus file's flow for the scenario's passengers (a
+    /// demand-controlled flow, [`crate::solver::fresh_air`]); `None` takes
+    /// the bus file's, and without `[cabin_air]` there is no fresh air.
+    pub fn with_air(model: &BusModel, sc: &Scenario, rh_on: bool, air: &AirOverride) -> Self {
         let c = &model.config;
+        let v_fresh_m3_h = c.cabin_air.as_ref().map_or(0.0, |a| {
+            air.v_fresh_m3_h.unwrap_or_else(|| a.fresh_air_m3_h(sc.passengers))
+        });
         let a_body = c.shell.a_body_m2;
         let a_rh = if rh_on { model.a_rh_m2 } else { 0.0 };
         BalanceTerms {
@@ -97,9 +111,10 @@ impl BalanceTerms {
                 crate::physics::cabin_air::ventilation_w_per_k(
                     c.air.rho_inf_kg_per_m3,
                     c.air.c_p_air_j_per_kgk,
-                    a.fresh_air_m3_h(sc.passengers) + a.leakage_m3_h,
+                    v_fresh_m3_h + a.leakage_m3_h,
                 )
             }),
+            v_fresh_m3_h,
             hsi_a_w_per_k: c.convection.h_si_w_per_m2k * a_body,
             hso_a_w_per_k: c.convection.h_so_w_per_m2k * a_body,
             k_a_w_per_k: c.shell.k_body_w_per_m2k * a_body,

@@ -13,7 +13,7 @@
 use serde::Serialize;
 
 use crate::physics::cabin_air::{self, AirInputs, AirState, MET_W_PER_M2};
-use crate::physics::cabin_air_config::Humidity;
+use crate::physics::cabin_air_config::{AirOverride, Humidity};
 use crate::physics::heat::BalanceTerms;
 use crate::physics::model::{BusModel, Scenario};
 use crate::solver::State;
@@ -31,29 +31,31 @@ pub(crate) struct AirBalance {
 impl AirBalance {
     /// `None` where the bus file has no `[cabin_air]` or fixes the
     /// humidity.
-    pub fn new(model: &BusModel, sc: &Scenario) -> Option<Self> {
+    /// The unit's outdoor air is `terms.v_fresh_m3_h`; the outdoor air's
+    /// humidity and pressure `air`'s where it gives them.
+    pub fn new(model: &BusModel, sc: &Scenario, terms: &BalanceTerms, air: &AirOverride) -> Option<Self> {
         let a = model.config.cabin_air.as_ref()?;
         if a.humidity != Humidity::Balance {
             return None;
         }
-        Self::of_section(model, sc)
+        Self::of_section(model, sc, terms, air)
     }
 
     /// The balance of the `[cabin_air]` section whatever its humidity
     /// mode (the report's CO2 and flows hold in both).
-    fn of_section(model: &BusModel, sc: &Scenario) -> Option<Self> {
+    fn of_section(model: &BusModel, sc: &Scenario, terms: &BalanceTerms, air: &AirOverride) -> Option<Self> {
         let a = model.config.cabin_air.as_ref()?;
         let c = &model.config;
         let base = AirInputs {
             t_amb_c: sc.t_amb_c,
-            rh_amb: a.rh_amb_pct / 100.0,
-            p_pa: a.p_amb_pa,
+            rh_amb: air.rh_amb_pct.unwrap_or(a.rh_amb_pct) / 100.0,
+            p_pa: air.p_amb_pa.unwrap_or(a.p_amb_pa),
             t_cab_c: f64::NAN,
             passengers: sc.passengers,
             met: c.passengers.met,
             // The DuBois area that q_met and met imply (eq. 1).
             a_du_m2: c.passengers.q_met_w / (c.passengers.met * MET_W_PER_M2),
-            v_fresh_m3_h: a.fresh_air_m3_h(sc.passengers),
+            v_fresh_m3_h: terms.v_fresh_m3_h,
             v_leak_m3_h: a.leakage_m3_h,
             v_door_m3_h: f64::NAN,
             v_coil_m3_h: a.coil_air_m3_h,
@@ -131,11 +133,24 @@ pub struct CabinAirReport {
     pub co2_residual_m3_h: f64,
 }
 
-/// The cabin air at `state`; `None` without the bus file's `[cabin_air]`.
+/// The cabin air at `state` (its unit's outdoor air, the bus file's
+/// outdoor humidity); `None` without the bus file's `[cabin_air]`.
 pub fn report(model: &BusModel, sc: &Scenario, state: &State) -> Option<CabinAirReport> {
+    report_with_air(model, sc, state, &AirOverride::default())
+}
+
+/// [`report`] with the outdoor air's humidity and pressure `outdoor`'s
+/// where it gives them (the state's flow whatever `outdoor` says).
+pub fn report_with_air(
+    model: &BusModel,
+    sc: &Scenario,
+    state: &State,
+    outdoor: &AirOverride,
+) -> Option<CabinAirReport> {
     let cfg = model.config.cabin_air.as_ref()?;
-    let air = AirBalance::of_section(model, sc)?;
-    let terms = BalanceTerms::new(model, sc, state.rh_on);
+    let outdoor = outdoor.with_fresh_air(state.v_fresh_m3_h);
+    let terms = BalanceTerms::with_air(model, sc, state.rh_on, &outdoor);
+    let air = AirBalance::of_section(model, sc, &terms, &outdoor)?;
     let t_cab_k = state.t_cab_c + crate::physics::model::KELVIN_OFFSET;
     let a = cabin_air::solve(&air.inputs(&terms, t_cab_k, state.q_hvac_w, false));
     let balance = cfg.humidity == Humidity::Balance;

@@ -19,8 +19,9 @@
 //! share, with the argument for its pruning beside the code it licenses;
 //! the methods themselves are `root.rs` and `optimize.rs`.
 
+pub mod fresh_air;
 mod humid;
-pub use humid::{CabinAirReport, report as cabin_air};
+pub use humid::{CabinAirReport, report as cabin_air, report_with_air as cabin_air_with};
 pub mod numeric;
 mod optimize;
 mod root;
@@ -31,6 +32,7 @@ use thiserror::Error;
 use crate::comfort::clothing::clothing_insulation_clo;
 use crate::comfort::mrt::{fourth_power_k4, mean_radiant_temperature_from_fourth_powers_c};
 use crate::comfort::pmv::{PmvContext, TCL_LANES, ppd_from_pmv};
+use crate::physics::cabin_air_config::AirOverride;
 use crate::physics::geometry::comfort_weights;
 use crate::physics::heat::{BalanceTerms, HeatFlows, Temps, balance_residuals_w};
 use crate::physics::model::{BusModel, KELVIN_OFFSET, Scenario, ScenarioError};
@@ -138,6 +140,10 @@ pub struct State {
     pub ppd: f64,
     pub clo: f64,
     pub flows: HeatFlows,
+    /// The unit's outdoor air (m³/h), the bus file's `[cabin_air]` flow or
+    /// the one demand control chose; not written where it is 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub v_fresh_m3_h: f64,
     /// The four rows of eq. (16) at this state (W).
     pub residuals_w: [f64; 4],
     /// Function evaluations the solver spent.
@@ -243,12 +249,30 @@ fn cheaper(
 /// # Ok::<(), hvac_setpoint::solver::SolveError>(())
 /// ```
 pub fn solve(model: &BusModel, sc: &Scenario, window: PmvWindow, opts: SolveOptions) -> Result<Solution, SolveError> {
+    solve_with_air(model, sc, window, opts, AirOverride::default())
+}
+
+/// [`solve`] with the cabin air's inputs `air` where they are not the bus
+/// file's: a weather hour's humidity, or the unit's outdoor air fixed at
+/// `air.v_fresh_m3_h` (m³/h: one point of demand control's search). With
+/// demand control and no flow given, the flow is chosen
+/// ([`fresh_air::solve_demand`]).
+pub fn solve_with_air(
+    model: &BusModel,
+    sc: &Scenario,
+    window: PmvWindow,
+    opts: SolveOptions,
+    air: AirOverride,
+) -> Result<Solution, SolveError> {
+    if air.v_fresh_m3_h.is_none() && fresh_air::is_demand(model) {
+        return fresh_air::solve_demand(model, sc, window, opts, air);
+    }
     match opts.method {
-        Method::Root => ScenarioSolver::new(model, sc)?.min_power(window, opts.radiant, false),
+        Method::Root => ScenarioSolver::with_air(model, sc, air)?.min_power(window, opts.radiant, false),
         Method::Optimize => {
             sc.validate(model.capacity())?;
             let (try_off, try_on) = branches(model, opts.radiant)?;
-            let run = |rh_on| optimize::solve_branch(&Branch::new(model, sc, rh_on), window);
+            let run = |rh_on| optimize::solve_branch(&Branch::with_air(model, sc, rh_on, &air), window);
             cheaper(try_off.then(|| run(false)), try_on.then(|| run(true)), Method::Optimize)
         }
     }
@@ -379,11 +403,21 @@ pub struct ScenarioSolver<'a> {
     on: std::cell::OnceCell<Branch<'a>>,
     passive_off: std::cell::OnceCell<Result<State, SolveError>>,
     passive_on: std::cell::OnceCell<Result<State, SolveError>>,
+    /// The cabin air's inputs where they are not the bus file's.
+    air: AirOverride,
 }
 
 impl<'a> ScenarioSolver<'a> {
     /// Validate the scenario and prepare both branches.
     pub fn new(model: &'a BusModel, sc: &Scenario) -> Result<Self, SolveError> {
+        Self::with_air(model, sc, AirOverride::default())
+    }
+
+    /// [`Self::new`] with the cabin air's inputs `air` where they are not
+    /// the bus file's (a weather hour's humidity; one flow of demand
+    /// control's search). No flow is chosen here: without one, the bus
+    /// file's least flow for the passengers.
+    pub fn with_air(model: &'a BusModel, sc: &Scenario, air: AirOverride) -> Result<Self, SolveError> {
         sc.validate(model.capacity())?;
         Ok(ScenarioSolver {
             model,
@@ -392,6 +426,7 @@ impl<'a> ScenarioSolver<'a> {
             on: Default::default(),
             passive_off: Default::default(),
             passive_on: Default::default(),
+            air,
         })
     }
 
@@ -400,9 +435,13 @@ impl<'a> ScenarioSolver<'a> {
             if !self.model.has_radiant_heaters() {
                 return Err(SolveError::NoRadiantHeaters);
             }
-            Ok(self.on.get_or_init(|| Branch::new(self.model, &self.sc, true)))
+            Ok(self
+                .on
+                .get_or_init(|| Branch::with_air(self.model, &self.sc, true, &self.air)))
         } else {
-            Ok(self.off.get_or_init(|| Branch::new(self.model, &self.sc, false)))
+            Ok(self
+                .off
+                .get_or_init(|| Branch::with_air(self.model, &self.sc, false, &self.air)))
         }
     }
 
@@ -553,7 +592,13 @@ pub(crate) struct Branch<'a> {
 
 impl<'a> Branch<'a> {
     pub fn new(model: &'a BusModel, sc: &Scenario, rh_on: bool) -> Self {
-        let terms = BalanceTerms::new(model, sc, rh_on);
+        Self::with_air(model, sc, rh_on, &AirOverride::default())
+    }
+
+    /// [`Self::new`] with the cabin air's inputs `air` where they are not
+    /// the bus file's.
+    pub fn with_air(model: &'a BusModel, sc: &Scenario, rh_on: bool, air: &AirOverride) -> Self {
+        let terms = BalanceTerms::with_air(model, sc, rh_on, air);
         let passengers: Vec<(f64, f64)> = if rh_on {
             comfort_weights(sc.passengers, model.capacity())
                 .map(|(i, w)| (model.spots[i].rh_view_fraction, w))
@@ -587,7 +632,7 @@ impl<'a> Branch<'a> {
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
             tcl_c,
             last_comfort: std::cell::Cell::new([f64::NAN; 4]),
-            air: humid::AirBalance::new(model, sc).map(Box::new),
+            air: humid::AirBalance::new(model, sc, &terms, air).map(Box::new),
         }
     }
 
@@ -776,7 +821,12 @@ pub(crate) fn finish_state(
         ppd: ppd_from_pmv(pmv),
         clo: b.clo,
         flows,
+        v_fresh_m3_h: b.terms.v_fresh_m3_h,
         residuals_w,
         iterations,
     })
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }

@@ -24,6 +24,7 @@
 //!   points, the sizing sweep), run with `--climates`.
 
 pub mod aggregate;
+pub mod cabin_air;
 pub mod climates;
 pub mod clock;
 pub mod concepts;

@@ -62,6 +62,10 @@ pub struct StudyScenario {
     /// Relative occupancy of the hour and day type (profile value).
     pub occupancy: f64,
     pub scenario: Scenario,
+    /// The weather hour's relative humidity (%) and station pressure (Pa),
+    /// where the file gives them (the cabin air's water balance).
+    pub rh_amb_pct: Option<f64>,
+    pub p_amb_pa: Option<f64>,
 }
 
 /// The scenarios with the fitted passenger model.
@@ -168,6 +172,8 @@ pub fn build(
             day_type,
             occupancy: m,
             scenario,
+            rh_amb_pct: h.rh_pct,
+            p_amb_pa: h.p_pa,
         });
     }
     Ok(ScenarioSet {

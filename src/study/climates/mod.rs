@@ -32,10 +32,10 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-pub use self::year::{ClimateResult, ConceptResult};
+pub use self::year::{ClimateResult, ClimateScenarios, ConceptResult};
 
 use self::config::{ClimateSpec, ClimatesConfig, ResolvedSystem};
-use self::year::{ClimateScenarios, Evaluation, Models, Windows};
+use self::year::{Evaluation, Models, Windows};
 use super::StudyError;
 use super::clock::LocalClock;
 use super::config::{DstRule, StudyConfig};
@@ -191,7 +191,7 @@ fn units_used(cfg: &ClimatesConfig, bus: &BusConfig) -> Result<Vec<(String, Hvac
 
 /// A climate's scenario set (quick subset or all), its service hours, and
 /// the weather file's format, site name and sun shift.
-pub(crate) fn climate_scenarios(
+pub fn climate_scenarios(
     spec: &ClimateSpec,
     study: &StudyConfig,
     base: &BusModel,

@@ -76,7 +76,7 @@ impl ClimateResult {
 /// A climate's scenarios as `climate_scenarios` returns them: the set
 /// (the `--quick` subset or all), the year's service hours, and the
 /// weather file's format, site name and sun shift.
-pub(crate) type ClimateScenarios = (ScenarioSet, u64, Format, Option<String>, i64);
+pub type ClimateScenarios = (ScenarioSet, u64, Format, Option<String>, i64);
 
 /// The bus models the climates are solved with: the bus without the bus
 /// file's capacity limits (`base`, which also builds the scenarios), the
