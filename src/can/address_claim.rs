@@ -20,10 +20,32 @@
 //!   address 254) and sends nothing else;
 //! - a Request (PGN 59904) for PGN 60928, to global or to the node's
 //!   address, is answered with the node's Address Claimed (or Cannot
-//!   Claim). The standard asks for a pseudo-random delay of 0–153 ms before
-//!   a Cannot Claim answer (so that many unaddressed nodes do not collide);
-//!   it is left out here: a daemon that cannot claim is one node, and the
-//!   answer goes out at once.
+//!   Claim). J1939-81, "Cannot Claim Address": a node without an address
+//!   answers a Request for Address Claimed with Cannot Claim after a
+//!   pseudo-random delay of 0–153 ms (0.6 ms × a number 0–255), so that
+//!   several nodes without an address, all answering the same global
+//!   request, do not collide; the number here comes from the NAME and the
+//!   count of such answers ([`cannot_claim_delay_ms`]), so two nodes with
+//!   different NAMEs wait differently and one node differently each time.
+//!   Requests that come while an answer is pending get that one answer.
+//!   The Address Claimed answer of a node that holds an address, and the
+//!   Cannot Claim of a node that just lost contention, go at once (the
+//!   standard asks no delay for them);
+//! - a Request to the node's claimed address (destination-specific) for a
+//!   PGN it does not provide is answered with a NACK (J1939-21,
+//!   "Acknowledgement", PGN 59392, control byte 1, to global, with the
+//!   requester's address and the PGN asked for); a global request for such
+//!   a PGN is not answered (J1939-21: no NACK to a global request). The
+//!   PGNs the node sends ([`AddressClaimer::provide`]) are reported as
+//!   [`Event::Requested`] for the socket around it to answer with the
+//!   frame. While the claim is pending (the 250 ms) nothing but the claim
+//!   goes out, so no NACK either.
+//!
+//! Other timing of J1939-81 and what is done with it: the 250 ms wait
+//! after an Address Claimed counts from the frame on the bus
+//! ([`AddressClaimer::claim_sent`]); nodes at 0–127 and 248–253 may skip
+//! it but this one never does (above); a node that has not tried to claim
+//! sends nothing, not even an answer to a request.
 //!
 //! Frames from the node's own address that are not its own (the socket
 //! this runs on does not receive what it sent) are another node on the
@@ -48,6 +70,29 @@ pub const MAX_ADDRESS: u8 = 253;
 pub const CLAIM_TIMEOUT_MS: u64 = 250;
 /// J1939-81: Address Claimed and Request go at priority 6.
 const PRIORITY: u8 = 6;
+/// PGN 59392, Acknowledgement (J1939-21).
+pub const PGN_ACKNOWLEDGEMENT: u32 = 0xE800;
+/// J1939-21, Acknowledgement, byte 1: 1 = negative acknowledgement (NACK).
+pub const ACK_CONTROL_NACK: u8 = 1;
+/// J1939-81, "Cannot Claim Address": the longest pseudo-random delay
+/// before Cannot Claim in answer to a Request for Address Claimed
+/// (0.6 ms × 255).
+pub const CANNOT_CLAIM_DELAY_MAX_MS: u64 = 153;
+
+/// The pseudo-random delay (ms, 0–153) before the `answer`-th (from 0)
+/// Cannot Claim sent in answer to a Request for Address Claimed
+/// (J1939-81, "Cannot Claim Address": 0.6 ms × a pseudo-random number
+/// 0–255). The number is the low byte of a SplitMix64 step of the NAME
+/// and the answer's count: deterministic (tests can predict it), different
+/// for different NAMEs and from one answer to the next.
+pub fn cannot_claim_delay_ms(name: Name, answer: u64) -> u64 {
+    let mut z = name.0 ^ answer.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    // 0.6 ms × (0..=255), to the nearest ms: 0..=153.
+    ((z & 0xFF) * 6 + 5) / 10
+}
 
 /// A 64-bit J1939 NAME; the lower value has the higher priority.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -165,8 +210,15 @@ pub enum Event {
     Defended { address: u8, against: Name },
     /// No address left: Cannot Claim sent.
     CannotClaim,
-    /// A Request for Address Claimed, answered.
+    /// A Request for Address Claimed, answered (a Cannot Claim answer:
+    /// when it is sent, after its delay).
     RequestAnswered,
+    /// A Request to the node's address for `pgn`, which it does not
+    /// provide: NACK sent to global, naming `requester`.
+    Nacked { pgn: u32, requester: u8 },
+    /// A Request (to global or to the node) for `pgn`, which the node
+    /// provides ([`AddressClaimer::provide`]): the socket answers it.
+    Requested { pgn: u32, requester: u8 },
     /// A frame of `pgn` from the node's address by another node.
     Conflict { pgn: u32 },
     /// An Address Claimed or Request with a wrong length: ignored.
@@ -182,6 +234,13 @@ pub struct AddressClaimer {
     state: State,
     /// The other nodes' claims heard: address → NAME.
     others: BTreeMap<u8, Name>,
+    /// PGNs besides Address Claimed the node sends (requests for them are
+    /// not NACKed).
+    provided: Vec<u32>,
+    /// A Cannot Claim answer waiting for its pseudo-random delay: when.
+    cannot_claim_due_ms: Option<u64>,
+    /// Cannot Claim answers scheduled so far (the delay's sequence).
+    cannot_claim_answers: u64,
 }
 
 /// Frames to send and what happened, from one step.
@@ -202,6 +261,17 @@ impl AddressClaimer {
             range: (range.0.min(MAX_ADDRESS), range.1.min(MAX_ADDRESS)),
             state: State::Idle,
             others: BTreeMap::new(),
+            provided: Vec::new(),
+            cannot_claim_due_ms: None,
+            cannot_claim_answers: 0,
+        }
+    }
+
+    /// The node sends `pgn` (e.g. CM1, its setpoint frame): a Request for
+    /// it is [`Event::Requested`], not a NACK. Idempotent.
+    pub fn provide(&mut self, pgn: u32) {
+        if !self.provided.contains(&pgn) {
+            self.provided.push(pgn);
         }
     }
 
@@ -234,11 +304,12 @@ impl AddressClaimer {
         }
     }
 
-    /// When [`AddressClaimer::poll`] has something to do.
+    /// When [`AddressClaimer::poll`] has something to do: the end of the
+    /// 250 ms of a claim, or a delayed Cannot Claim answer.
     pub fn deadline_ms(&self) -> Option<u64> {
         match self.state {
             State::Claiming { until_ms, .. } => Some(until_ms),
-            _ => None,
+            _ => self.cannot_claim_due_ms,
         }
     }
 
@@ -261,7 +332,8 @@ impl AddressClaimer {
         }
     }
 
-    /// The 250 ms are over: the claim stands.
+    /// The 250 ms are over: the claim stands; or a Cannot Claim answer's
+    /// delay is over: it goes out.
     pub fn poll(&mut self, now_ms: u64) -> Step {
         let mut step = Step::default();
         if let State::Claiming { address, until_ms, .. } = self.state
@@ -269,6 +341,15 @@ impl AddressClaimer {
         {
             self.state = State::Claimed { address };
             step.events.push(Event::Claimed { address });
+        }
+        if let Some(due) = self.cannot_claim_due_ms
+            && now_ms >= due
+        {
+            self.cannot_claim_due_ms = None;
+            if self.state == State::CannotClaim {
+                step.send.push(self.claim_frame(NULL_ADDRESS));
+                step.events.push(Event::RequestAnswered);
+            }
         }
         step
     }
@@ -283,7 +364,7 @@ impl AddressClaimer {
         let id = J1939Id::from_can_id(frame.id);
         match id.pgn {
             PGN_ADDRESS_CLAIMED => self.on_claim(id.source_address, frame, now_ms, &mut step),
-            PGN_REQUEST => self.on_request(id, frame, &mut step),
+            PGN_REQUEST => self.on_request(id, frame, now_ms, &mut step),
             pgn => {
                 if Some(id.source_address) == self.own_address() {
                     step.events.push(Event::Conflict { pgn });
@@ -334,15 +415,12 @@ impl AddressClaimer {
         }
     }
 
-    fn on_request(&mut self, id: J1939Id, frame: &RawFrame, step: &mut Step) {
-        let to_us = match id.destination_address {
+    fn on_request(&mut self, id: J1939Id, frame: &RawFrame, now_ms: u64, step: &mut Step) {
+        let global = match id.destination_address {
             Some(GLOBAL_ADDRESS) => true,
-            Some(da) => Some(da) == self.own_address(),
-            None => false,
+            Some(da) if Some(da) == self.own_address() => false,
+            _ => return,
         };
-        if !to_us {
-            return;
-        }
         let d = frame.payload();
         if d.len() < 3 {
             step.events.push(Event::Malformed {
@@ -353,14 +431,39 @@ impl AddressClaimer {
         }
         let pgn = u32::from(d[0]) | (u32::from(d[1]) << 8) | (u32::from(d[2]) << 16);
         if pgn != PGN_ADDRESS_CLAIMED {
-            return; // not ours to answer here
+            self.on_other_request(pgn, id.source_address, global, step);
+            return;
         }
         match self.state {
             State::Idle => return, // a node that sends nothing holds no address
             State::Claiming { address, .. } | State::Claimed { address } => step.send.push(self.claim_frame(address)),
-            State::CannotClaim => step.send.push(self.claim_frame(NULL_ADDRESS)),
+            State::CannotClaim => {
+                // J1939-81, "Cannot Claim Address": after a pseudo-random
+                // delay of 0–153 ms; `poll` sends it and reports it.
+                if self.cannot_claim_due_ms.is_none() {
+                    let delay_ms = cannot_claim_delay_ms(self.name, self.cannot_claim_answers);
+                    self.cannot_claim_answers += 1;
+                    self.cannot_claim_due_ms = Some(now_ms + delay_ms);
+                }
+                return;
+            }
         }
         step.events.push(Event::RequestAnswered);
+    }
+
+    /// A Request for a PGN other than Address Claimed (J1939-21,
+    /// "Request" and "Acknowledgement"): provided → reported; else, if it
+    /// was addressed to the node at its claimed address, NACK to global.
+    fn on_other_request(&mut self, pgn: u32, requester: u8, global: bool, step: &mut Step) {
+        let Some(address) = self.address() else {
+            return; // no address held (or the 250 ms pending): nothing goes out
+        };
+        if self.provided.contains(&pgn) {
+            step.events.push(Event::Requested { pgn, requester });
+        } else if !global {
+            step.send.push(nack_frame(address, requester, pgn));
+            step.events.push(Event::Nacked { pgn, requester });
+        }
     }
 
     /// The first address of the range no other node holds (and not the
@@ -396,6 +499,23 @@ impl AddressClaimer {
         };
         RawFrame::new_extended(id.to_can_id(), &self.name.to_bytes()).expect("8 bytes, a 29-bit id")
     }
+}
+
+/// A NACK (J1939-21, "Acknowledgement", PGN 59392) from `sa` for the
+/// request of `pgn` by `requester`: to global (J1939-21 sends the
+/// acknowledgement to global and names the requester in byte 5), bytes:
+/// control 1 (NACK), group function 0xFF (not applicable), two reserved
+/// 0xFF, the requester's address, the PGN asked for (3 bytes, LSB first).
+pub fn nack_frame(sa: u8, requester: u8, pgn: u32) -> RawFrame {
+    let id = J1939Id {
+        priority: PRIORITY,
+        pgn: PGN_ACKNOWLEDGEMENT,
+        destination_address: Some(GLOBAL_ADDRESS),
+        source_address: sa,
+    };
+    let p = pgn.to_le_bytes();
+    let data = [ACK_CONTROL_NACK, 0xFF, 0xFF, 0xFF, requester, p[0], p[1], p[2]];
+    RawFrame::new_extended(id.to_can_id(), &data).expect("8 bytes, a 29-bit id")
 }
 
 /// A Request for `pgn` from `sa` to `da` (tests and tools).
@@ -603,11 +723,136 @@ mod tests {
                 .send
                 .is_empty()
         );
-        // After Cannot Claim: answered from 254.
+        // After Cannot Claim: answered from 254, after its delay (below).
+        let mut c = cannot_claim_node();
+        assert!(c.on_frame(&req, 400).send.is_empty());
+        let due = c.deadline_ms().expect("an answer pending");
+        assert_eq!(c.poll(due).send, vec![c.claim_frame(NULL_ADDRESS)]);
+    }
+
+    /// A node that lost 0x27 with a NAME that is not arbitrary-address
+    /// capable: Cannot Claim sent, no address.
+    fn cannot_claim_node() -> AddressClaimer {
         let mut c = AddressClaimer::new(Name(ours().0 & !(1 << 63)), 0x27, (0x80, 0xF7));
         claimed(&mut c);
+        let s = c.on_frame(&claim_from(0x27, Name(1)), 300);
+        assert_eq!(s.send, vec![c.claim_frame(NULL_ADDRESS)], "at once on losing");
+        assert_eq!(c.state(), State::CannotClaim);
+        c
+    }
+
+    #[test]
+    fn cannot_claim_answers_a_request_after_its_pseudo_random_delay() {
+        let mut c = cannot_claim_node();
+        let name = c.name();
+        let d0 = cannot_claim_delay_ms(name, 0);
+        let d1 = cannot_claim_delay_ms(name, 1);
+        // This NAME's first two delays (so that the test shows a wait).
+        assert_eq!((d0, d1), (D0_MS, D1_MS));
+        assert_eq!(c.deadline_ms(), None);
+        let req = request_frame(PGN_ADDRESS_CLAIMED, 0x31, GLOBAL_ADDRESS);
+        let s = c.on_frame(&req, 1000);
+        assert_eq!(s, Step::default(), "nothing at once: J1939-81 asks for the delay");
+        assert_eq!(c.deadline_ms(), Some(1000 + d0));
+        // A second request while the answer is pending: the same answer.
+        assert_eq!(c.on_frame(&req, 1000 + d0 / 2), Step::default());
+        assert_eq!(c.deadline_ms(), Some(1000 + d0));
+        assert_eq!(c.poll(1000 + d0 - 1), Step::default());
+        let s = c.poll(1000 + d0);
+        assert_eq!(s.send, vec![c.claim_frame(NULL_ADDRESS)]);
+        assert_eq!(s.events, vec![Event::RequestAnswered]);
+        assert_eq!(c.deadline_ms(), None);
+        assert_eq!(c.poll(5000), Step::default(), "sent once");
+        // The next request waits the next delay of the sequence.
+        c.on_frame(&req, 2000);
+        assert_eq!(c.deadline_ms(), Some(2000 + d1));
+        assert_eq!(c.poll(2000 + d1).send.len(), 1);
+    }
+
+    /// The delays of [`ours`] without arbitrary-address capability.
+    const D0_MS: u64 = 121;
+    const D1_MS: u64 = 34;
+
+    #[test]
+    fn cannot_claim_delays_spread_over_0_to_153_ms() {
+        let mut seen = [0u32; (CANNOT_CLAIM_DELAY_MAX_MS + 1) as usize];
+        let n = 20_000u64;
+        let mut sum_ms = 0;
+        for k in 0..n {
+            let d = cannot_claim_delay_ms(Name(ours().0 + (k % 100)), k / 100);
+            assert!(d <= CANNOT_CLAIM_DELAY_MAX_MS, "{d} ms");
+            seen[d as usize] += 1;
+            sum_ms += d;
+        }
+        // 0.6 ms steps of 0..=255, rounded to ms: both ends are reached,
+        // and the mean is the middle (76.5 ms).
+        assert!(seen[0] > 0 && seen[CANNOT_CLAIM_DELAY_MAX_MS as usize] > 0);
+        let mean_ms = sum_ms as f64 / n as f64;
+        assert!((mean_ms - 76.5).abs() < 1.5, "mean {mean_ms:.2} ms");
+        // Two NAMEs one apart answer at different times.
+        let a: Vec<u64> = (0..8).map(|i| cannot_claim_delay_ms(Name(1), i)).collect();
+        let b: Vec<u64> = (0..8).map(|i| cannot_claim_delay_ms(Name(2), i)).collect();
+        assert_ne!(a, b);
+        assert!(a.windows(2).any(|w| w[0] != w[1]), "one NAME's delays vary: {a:?}");
+    }
+
+    #[test]
+    fn a_request_to_our_address_for_a_pgn_we_do_not_send_is_nacked() {
+        let mut c = AddressClaimer::new(ours(), 0x27, (0x80, 0xF7));
+        let amb = 65269; // AMB, 0xFEF5: not the daemon's
+        let to_us = request_frame(amb, 0x31, 0x27);
+        c.start(0);
+        assert_eq!(
+            c.on_frame(&to_us, 100),
+            Step::default(),
+            "nothing but the claim in the 250 ms"
+        );
+        c.poll(CLAIM_TIMEOUT_MS);
+        let s = c.on_frame(&to_us, 300);
+        let nack = nack_frame(0x27, 0x31, amb);
+        assert_eq!(s.send, vec![nack]);
+        assert_eq!(
+            s.events,
+            vec![Event::Nacked {
+                pgn: amb,
+                requester: 0x31
+            }]
+        );
+        // J1939-21: PGN 59392 to global from 0x27, priority 6; NACK, the
+        // requester, the PGN LSB first.
+        assert_eq!(nack.id, 0x18E8_FF27);
+        assert_eq!(nack.payload(), &[1, 0xFF, 0xFF, 0xFF, 0x31, 0xF5, 0xFE, 0x00][..]);
+        // Global, or to another node: no NACK.
+        assert_eq!(
+            c.on_frame(&request_frame(amb, 0x31, GLOBAL_ADDRESS), 300),
+            Step::default()
+        );
+        assert_eq!(c.on_frame(&request_frame(amb, 0x31, 0x28), 300), Step::default());
+        // A PGN the node sends: reported, to global and to the node.
+        c.provide(0xE000);
+        c.provide(0xE000);
+        for da in [0x27, GLOBAL_ADDRESS] {
+            let s = c.on_frame(&request_frame(0xE000, 0x00, da), 300);
+            assert!(s.send.is_empty());
+            assert_eq!(
+                s.events,
+                vec![Event::Requested {
+                    pgn: 0xE000,
+                    requester: 0x00
+                }]
+            );
+        }
+        // Without an address (Cannot Claim): nothing.
+        let mut c = cannot_claim_node();
+        assert_eq!(c.on_frame(&to_us, 400), Step::default());
+        // After a move the new address is the one NACKed from.
+        let mut c = AddressClaimer::new(ours(), 0x27, (0x80, 0xF7));
+        claimed(&mut c);
         c.on_frame(&claim_from(0x27, Name(1)), 300);
-        assert_eq!(c.on_frame(&req, 400).send, vec![c.claim_frame(NULL_ADDRESS)]);
+        c.poll(300 + CLAIM_TIMEOUT_MS);
+        assert_eq!(c.on_frame(&to_us, 600), Step::default(), "0x27 is not ours any more");
+        let s = c.on_frame(&request_frame(amb, 0x31, 0x80), 600);
+        assert_eq!(s.send, vec![nack_frame(0x80, 0x31, amb)]);
     }
 
     #[test]

@@ -2,11 +2,16 @@
 //! commanders), against third-party tools on vcan0: can-utils' `cansend`
 //! and `j1939acd` (the kernel J1939 stack's address-claim daemon) play
 //! the other nodes, `candump -L` records the bus, and the checks read the
-//! recording, not the daemon's own account.
+//! recording, not the daemon's own account: the claim, the yield to a
+//! lower NAME, Cannot Claim and its pseudo-random delay before answering a
+//! request (J1939-81), the NACK to a request for a PGN the daemon does not
+//! send (J1939-21), other commanders.
 
 use super::*;
 
 use std::process::{Child, Stdio};
+
+use hvac_setpoint::can::address_claim::{CANNOT_CLAIM_DELAY_MAX_MS, Name, cannot_claim_delay_ms};
 
 /// A frame as candump recorded it: kernel time (s), id, data.
 #[derive(Debug, Clone)]
@@ -339,4 +344,118 @@ fn other_commanders_are_counted_by_source_and_yielded_to() {
         drop(s);
         d.terminate();
     }
+}
+
+#[test]
+fn cannot_claim_answers_requests_after_the_pseudo_random_delay() {
+    let _serial = serial();
+    let dump = Candump::start();
+    let mut d = start_node(
+        "j1939-delay",
+        &[
+            edit("j1939.cm1_policy", "warn"),
+            edit("j1939.name.arbitrary_address_capable", false),
+        ],
+    );
+    let s = d.session();
+    let st = d.wait_status(&s, "0x27 claimed", SLOW, |st| claim_is(st, "claimed", Some(0x27)));
+    let ours = name_bytes(&st);
+    let name = Name(u64::from_le_bytes(ours.clone().try_into().unwrap()));
+    // Lose 0x27 to NAME 1: Cannot Claim at once (no delay on losing).
+    cansend("18EEFF27#0100000000000000");
+    d.wait_status(&s, "cannot_claim", SLOW, |st| claim_is(st, "cannot_claim", None));
+    // Two global requests for Address Claimed, 400 ms apart (more than
+    // the longest delay, 153 ms: each gets an answer of its own).
+    for _ in 0..2 {
+        std::thread::sleep(Duration::from_millis(400));
+        cansend("18EAFF31#00EE00");
+    }
+    std::thread::sleep(Duration::from_millis(600));
+    let st = d.status(&s);
+    d.assert_running();
+    let heard = dump.frames();
+    drop(dump);
+    let requests: Vec<&Heard> = heard.iter().filter(|h| h.id == 0x18EA_FF31).collect();
+    assert_eq!(requests.len(), 2, "{requests:?}");
+    let mut measured_ms = Vec::new();
+    for (i, r) in requests.iter().enumerate() {
+        let answer = heard
+            .iter()
+            .find(|h| h.id == 0x18EE_FFFE && h.data == ours && h.t > r.t)
+            .unwrap_or_else(|| panic!("no Cannot Claim after request {i}"));
+        measured_ms.push(((answer.t - r.t) * 1000.0, cannot_claim_delay_ms(name, i as u64)));
+    }
+    let cannots = heard.iter().filter(|h| h.id == 0x18EE_FFFE && h.data == ours).count();
+    report(&format!(
+        "j1939: Cannot Claim answered two global requests (measured ms, J1939-81 pseudo-random delay ms): \
+         {measured_ms:?}; {cannots} Cannot Claim frames in all (1 on losing + 2 answers)"
+    ));
+    assert_eq!(cannots, 3, "one Cannot Claim on losing, one per request");
+    assert_eq!(counter(&st, "j1939_requests_answered"), 2, "{}", st["counters"]);
+    for (got_ms, want_ms) in measured_ms {
+        assert!(want_ms <= CANNOT_CLAIM_DELAY_MAX_MS);
+        // Never before the delay (1 ms: the daemon's clock in whole ms);
+        // after it, within 60 ms: the emulated VM's scheduling, measured
+        // up to 9 ms for the yield (docs/daemon.md), with room for load.
+        assert!(
+            got_ms >= want_ms as f64 - 1.0 && got_ms <= want_ms as f64 + 60.0,
+            "answered {got_ms:.1} ms after the request; the delay is {want_ms} ms"
+        );
+    }
+}
+
+#[test]
+fn requests_to_its_address_for_other_pgns_are_nacked_not_global_ones() {
+    let _serial = serial();
+    let dump = Candump::start();
+    let mut d = start_node(
+        "j1939-nack",
+        &[edit("j1939.cm1_policy", "warn"), edit("output.cm1.period_ms", 3000)],
+    );
+    let s = d.session();
+    d.wait_status(&s, "0x27 claimed, a CM1 sent", SLOW, |st| {
+        claim_is(st, "claimed", Some(0x27)) && counter(st, "can_out_cm1_frames") >= 1
+    });
+    let answered0 = counter(&d.status(&s), "j1939_requests_answered");
+    // AMB (65269 = 0xFEF5), which the daemon does not send: to 0x27 from
+    // 0x31, to global, to another node (0x28); then CM1 (0xE000) to 0x27.
+    cansend("18EA2731#F5FE00");
+    cansend("18EAFF31#F5FE00");
+    cansend("18EA2831#F5FE00");
+    std::thread::sleep(Duration::from_millis(200));
+    cansend("18EA2700#00E000");
+    std::thread::sleep(Duration::from_millis(500));
+    let st = d.status(&s);
+    d.assert_running();
+    let heard = dump.frames();
+    drop(dump);
+    let nacks: Vec<&Heard> = heard.iter().filter(|h| h.pf() == 0xE8).collect();
+    let cm1_request = heard
+        .iter()
+        .find(|h| h.id == 0x18EA_2700)
+        .expect("the CM1 request in the recording");
+    let cm1_answer = heard
+        .iter()
+        .find(|h| h.is_cm1() && h.sa() == 0x27 && h.t > cm1_request.t)
+        .map(|h| (h.t - cm1_request.t) * 1000.0);
+    report(&format!(
+        "j1939: NACKs on the bus {nacks:?}; a request for CM1 answered {cm1_answer:?} ms later (period 3 s); \
+         j1939_nacks_sent {}",
+        counter(&st, "j1939_nacks_sent")
+    ));
+    // J1939-21: one NACK, to global from 0x27: control 1, group function
+    // n/a, reserved, the requester 0x31, PGN 0x00FEF5 LSB first.
+    assert_eq!(nacks.len(), 1, "only the request to 0x27 is NACKed: {nacks:?}");
+    assert_eq!(nacks[0].id, 0x18E8_FF27);
+    assert_eq!(nacks[0].data, [1, 0xFF, 0xFF, 0xFF, 0x31, 0xF5, 0xFE, 0x00]);
+    assert_eq!(counter(&st, "j1939_nacks_sent"), 1, "{}", st["counters"]);
+    // CM1, which it sends, is answered with its latest CM1, not NACKed.
+    let ms = cm1_answer.expect("a CM1 after the request for it");
+    assert!(ms < 100.0, "the CM1 answer came {ms:.1} ms after the request");
+    assert_eq!(
+        counter(&st, "j1939_requests_answered"),
+        answered0 + 1,
+        "{}",
+        st["counters"]
+    );
 }

@@ -22,6 +22,13 @@
 //! filters let through only Address Claimed, Request, CM1, HVAC_SETPOINT
 //! and frames from the daemon's own address (a conflict).
 //!
+//! Requests (PGN 59904, J1939-21): for Address Claimed, answered with the
+//! claim (a Cannot Claim after its pseudo-random delay, J1939-81); for a
+//! PGN the daemon has sent (CM1, its setpoint frame), with its latest
+//! frame of it (a CM1 only where the policy lets it out); for any other
+//! PGN, addressed to the daemon's claimed address, with a NACK (PGN
+//! 59392); global requests for other PGNs are not answered.
+//!
 //! A daemon with nothing to send claims nothing: the claim starts with the
 //! first output frame, which is held (with the latest of each kind) until
 //! the claim stands 250 ms later. Without an address every output frame is
@@ -38,7 +45,7 @@ use tokio::sync::mpsc;
 use tracing::{info, warn};
 
 use crate::can::RawFrame;
-use crate::can::address_claim::{AddressClaimer, Event, State, Step};
+use crate::can::address_claim::{AddressClaimer, Event, PGN_ADDRESS_CLAIMED, State, Step};
 use crate::can::j1939::J1939Id;
 use crate::daemon::clock::Clock;
 use crate::daemon::commanders::Commanders;
@@ -139,6 +146,8 @@ struct Node {
     filtered_for: Option<u8>,
     /// The latest setpoint frame and CM1 while the claim is pending.
     held: [Option<OutFrame>; 2],
+    /// The latest setpoint frame and CM1 sent (answers to requests).
+    last_sent: [Option<OutFrame>; 2],
     lost_reason: Option<String>,
 }
 
@@ -183,8 +192,13 @@ impl Node {
     /// Send what a step of the claim asks for, log and count its events.
     async fn apply(&mut self, step: Step) {
         for raw in step.send {
+            let claim = J1939Id::from_can_id(raw.id).pgn == PGN_ADDRESS_CLAIMED;
             if self.write(raw).await {
-                Counters::inc(&self.counters.j1939_claims_sent);
+                Counters::inc(if claim {
+                    &self.counters.j1939_claims_sent
+                } else {
+                    &self.counters.j1939_nacks_sent
+                });
             }
         }
         if step.events.iter().any(|e| matches!(e, Event::Claiming { .. })) {
@@ -224,6 +238,21 @@ impl Node {
                     }
                 }
                 Event::RequestAnswered => Counters::inc(&self.counters.j1939_requests_answered),
+                Event::Nacked { .. } => {} // counted as sent above
+                Event::Requested { pgn, .. } => {
+                    // Answered with the latest frame of that PGN sent.
+                    let f = self
+                        .last_sent
+                        .iter()
+                        .flatten()
+                        .find(|f| J1939Id::from_can_id(f.raw.id).pgn == pgn)
+                        .copied();
+                    if let Some(f) = f
+                        && self.send_out(f).await
+                    {
+                        Counters::inc(&self.counters.j1939_requests_answered);
+                    }
+                }
                 Event::Conflict { pgn } => {
                     Counters::inc(&self.counters.j1939_address_conflicts);
                     let own = self.n.claimer.own_address().unwrap_or_default();
@@ -290,29 +319,35 @@ impl Node {
                     Counters::inc(&self.counters.can_out_dropped);
                 }
             }
-            State::Claimed { .. } => self.send_out(f).await,
+            State::Claimed { .. } => {
+                self.send_out(f).await;
+            }
             State::CannotClaim => Counters::inc(&self.counters.can_out_not_claimed),
         }
     }
 
     /// Send an output frame from the claimed address (CM1 held back while
-    /// another commander speaks, under "yield").
-    async fn send_out(&mut self, OutFrame { mut raw, cm1 }: OutFrame) {
+    /// another commander speaks, under "yield"); whether it went out.
+    async fn send_out(&mut self, OutFrame { mut raw, cm1 }: OutFrame) -> bool {
         let Some(address) = self.n.claimer.address() else {
             Counters::inc(&self.counters.can_out_not_claimed);
-            return;
+            return false;
         };
         if cm1
             && self.n.policy == Cm1Policy::Yield
             && self.commanders.spoke_within(self.now_ms(), self.n.yield_ms).is_some()
         {
             Counters::inc(&self.counters.can_out_cm1_yielded);
-            return;
+            return false;
         }
         if raw.extended {
             raw.id = (raw.id & !0xFF) | u32::from(address);
         }
         let sent = self.write(raw).await;
+        if sent && raw.extended {
+            self.n.claimer.provide(J1939Id::from_can_id(raw.id).pgn);
+            self.last_sent[usize::from(cm1)] = Some(OutFrame { raw, cm1 });
+        }
         Counters::inc(if sent {
             &self.counters.can_out_frames
         } else {
@@ -321,6 +356,7 @@ impl Node {
         if sent && cm1 {
             Counters::inc(&self.counters.can_out_cm1_frames);
         }
+        sent
     }
 
     /// A frame from another node.
@@ -377,6 +413,7 @@ pub async fn run(
         sock: None,
         filtered_for: None,
         held: [None, None],
+        last_sent: [None, None],
         lost_reason: None,
     };
     node.try_open();
