@@ -328,7 +328,7 @@ impl AddressClaimer {
     /// write, which a loaded system may hold up for milliseconds.
     pub fn claim_sent(&mut self, now_ms: u64) {
         if let State::Claiming { until_ms, .. } = &mut self.state {
-            *until_ms = (*until_ms).max(now_ms + CLAIM_TIMEOUT_MS);
+            *until_ms = (*until_ms).max(now_ms.saturating_add(CLAIM_TIMEOUT_MS));
         }
     }
 
@@ -443,7 +443,7 @@ impl AddressClaimer {
                 if self.cannot_claim_due_ms.is_none() {
                     let delay_ms = cannot_claim_delay_ms(self.name, self.cannot_claim_answers);
                     self.cannot_claim_answers += 1;
-                    self.cannot_claim_due_ms = Some(now_ms + delay_ms);
+                    self.cannot_claim_due_ms = Some(now_ms.saturating_add(delay_ms));
                 }
                 return;
             }
@@ -476,7 +476,7 @@ impl AddressClaimer {
     fn claim(&mut self, address: u8, now_ms: u64, lost: bool, step: &mut Step) {
         self.state = State::Claiming {
             address,
-            until_ms: now_ms + CLAIM_TIMEOUT_MS,
+            until_ms: now_ms.saturating_add(CLAIM_TIMEOUT_MS),
             lost,
         };
         step.send.push(self.claim_frame(address));
