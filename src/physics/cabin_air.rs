@@ -255,6 +255,13 @@ pub fn ambient_humidity_ratio(inp: &AirInputs) -> f64 {
 /// `None` (the solvers' inner loop, which needs the vapour pressure and
 /// the latent heats only).
 pub fn solve_with(inp: &AirInputs, w_amb: f64) -> AirState {
+    solve_from(inp, w_amb, f64::NAN)
+}
+
+/// [`solve_with`] with the cabin's humidity ratio searched from
+/// `w_guess` (kg/kg; NaN: from the outdoor air's), e.g. the root of a
+/// nearby state of the same scenario: the same root, in fewer steps.
+pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
     let p = inp.p_pa;
     let v_out = inp.v_fresh_m3_h + inp.v_leak_m3_h + inp.v_door_m3_h;
     let m_ex = inp.rho_kg_per_m3 * v_out / 3600.0;
@@ -274,14 +281,25 @@ pub fn solve_with(inp: &AirInputs, w_amb: f64) -> AirState {
     };
     // f(w) = generation + exchange − coil: decreasing in w (more vapour
     // in the air gives less latent heat, so a colder coil as well).
-    let f = |w: f64| vapour(w) + m_ex * (w_amb - w) - coil(inp, q_at(w), w, w_amb).0;
+    // The coil condenses nothing while the unit heats or idles (the
+    // latent heat only adds to q_hvac_w): no coil term, and no slope of it.
+    let coil_off = inp.q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0;
+    let f = |w: f64| {
+        let g = vapour(w) + m_ex * (w_amb - w);
+        if coil_off { g } else { g - coil(inp, q_at(w), w, w_amb).0 }
+    };
     let w_sat = psychro::saturation_humidity_ratio(inp.t_cab_c.clamp(psychro::T_MIN_C, psychro::T_MAX_C), p);
-    let (w_cab, m_window) = if f(w_sat) >= 0.0 {
+    // A guess below saturation where f < 0 already says the root is below
+    // it (f decreases): no need to look at saturated air.
+    let f_guess = (w_guess > 0.0 && w_guess < w_sat).then(|| f(w_guess));
+    let f_sat = if f_guess.is_some_and(|v| v < 0.0) { -1.0 } else { f(w_sat) };
+    let (w_cab, m_window) = if f_sat >= 0.0 {
         // Even saturated air cannot carry the water away: the rest
         // condenses on the windows.
-        (w_sat, f(w_sat))
+        (w_sat, f_sat)
     } else {
-        (root_decreasing(&f, &q_at, 0.0, w_sat, inp, w_amb, m_ex, n), 0.0)
+        let start = Start { w_guess, w_amb, m_ex };
+        (root_decreasing(&f, &q_at, coil_off, 0.0, w_sat, inp, start, n), 0.0)
     };
     let q_hvac_w = q_at(w_cab);
     let (m_coil, coil_state) = coil(inp, q_hvac_w, w_cab, w_amb);
@@ -314,6 +332,14 @@ pub fn solve_with(inp: &AirInputs, w_amb: f64) -> AirState {
     }
 }
 
+/// Where [`root_decreasing`] starts: a guess, else the balance linearised
+/// at the outdoor humidity w∞ with the exchange's ṁ_ex.
+struct Start {
+    w_guess: f64,
+    w_amb: f64,
+    m_ex: f64,
+}
+
 /// The root of a decreasing `f` on [lo, hi] with f(lo) > 0 > f(hi):
 /// Newton steps on the smooth parts (the coil's wet/dry switch is a kink),
 /// kept inside a shrinking bracket, to the last bit.
@@ -321,16 +347,19 @@ pub fn solve_with(inp: &AirInputs, w_amb: f64) -> AirState {
 fn root_decreasing(
     f: &dyn Fn(f64) -> f64,
     q_at: &dyn Fn(f64) -> f64,
+    coil_off: bool,
     mut lo: f64,
     mut hi: f64,
     inp: &AirInputs,
-    w_amb: f64,
-    m_ex: f64,
+    start: Start,
     n: f64,
 ) -> f64 {
-    // Start from the balance linearised at the outdoor humidity:
-    // f(w) ≈ f(w∞) − ṁ_ex·(w − w∞).
-    let mut w = if m_ex > 0.0 {
+    let Start { w_guess, w_amb, m_ex } = start;
+    // From the guess, or from the balance linearised at the outdoor
+    // humidity: f(w) ≈ f(w∞) − ṁ_ex·(w − w∞).
+    let mut w = if w_guess > lo && w_guess < hi {
+        w_guess
+    } else if m_ex > 0.0 {
         (w_amb + f(w_amb) / m_ex).clamp(lo, hi)
     } else {
         0.5 * (lo + hi)
@@ -351,8 +380,12 @@ fn root_decreasing(
         let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
         let dpa_dw = p * psychro::MOLAR_RATIO / (psychro::MOLAR_RATIO + w).powi(2);
         let d_gen = n * latent_slope_w_per_pa(p_a, inp.met, inp.a_du_m2) * dpa_dw / H_FG_J_PER_KG;
-        let h = 1e-9_f64.max(w * 1e-7);
-        let d_coil = (coil(inp, q_at(w + h), w + h, w_amb).0 - coil(inp, q_at(w), w, w_amb).0) / h;
+        let d_coil = if coil_off {
+            0.0
+        } else {
+            let h = 1e-9_f64.max(w * 1e-7);
+            (coil(inp, q_at(w + h), w + h, w_amb).0 - coil(inp, q_at(w), w, w_amb).0) / h
+        };
         let slope = d_gen - m_ex - d_coil;
         let mut next = if slope < 0.0 { w - fw / slope } else { f64::NAN };
         if !(next > lo && next < hi) {

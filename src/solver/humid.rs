@@ -21,11 +21,15 @@ use crate::solver::State;
 /// What the water balance of one scenario needs but the state: every
 /// input of [`AirInputs`] except the cabin temperature, the unit's heat
 /// and the door flow (which follows the cabin temperature, eq. 6).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct AirBalance {
     base: AirInputs,
     /// The ambient humidity ratio (kg/kg), the scenario's.
     w_amb: f64,
+    /// The cabin's humidity ratio of the last state asked for (kg/kg;
+    /// NaN before the first): where the next water balance starts, the
+    /// solvers' states of one scenario being close to each other.
+    last_w_cab: std::cell::Cell<f64>,
 }
 
 impl AirBalance {
@@ -70,6 +74,7 @@ impl AirBalance {
         Some(AirBalance {
             w_amb: cabin_air::ambient_humidity_ratio(&base),
             base,
+            last_w_cab: std::cell::Cell::new(f64::NAN),
         })
     }
 
@@ -81,7 +86,13 @@ impl AirBalance {
     /// Without the report's relative humidity and dew point (see
     /// [`cabin_air::solve_with`]).
     pub fn at(&self, terms: &BalanceTerms, t_cab_k: f64, q_hvac_w: f64, latent_into_hvac: bool) -> AirState {
-        cabin_air::solve_with(&self.inputs(terms, t_cab_k, q_hvac_w, latent_into_hvac), self.w_amb)
+        let a = cabin_air::solve_from(
+            &self.inputs(terms, t_cab_k, q_hvac_w, latent_into_hvac),
+            self.w_amb,
+            self.last_w_cab.get(),
+        );
+        self.last_w_cab.set(a.w_cab);
+        a
     }
 
     fn inputs(&self, terms: &BalanceTerms, t_cab_k: f64, q_hvac_w: f64, latent_into_hvac: bool) -> AirInputs {

@@ -585,6 +585,9 @@ pub(crate) struct Branch<'a> {
     /// The last [`Self::comfort`]: (t_cab °C, t_si °C) → (PMV, T_mr °C).
     /// A search's root is asked for again by the state built on it.
     last_comfort: std::cell::Cell<[f64; 4]>,
+    /// The last [`Self::comfort_at_vapour_pressure`]: (t_cab °C, t_si °C,
+    /// p_a Pa) → (PMV, T_mr °C), for the same reason.
+    last_humid_comfort: std::cell::Cell<[f64; 5]>,
     /// The cabin's water balance, where the bus file asks for it.
     /// (Boxed: the dry model's branch stays as small as it was.)
     pub air: Option<Box<humid::AirBalance>>,
@@ -632,6 +635,7 @@ impl<'a> Branch<'a> {
             t_rh_k4: fourth_power_k4(terms.t_rh_k - KELVIN_OFFSET),
             tcl_c,
             last_comfort: std::cell::Cell::new([f64::NAN; 4]),
+            last_humid_comfort: std::cell::Cell::new([f64::NAN; 5]),
             air: humid::AirBalance::new(model, sc, &terms, air).map(Box::new),
         }
     }
@@ -670,8 +674,14 @@ impl<'a> Branch<'a> {
         if p_a_pa.is_nan() {
             return self.comfort(t_cab_c, t_si_c);
         }
+        let [c, s, p, pmv, tmr] = self.last_humid_comfort.get();
+        if c == t_cab_c && s == t_si_c && p == p_a_pa {
+            return (pmv, tmr);
+        }
         let ctx = self.pmv_base.with_air_temperature_and_vapour_pressure(t_cab_c, p_a_pa);
-        self.comfort_in(&ctx, t_si_c, self.t_rh_k4)
+        let (pmv, tmr) = self.comfort_in(&ctx, t_si_c, self.t_rh_k4);
+        self.last_humid_comfort.set([t_cab_c, t_si_c, p_a_pa, pmv, tmr]);
+        (pmv, tmr)
     }
 
     fn comfort_at(&self, t_cab_c: f64, t_si_c: f64) -> (f64, f64) {
