@@ -278,3 +278,122 @@ fn an_event_stream_the_client_does_not_read_is_dropped() {
     );
     drop(serve);
 }
+
+/// A city's fleet on the page: 1,000 simulated buses (`fleet load`, 1
+/// message a second each, over 50 Zenoh sessions) behind the router. A
+/// page opened once `fleet serve` has them all (its `/history.json` has
+/// every bus, so that what is timed is the page) shows the 1,000 rows
+/// within 1 s of their events (by the page's clock, to the frame that
+/// shows them painted), and while 2,000 more events come in it draws them in
+/// batches (at most one every 0.5 s, each row's plots at most every 5 s)
+/// rather than per event, with no script error and every row's age
+/// shown.
+#[test]
+fn a_thousand_rows_render_within_a_second_and_their_updates_are_throttled() {
+    const BUSES: usize = 1000;
+    let router = Router::start(&[]);
+    let (serve, addr, dir) = serve(&router.endpoint);
+    let log = dir.0.join("load.log");
+    let mut load = Command::new(bin())
+        .current_dir(ROOT)
+        .args(["fleet", "load", "--json", "--connect", &router.endpoint])
+        .args([
+            "--buses",
+            &BUSES.to_string(),
+            "--rate-hz",
+            "1",
+            "--seconds",
+            "40",
+            "--sessions",
+            "50",
+        ])
+        .args(["--linger-s", "0"])
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(&log).unwrap_or_default().contains("publishing") {
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "the load did not start publishing"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // fleet serve has every bus (its history has them all): what is
+    // measured from here on is the page.
+    let t1 = Instant::now();
+    loop {
+        let h = raw(&addr, b"GET /history.json HTTP/1.1\r\n\r\n");
+        let n = h
+            .split_once("\r\n\r\n")
+            .and_then(|(_, b)| serde_json::from_str::<Value>(b).ok())
+            .and_then(|v| v.as_object().map(|o| o.len()))
+            .unwrap_or(0);
+        if n >= BUSES {
+            println!(
+                "fleet serve had all {BUSES} buses {:.1} s after the load started publishing",
+                t1.elapsed().as_secs_f64()
+            );
+            break;
+        }
+        assert!(
+            t1.elapsed() < Duration::from_secs(60),
+            "fleet serve had {n} of {BUSES} buses after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let mut cmd = Command::new("node");
+    cmd.arg(format!("{ROOT}/tests/fleet/page_check.cjs"))
+        .args([format!("http://{addr}/"), format!("count={BUSES}")]);
+    let out = cmd
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("node (tests/fleet/setup.sh)");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let _ = load.kill();
+    let _ = load.wait();
+    drop(serve);
+    assert!(out.status.success(), "the page never showed {BUSES} rows: {text}");
+    let seen: Value = serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("{e}: {text}"));
+    println!("{seen}");
+    assert_eq!(seen["error_count"], 0, "script errors on the page: {seen}");
+    assert!(seen["rows"].as_u64().unwrap() >= BUSES as u64, "{seen}");
+    // The render: from the event stream's delivery of the last of the
+    // rows (the server's snapshot at connect) to the frame that showed
+    // them all, painted, by the page's clock (the script's polling of the
+    // page would add its own delay). From the navigation's start is
+    // printed too.
+    let painted_ms = seen["rows_painted_ms"].as_f64().expect("the rows' frame");
+    let render_ms = painted_ms - seen["nth_event_ms"].as_f64().expect("the N-th event");
+    println!(
+        "{BUSES} rows on screen {painted_ms:.0} ms after the navigation started, {render_ms:.0} ms after their last event"
+    );
+    assert!(
+        render_ms <= 1000.0,
+        "{BUSES} rows rendered in {render_ms:.0} ms (> 1 s): {seen}"
+    );
+    let d = |k: &str| seen["after"][k].as_f64().unwrap() - seen["before"][k].as_f64().unwrap();
+    let (events, flushes, plots) = (d("events"), d("flushes"), d("plots_drawn"));
+    let window_s = seen["window_ms"].as_f64().unwrap() / 1e3;
+    // Two events per row after the rows were there, so that the redraws
+    // below are a throttle and not a quiet page.
+    assert!(
+        events >= 2.0 * BUSES as f64,
+        "the page heard {events} events in {window_s:.1} s from {BUSES} buses at 1 Hz: {seen}"
+    );
+    println!(
+        "over {window_s:.1} s: {events} events, {flushes} redraws, {plots} plots, longest task {} ms",
+        seen["longest_task_ms"]
+    );
+    assert!(
+        flushes <= window_s / 0.5 + 1.0,
+        "{flushes} redraws in {window_s:.1} s: not throttled to one every 0.5 s: {seen}"
+    );
+    assert!(
+        plots <= BUSES as f64 * (window_s / 5.0 + 1.0),
+        "{plots} plots drawn in {window_s:.1} s for {BUSES} rows: not throttled to one per row every 5 s: {seen}"
+    );
+    assert!(seen["ages"].as_u64().unwrap() >= BUSES as u64, "ages shown: {seen}");
+}

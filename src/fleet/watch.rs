@@ -6,7 +6,9 @@
 //! and a liveliness subscriber on `bus/*/hvac/alive` (with the tokens
 //! already there) feed one row per bus ([`super::row`]). On a terminal the
 //! table is redrawn in place; otherwise (or with `--json`) every update is
-//! one JSON line.
+//! one JSON line, and updates the view could not keep up with (its queue
+//! full) are said in a line of their own (`{"event":"dropped",
+//! "dropped":N}`, N in all so far) as they happen.
 //!
 //! The command waits for its router: while nothing listens at its
 //! endpoints it tries again with a backoff (0.25 s doubling to 10 s), as
@@ -305,6 +307,7 @@ pub async fn run(
     let mut redraw = tokio::time::interval(REDRAW);
     redraw.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let (mut dirty, mut last_draw) = (true, tokio::time::Instant::now());
+    let mut dropped_said = 0;
     loop {
         tokio::select! {
             _ = &mut shutdown => break,
@@ -328,6 +331,14 @@ pub async fn run(
                     dirty = true;
                     if opts.json {
                         writeln!(out, "{line}")?;
+                        // Updates the view could not take (its queue was
+                        // full) are said as they happen: a line reader
+                        // must know that the lines are not all there.
+                        let lost = dropped.load(Ordering::Relaxed);
+                        if lost > dropped_said {
+                            writeln!(out, "{{\"event\":\"dropped\",\"dropped\":{lost}}}")?;
+                            dropped_said = lost;
+                        }
                         out.flush()?;
                     }
                 }

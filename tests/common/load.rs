@@ -69,6 +69,8 @@ pub struct Seen {
     /// The same, only of lines at least 5 s clear of a router restart.
     pub latency_steady_ms: Vec<f64>,
     pub lines: u64,
+    /// Updates `fleet watch` said it dropped (its queue was full).
+    pub dropped: u64,
 }
 
 /// CPU and memory of one process over the load.
@@ -162,6 +164,10 @@ fn watch(ep: &str, seen: Arc<Mutex<Seen>>, restart_window: Arc<Mutex<Option<(Ins
                 if clear {
                     s.latency_steady_ms.push(age * 1e3);
                 }
+            }
+            if event == "dropped" {
+                s.dropped = v["dropped"].as_u64().unwrap_or(0);
+                continue;
             }
             let b = s.buses.entry(vehicle).or_default();
             b.messages = v["messages"].as_u64().unwrap_or(0);
@@ -406,8 +412,9 @@ impl Outcome {
         );
         let lost: usize = self.lost_at_watch.values().map(Vec::len).sum();
         println!(
-            "watch: {} lines; not shown in order: {lost} samples of {} buses; rows short or with misses: {} buses {:?}",
+            "watch: {} lines, {} updates dropped by the view; not shown in order: {lost} samples of {} buses; rows short or with misses: {} buses {:?}",
             self.seen.lines,
+            self.seen.dropped,
             self.lost_at_watch.len(),
             self.short_at_watch.len(),
             self.short_at_watch.iter().take(5).collect::<Vec<_>>()

@@ -2,7 +2,14 @@
 // playwright-core from .cache/node, installed by tests/fleet/setup.sh).
 // Usage: node page_check.cjs URL WANT VEHICLE... [SCREENSHOT.png]
 //   WANT "rows": every VEHICLE has a row with a status and plots of at
-//   least 3 points; "gone=V": that, and V's row says GONE.
+//   least 3 points; "gone=V": that, and V's row says GONE; "count=N": N
+//   rows at least (no VEHICLE given), then 2 N more events (30 s at
+//   most) watched: prints
+//   when the N rows were on screen by the page's clock and when this
+//   script saw them (ms after the navigation started), when the event
+//   stream had delivered the first and the N-th event, and
+//   the page's own counts (window.fleetPage: events, flushes, rows and
+//   plots drawn, the longest flush) and the main thread's longest task.
 // Prints what the page shows (and the page's script errors) as one JSON
 // line; exits 1 after 30 s without.
 "use strict";
@@ -29,7 +36,60 @@ const vehicles = rest;
     // Script errors on the page (a row keyed badly throws on every event).
     const errors = [];
     page.on("pageerror", e => errors.push(String(e)));
+    if (want.startsWith("count=")) {
+      // When the page's event stream delivered its events (ms after the
+      // navigation started): the server's side of the time to the rows.
+      await page.addInitScript(() => {
+        window.eventTimes = [];
+        const ES = window.EventSource;
+        window.EventSource = function (u) {
+          const es = new ES(u);
+          es.addEventListener("message", () => window.eventTimes.push(performance.now()));
+          return es;
+        };
+      });
+    }
     await page.goto(url);
+    if (want.startsWith("count=")) {
+      const n = Number(want.slice(6));
+      // Long tasks (> 50 ms) of the main thread, as Chromium reports them.
+      await page.evaluate(() => {
+        window.longTasks = [];
+        new PerformanceObserver(l => { for (const e of l.getEntries()) window.longTasks.push(e.duration); })
+          .observe({ type: "longtask", buffered: true });
+      });
+      const t0 = Date.now();
+      let have = 0;
+      while ((have = await page.evaluate(() => document.querySelectorAll("#rows tr").length)) < n) {
+        if (Date.now() - t0 > 30000) {
+          console.log(JSON.stringify({ rows: have, errors: errors.slice(0, 5), error_count: errors.length }));
+          process.exitCode = 1;
+          return;
+        }
+        await page.waitForTimeout(50);
+      }
+      const at = await page.evaluate((n) => ({ nav: performance.timeOrigin, now: performance.now(), stats: { ...window.fleetPage },
+        first_event_ms: window.eventTimes[0], nth_event_ms: window.eventTimes[n - 1], events_heard: window.eventTimes.length }), n);
+      const before = at.stats;
+      // Then 2 N events more (or 30 s), the page's counts over them.
+      const w0 = Date.now();
+      while (Date.now() - w0 < 30000
+        && (await page.evaluate(() => window.fleetPage.events)) - before.events < 2 * n) {
+        await page.waitForTimeout(250);
+      }
+      const window_ms = await page.evaluate((t) => performance.now() - t, at.now);
+      const after = await page.evaluate(() => ({ stats: { ...window.fleetPage }, longest_task_ms: Math.max(0, ...window.longTasks),
+        long_tasks: window.longTasks.length, rows: document.querySelectorAll("#rows tr").length,
+        ages: [...document.querySelectorAll("#rows td.age")].filter(td => td.textContent !== "–").length }));
+      // The page's own clock: when the N-th row was first on screen.
+      const painted = (before.rows_painted || []).find(([, k]) => k >= n);
+      console.log(JSON.stringify({ rows_painted_ms: painted ? painted[0] : null, rows_seen_ms: at.now, first_rows_ms: before.first_rows_ms, first_event_ms: at.first_event_ms,
+        nth_event_ms: at.nth_event_ms, events_heard: at.events_heard, before, after: after.stats,
+        window_ms, longest_task_ms: after.longest_task_ms, long_tasks: after.long_tasks, rows: after.rows, ages: after.ages,
+        errors: errors.slice(0, 5), error_count: errors.length }));
+      if (shot) await page.screenshot({ path: shot });
+      return;
+    }
     const read = () => page.evaluate((vs) => {
       // Entries, not an object: a vehicle named "__proto__" assigned as
       // out[v] would set the prototype instead.
