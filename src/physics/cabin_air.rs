@@ -286,13 +286,21 @@ pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
     let coil_off = inp.q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0;
     let f = |w: f64| {
         let g = vapour(w) + m_ex * (w_amb - w);
-        if coil_off { g } else { g - coil(inp, q_at(w), w, w_amb).0 }
+        if coil_off {
+            g
+        } else {
+            g - coil(inp, q_at(w), w, w_amb).0
+        }
     };
     let w_sat = psychro::saturation_humidity_ratio(inp.t_cab_c.clamp(psychro::T_MIN_C, psychro::T_MAX_C), p);
     // A guess below saturation where f < 0 already says the root is below
     // it (f decreases): no need to look at saturated air.
     let f_guess = (w_guess > 0.0 && w_guess < w_sat).then(|| f(w_guess));
-    let f_sat = if f_guess.is_some_and(|v| v < 0.0) { -1.0 } else { f(w_sat) };
+    let f_sat = if f_guess.is_some_and(|v| v < 0.0) {
+        -1.0
+    } else {
+        f(w_sat)
+    };
     let (w_cab, m_window) = if f_sat >= 0.0 {
         // Even saturated air cannot carry the water away: the rest
         // condenses on the windows.
