@@ -412,6 +412,14 @@ fn table_query_json_names_the_cabin_air_as_solve_does() {
         paper.get("rh_cab_pct").is_none() && paper.get("co2_ppm").is_none(),
         "{paper}"
     );
+    // A humidity the table has no axis for is refused, not ignored.
+    let out = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
+        .args(["table", "query", "--ambient", "0", "--rh-amb", "60", "--table"])
+        .arg(Path::new(ROOT).join("lookup/default.table"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("no rh_amb_pct axis"), "{err}");
     // A humidity that is none is refused by its option.
     let out = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"))
         .args(["table", "query", "--ambient", "0", "--rh-amb", "140", "--table"])

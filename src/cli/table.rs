@@ -9,7 +9,7 @@ use clap::{Args, Subcommand};
 use serde::Serialize;
 
 use crate::table::air::AirSetpoint;
-use crate::table::grid::GridConfig;
+use crate::table::grid::{AxisName, GridConfig};
 use crate::table::{Setpoint, Table, TableInputs, build, file};
 
 /// The default table shipped in `lookup/`.
@@ -301,6 +301,14 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
     {
         bail!("--rh-amb {v} is not a relative humidity in 0…100 %");
     }
+    if a.rh_amb.is_some() && !table.axes().any(|x| x == AxisName::RhAmbPct) {
+        bail!(
+            "--rh-amb: {} has no rh_amb_pct axis, so the outdoor humidity would change nothing (a dry table's \
+             comfort is at the bus file's comfort.phi_cab_pct; a cabin-air table without the axis is at its \
+             cabin_air.rh_amb_pct). Leave --rh-amb out, or build a table with the axis (config/grid-cabin-air.toml)",
+            found.path.display()
+        );
+    }
     for (name, v) in [
         ("--ambient", a.ambient),
         ("--ghi", a.ghi),
@@ -350,8 +358,8 @@ fn query(a: QueryArgs) -> anyhow::Result<()> {
             });
             writeln!(
                 out,
-                "cabin air: fresh air {:.0} m³/h (unit {:.0}, doors {:.0}), RH {:.0} %, CO2 {co2}",
-                c.fresh_air_m3_h, c.v_fresh_m3_h, c.door_air_m3_h, c.rh_cab_pct
+                "cabin air: fresh air {:.0} m³/h (unit {:.0}, doors {:.0}), RH {:.0} % (outdoors {:.0} %), CO2 {co2}",
+                c.fresh_air_m3_h, c.v_fresh_m3_h, c.door_air_m3_h, c.rh_cab_pct, c.rh_amb_pct
             )?;
         }
         if sp.exceeds_capacity {

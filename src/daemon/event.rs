@@ -60,7 +60,10 @@ pub enum PassengerCount {
 /// What a reading is for. `IrradianceMax` is the solar sensor's maximum
 /// (AMB2 SPN 2611), combined with the intensity into the irradiance.
 /// `CabTemperature` and `CabHumidity` are the cabin feedback (SPN 170,
-/// SPN 354): reported with each setpoint, never given to the table.
+/// SPN 354): reported with each setpoint, never given to the table;
+/// `CabCo2` (the cabin's CO2) and `AmbHumidity` (the outdoor air's
+/// relative humidity) are the air sensors of `[feedback]`, which a table
+/// with the cabin air uses (the fresh-air command, the humidity axis).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum InputId {
     Ambient,
@@ -72,6 +75,8 @@ pub enum InputId {
     Doors,
     CabTemperature,
     CabHumidity,
+    CabCo2,
+    AmbHumidity,
     /// The depot's plugged-in signal on CAN (`[depot.plugged_in]`, its raw
     /// value, compared with `values`): for `daemon::depot`, never the table.
     PluggedIn,
@@ -85,7 +90,11 @@ impl InputId {
             InputId::Irradiance | InputId::IrradianceMax => Some(InputName::Irradiance),
             InputId::Passengers(_) => Some(InputName::Passengers),
             InputId::Doors => Some(InputName::Doors),
-            InputId::CabTemperature | InputId::CabHumidity | InputId::PluggedIn => None,
+            InputId::CabTemperature
+            | InputId::CabHumidity
+            | InputId::CabCo2
+            | InputId::AmbHumidity
+            | InputId::PluggedIn => None,
         }
     }
 

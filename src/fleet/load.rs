@@ -373,6 +373,8 @@ impl Model {
             t_cab_target_c: target,
             t_cab_measured_c: Some(measured),
             rh_measured_pct: Some(40.0),
+            co2_measured_ppm: None,
+            rh_amb_measured_pct: None,
             rh_table_pct: Some(40.0),
             t_cab_error_k: Some(measured - target),
             t_cab_off_target_s: None,

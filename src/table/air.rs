@@ -82,6 +82,34 @@ pub struct AirSetpoint {
     /// The cabin's CO2 (ppm); `None` where no outdoor air enters.
     pub co2_ppm: Option<f64>,
     pub co2_limit_ppm: f64,
+    /// The outdoor air's relative humidity the states are at (%): the
+    /// query's on a table with that axis, else the bus file's.
+    pub rh_amb_pct: f64,
+    /// The daemon's correction of the command from the cabin's measured
+    /// CO2 (m³/h added to the table's; absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub v_fresh_co2_m3_h: Option<f64>,
+}
+
+impl AirSetpoint {
+    /// The same state with the unit's outdoor air at `v_fresh_m3_h` (a
+    /// correction of the command, e.g. from a measured CO2): all outdoor
+    /// air and the CO2 the steady balance gives at the same generation,
+    /// G = (C − C∞)·V_out before, C' = C∞ + G / V_out' after. The cabin's
+    /// RH and the powers stay the table's (the state was solved at the
+    /// table's flow).
+    pub fn with_unit_flow(&self, v_fresh_m3_h: f64, cfg: &CabinAirConfig) -> AirSetpoint {
+        let v_out_m3_h = self.fresh_air_m3_h + self.door_air_m3_h;
+        let fresh_air_m3_h = v_fresh_m3_h + cfg.leakage_m3_h;
+        let v_out_new_m3_h = fresh_air_m3_h + self.door_air_m3_h;
+        let excess_ppm_m3_h = self.co2_ppm.map_or(0.0, |c| (c - cfg.co2_outdoor_ppm) * v_out_m3_h);
+        AirSetpoint {
+            v_fresh_m3_h,
+            fresh_air_m3_h,
+            co2_ppm: (v_out_new_m3_h > 0.0).then(|| cfg.co2_outdoor_ppm + excess_ppm_m3_h / v_out_new_m3_h),
+            ..*self
+        }
+    }
 }
 
 /// One grid point's block records, window by window, [`NA`] values per
@@ -325,6 +353,17 @@ impl super::Table {
             rh_cab_pct,
             co2_ppm: (v_out_m3_h > 0.0).then(|| cfg.co2_outdoor_ppm + 1e6 * g_m3_h / v_out_m3_h),
             co2_limit_ppm: cfg.co2_limit_ppm,
+            rh_amb_pct: match self.header.axes.iter().any(|a| a.name == AxisName::RhAmbPct) {
+                true => inputs.rh_amb_pct.unwrap_or(self.plan.rh_amb_default_pct),
+                false => self.plan.rh_amb_default_pct,
+            },
+            v_fresh_co2_m3_h: None,
         })
+    }
+
+    /// The cabin air's settings of the bus the table was built for (None:
+    /// a table of the dry cabin).
+    pub fn air_config(&self) -> Option<&CabinAirConfig> {
+        self.air.as_ref().map(|a| &a.cfg)
     }
 }

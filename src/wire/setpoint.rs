@@ -163,6 +163,14 @@ pub struct SetpointMessage {
     /// The cabin's measured relative humidity (SPN 354, %): reported, not
     /// given to the table, which was built at `rh_table_pct`.
     pub rh_measured_pct: Option<f64>,
+    /// The cabin's measured CO2 (ppm, `[feedback.cabin_co2]`) and the
+    /// outdoor air's measured relative humidity (%,
+    /// `[feedback.ambient_humidity]`), conditioned; absent (not null)
+    /// when the sensor is off, stale or never received.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub co2_measured_ppm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rh_amb_measured_pct: Option<f64>,
     /// The relative humidity of the table's comfort model (the bus file's
     /// `comfort.phi_cab_pct` it was built from), %.
     pub rh_table_pct: Option<f64>,
@@ -183,8 +191,11 @@ pub struct SetpointMessage {
     /// it (`table inspect` shows the cabin air's fields): the fresh-air
     /// command `v_fresh_m3_h` to the unit's damper, all outdoor air with
     /// the doors closed, the door exchange, the cabin's RH and CO2 the
-    /// table expects. Absent (not null) for a table of the dry cabin, and
-    /// in fallback.
+    /// table expects, and the outdoor humidity they are at (the measured
+    /// one on a table with that axis). Under demand control a cabin CO2
+    /// measured above the limit raises the command (`v_fresh_co2_m3_h`,
+    /// the correction, is then set). Absent (not null) for a table of the
+    /// dry cabin, and in fallback.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cabin_air: Option<crate::table::air::AirSetpoint>,
 }

@@ -49,6 +49,8 @@ fn full_message() -> SetpointMessage {
         t_cab_target_c: 21.0,
         t_cab_measured_c: Some(19.875),
         rh_measured_pct: Some(35.5),
+        co2_measured_ppm: Some(1612.0),
+        rh_amb_measured_pct: Some(71.5),
         rh_table_pct: Some(40.0),
         t_cab_error_k: Some(-1.125),
         t_cab_off_target_s: Some(62.0),
@@ -80,6 +82,8 @@ fn full_message() -> SetpointMessage {
             rh_cab_pct: 31.5,
             co2_ppm: Some(1487.0),
             co2_limit_ppm: 1500.0,
+            rh_amb_pct: 72.5,
+            v_fresh_co2_m3_h: Some(37.5),
         }),
     }
 }

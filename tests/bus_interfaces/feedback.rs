@@ -78,3 +78,61 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     ));
     d.assert_running();
 }
+
+/// The air sensors (config/bus.dbc's CABIN_AIR): off as shipped, so the
+/// frame changes nothing; enabled, the cabin's CO2 and the outdoor
+/// humidity are published as measured (the shipped table is the dry
+/// cabin's: no `cabin_air` to correct), and absent again once stale.
+#[test]
+fn the_air_sensors_are_published_when_enabled() {
+    let _serial = serial();
+    let dbc = Dbc::load();
+    let air = dbc.frame("CABIN_AIR", &[("CabinCO2", 1234.0), ("AmbientRelativeHumidity", 62.4)]);
+    assert_eq!(air.data[..3], [0xD2, 0x04, 156], "{:?}", air.data);
+    let mut d = start_with(
+        "air",
+        &[
+            edit("feedback.cabin_co2.enabled", true),
+            edit("feedback.cabin_co2.tau_s", 0.0),
+            edit("feedback.cabin_co2.stale_after_s", STALE_S),
+            edit("feedback.ambient_humidity.enabled", true),
+            edit("feedback.ambient_humidity.tau_s", 0.0),
+            edit("feedback.ambient_humidity.stale_after_s", STALE_S),
+        ],
+    );
+    let s = d.session();
+    let (_sub, rx) = subscribe(&s);
+    d.wait_status(&s, "the CAN socket open", SLOW, |st| counter(st, "can_reconnects") >= 1);
+    let mut bus = Bus::open();
+    let mut seen = Vec::new();
+    let inputs = case_frames(&dbc, -8.46875, 12.4, None, Some(12));
+    let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &inputs, "ok", |v| v["status"] == "ok");
+    assert!(
+        v.get("co2_measured_ppm").is_none() && v.get("rh_amb_measured_pct").is_none(),
+        "nothing measured yet: {v}"
+    );
+    let mut frames = inputs.clone();
+    frames.push(air);
+    let (_, v) = drive(&mut d, &mut bus, &rx, &mut seen, &frames, "the air measured", |v| {
+        v["co2_measured_ppm"].as_f64() == Some(1234.0)
+    });
+    assert_eq!(
+        v["rh_amb_measured_pct"].as_f64().map(|x| (x * 10.0).round() / 10.0),
+        Some(62.4),
+        "{v}"
+    );
+    assert_eq!(v["status"], "ok", "{}", v["reasons"]);
+    assert!(v.get("cabin_air").is_none(), "the dry table has no cabin air: {v}");
+    // The CABIN_AIR frames stop: stale, absent again, status unchanged.
+    let t0 = unix_now();
+    let (t_gone, v) = drive(&mut d, &mut bus, &rx, &mut seen, &inputs, "the air stale", |v| {
+        v.get("co2_measured_ppm").is_none()
+    });
+    assert!(v.get("rh_amb_measured_pct").is_none() && v["status"] == "ok", "{v}");
+    report(&format!(
+        "air sensors: CO2 1234 ppm and outdoor RH 62.4 % published from CABIN_AIR; absent {:.2} s after the last frame \
+         (stale_after_s {STALE_S} s)",
+        t_gone - t0
+    ));
+    d.assert_running();
+}

@@ -27,6 +27,8 @@ fn default_dbc_compiles_cleanly() {
             // The project's own: the simulated bus's (and the service day's)
             // HVAC power, for the calibration.
             ("HVAC_POWER".into(), 0x18FF_5119, Some(65361), true, 3),
+            // The project's own: the cabin's CO2 and the outdoor humidity.
+            ("CABIN_AIR".into(), 0x18FF_5219, Some(65362), true, 2),
         ]
     );
     // Issue 12's SPNs where the issue puts them.
@@ -300,5 +302,28 @@ fn hvac_power_hand_computed() {
     assert_eq!(
         reading(&dec, &f, "HVAC_POWER.HvacElectricPower"),
         SignalReading::NotAvailable
+    );
+}
+
+#[test]
+fn cabin_air_hand_computed() {
+    let dec = default_decoder();
+    // 1,234 ppm = 0x04D2 → D2 04; 62.4 % = 156 × 0.4 → 0x9C; bytes 4–8
+    // unused.
+    let f = ext(0x18FF_5219, &[0xD2, 0x04, 0x9C, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF]);
+    assert_value(reading(&dec, &f, "CABIN_AIR.CabinCO2"), 1_234.0, "ppm");
+    assert_value(reading(&dec, &f, "CABIN_AIR.AmbientRelativeHumidity"), 62.4, "%");
+    let m = dec.message("CABIN_AIR").unwrap();
+    let mut enc = dec.encoder(m);
+    enc.set(dec.signal("CABIN_AIR", "CabinCO2").unwrap(), 1_234.0).unwrap();
+    enc.set(dec.signal("CABIN_AIR", "AmbientRelativeHumidity").unwrap(), 62.4)
+        .unwrap();
+    assert_eq!(enc.frame(), f);
+    // Not available (0xFFFF) and error (0xFExx) are no numbers.
+    let f = ext(0x18FF_5219, &[0xFF, 0xFF, 0xFE, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF]);
+    assert_eq!(reading(&dec, &f, "CABIN_AIR.CabinCO2"), SignalReading::NotAvailable);
+    assert_eq!(
+        reading(&dec, &f, "CABIN_AIR.AmbientRelativeHumidity"),
+        SignalReading::Error
     );
 }

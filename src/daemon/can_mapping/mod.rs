@@ -129,7 +129,7 @@ impl CanMapping {
             .feedback
             .all()
             .into_iter()
-            .zip([InputId::CabTemperature, InputId::CabHumidity])
+            .zip(crate::daemon::config::FeedbackConfig::INPUTS)
         {
             if spec.enabled && spec.source == Source::Can {
                 add(&format!("feedback.{name}"), &spec.message, &spec.signal, input)?;

@@ -187,3 +187,35 @@ fn an_arrival_holds_at_most_its_capacity() {
     assert_eq!(ev.readings().len(), MAX_READINGS_PER_FRAME);
     assert!(ev.readings().iter().all(|(i, _)| *i == InputId::Ambient));
 }
+
+#[test]
+fn the_air_sensors_are_read_where_enabled_and_a_missing_signal_is_named() {
+    let ff = 0xFF;
+    let counters = Counters::default();
+    // 1,234 ppm, 62.4 % (156 × 0.4).
+    let frame = RawFrame::new_extended(0x18FF_5219, &[0xD2, 0x04, 156, ff, ff, ff, ff, ff]).unwrap();
+    // Off as shipped: the frame feeds nothing.
+    let (_, off) = shipped_mapping(&[]);
+    let mut got = Vec::new();
+    off.on_frame(&frame, &counters, |i, r| got.push((i, r)));
+    assert!(got.is_empty(), "{got:?}");
+    // Enabled: both read.
+    let text = crate::daemon::config::edit_bundled(&[(
+        "dbc = \"bus.dbc\"",
+        concat!("dbc = \"", env!("CARGO_MANIFEST_DIR"), "/config/bus.dbc\""),
+    )]);
+    let mut cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+    cfg.feedback.cabin_co2.enabled = true;
+    cfg.feedback.ambient_humidity.enabled = true;
+    let on = CanMapping::new(&cfg).unwrap();
+    let mut got = Vec::new();
+    on.on_frame(&frame, &counters, |i, r| got.push((i, r)));
+    got.sort_by_key(|(i, _)| format!("{i:?}"));
+    assert_eq!(got.len(), 2, "{got:?}");
+    assert_eq!(got[0], (InputId::AmbHumidity, Reading::Value(156.0 * 0.4)));
+    assert_eq!(got[1], (InputId::CabCo2, Reading::Value(1234.0)));
+    // A signal the DBC lacks is an error naming the key and the signal.
+    cfg.feedback.cabin_co2.signal = Some("CO2".into());
+    let e = CanMapping::new(&cfg).err().expect("an unknown signal").to_string();
+    assert!(e.contains("feedback.cabin_co2") && e.contains("\"CO2\""), "{e}");
+}

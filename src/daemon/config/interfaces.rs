@@ -2,7 +2,7 @@
 //! 12): `[output.cm1]` (the J1939 CM1 cab temperature command it writes),
 //! `[passenger_count]` (what a passenger count counts, and how boardings
 //! and exitings are integrated), `[feedback]` (the cabin's measured
-//! temperature and humidity). Every key has a serde default equal to the
+//! temperature, humidity and CO2, and the outdoor humidity). Every key has a serde default equal to the
 //! shipped value, so that a `daemon.toml` from before still loads. Part of
 //! `config`, which re-exports these types.
 
@@ -10,6 +10,7 @@ use serde::Deserialize;
 
 use crate::daemon::condition::ScalarSpec;
 use crate::daemon::config::inputs::{SignalHealthSpec, Source};
+use crate::daemon::event::InputId;
 
 /// `[output.cm1]`: the standard J1939 CM1 command (PGN 57344) a stock HVAC
 /// controller reads, sent through the CAN writer at its own period.
@@ -153,7 +154,11 @@ impl FeedbackSpec {
 }
 
 /// `[feedback]`: the cabin's measured temperature and humidity, and when
-/// the cabin counts as not reaching its target (`daemon::pipeline::cab_feedback`).
+/// the cabin counts as not reaching its target (`daemon::pipeline::cab_feedback`);
+/// and the air sensors a table with the cabin air uses: the cabin's CO2
+/// (the fresh-air command's correction) and the outdoor air's humidity
+/// (the table's `rh_amb_pct`), both off unless configured (J1939 defines
+/// neither signal).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeedbackConfig {
@@ -163,6 +168,14 @@ pub struct FeedbackConfig {
     pub after_s: f64,
     pub cabin_temperature: FeedbackSpec,
     pub cabin_humidity: FeedbackSpec,
+    #[serde(default = "FeedbackSpec::cabin_co2")]
+    pub cabin_co2: FeedbackSpec,
+    #[serde(default = "FeedbackSpec::ambient_humidity")]
+    pub ambient_humidity: FeedbackSpec,
+    /// The CO2 correction's integral gain (m³/h of outdoor air per ppm
+    /// over the limit per second; `daemon::pipeline::fresh_air`).
+    #[serde(default = "FeedbackConfig::default_co2_integral")]
+    pub co2_integral_m3_h_per_ppm_s: f64,
 }
 
 impl Default for FeedbackConfig {
@@ -182,18 +195,59 @@ impl Default for FeedbackConfig {
                 stuck_after_s: 7200.0,
                 ..FeedbackSpec::can("AAI", "RelativeHumidity", 0.0, 100.0, 20.0, 0.0)
             },
+            cabin_co2: FeedbackSpec::cabin_co2(),
+            ambient_humidity: FeedbackSpec::ambient_humidity(),
+            co2_integral_m3_h_per_ppm_s: FeedbackConfig::default_co2_integral(),
+        }
+    }
+}
+
+impl FeedbackSpec {
+    /// `[feedback.cabin_co2]` as shipped: off; CABIN_AIR's CabinCO2 of
+    /// config/bus.dbc (reasons in config/daemon.toml).
+    pub fn cabin_co2() -> FeedbackSpec {
+        FeedbackSpec {
+            enabled: false,
+            plausible: Some([300.0, 10000.0]),
+            stuck_after_s: 7200.0,
+            ..FeedbackSpec::can("CABIN_AIR", "CabinCO2", 0.0, 10000.0, 200.0, 30.0)
+        }
+    }
+
+    /// `[feedback.ambient_humidity]` as shipped: off; CABIN_AIR's
+    /// AmbientRelativeHumidity of config/bus.dbc.
+    pub fn ambient_humidity() -> FeedbackSpec {
+        FeedbackSpec {
+            enabled: false,
+            plausible: Some([0.0, 100.0]),
+            stuck_after_s: 14400.0,
+            ..FeedbackSpec::can("CABIN_AIR", "AmbientRelativeHumidity", 0.0, 100.0, 5.0, 60.0)
         }
     }
 }
 
 impl FeedbackConfig {
-    /// Both, by their `[feedback.*]` name.
-    pub fn all(&self) -> [(&'static str, &FeedbackSpec); 2] {
+    fn default_co2_integral() -> f64 {
+        0.005
+    }
+
+    /// All four, by their `[feedback.*]` name, in the order of [`Self::INPUTS`].
+    pub fn all(&self) -> [(&'static str, &FeedbackSpec); 4] {
         [
             ("cabin_temperature", &self.cabin_temperature),
             ("cabin_humidity", &self.cabin_humidity),
+            ("cabin_co2", &self.cabin_co2),
+            ("ambient_humidity", &self.ambient_humidity),
         ]
     }
+
+    /// The readings each of [`Self::all`] gives.
+    pub const INPUTS: [InputId; 4] = [
+        InputId::CabTemperature,
+        InputId::CabHumidity,
+        InputId::CabCo2,
+        InputId::AmbHumidity,
+    ];
 }
 
 /// The checks of `[output.cm1]`, `[passenger_count]` and `[feedback]`
@@ -219,7 +273,11 @@ pub(crate) fn validate(c: &Cm1Config, p: &PassengerCountConfig, f: &FeedbackConf
             p.door_counts_key
         ));
     }
-    for (k, v) in [("feedback.margin_k", f.margin_k), ("feedback.after_s", f.after_s)] {
+    for (k, v) in [
+        ("feedback.margin_k", f.margin_k),
+        ("feedback.after_s", f.after_s),
+        ("feedback.co2_integral_m3_h_per_ppm_s", f.co2_integral_m3_h_per_ppm_s),
+    ] {
         if !v.is_finite() || v < 0.0 {
             return Err(format!("{k} = {v} must be 0 or more"));
         }

@@ -147,7 +147,7 @@ pub async fn subscribe_inputs(
         .feedback
         .all()
         .into_iter()
-        .zip([InputId::CabTemperature, InputId::CabHumidity])
+        .zip(crate::daemon::config::FeedbackConfig::INPUTS)
     {
         if spec.enabled && spec.source == Source::Zenoh {
             let key = spec.key.as_deref().unwrap_or_default();

@@ -6,6 +6,9 @@
 //! target for longer than `after_s` is a status reason (the HVAC unit is
 //! not reaching it: undersized, faulty, or a door stuck open). Neither
 //! feeds the table: the table was built for the comfort model's humidity.
+//! Beside them the air sensors, conditioned the same way: the cabin's CO2
+//! (the fresh-air command's correction, `super::fresh_air`) and the
+//! outdoor air's relative humidity (a cabin-air table's `rh_amb_pct`).
 //! Pure, on an injected clock.
 
 use crate::daemon::condition::{SampleOutcome, ScalarInput};
@@ -20,11 +23,18 @@ pub fn table_rh_pct(table: &Table) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
+/// A signal's value at `now_s` when it is on and fresh.
+fn fresh(now_s: f64, on: bool, s: &ScalarInput) -> Option<f64> {
+    if on && !s.is_stale(now_s) { s.value() } else { None }
+}
+
 /// What the feedback says at one evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CabAssessment {
     pub t_cab_measured_c: Option<f64>,
     pub rh_measured_pct: Option<f64>,
+    pub co2_measured_ppm: Option<f64>,
+    pub rh_amb_measured_pct: Option<f64>,
     /// Measured minus target (K).
     pub t_cab_error_k: Option<f64>,
     /// How long it has been more than the margin off (s).
@@ -38,8 +48,12 @@ pub struct CabAssessment {
 pub struct CabFeedback {
     pub temperature: ScalarInput,
     pub humidity: ScalarInput,
+    pub co2: ScalarInput,
+    pub rh_amb: ScalarInput,
     temperature_on: bool,
     humidity_on: bool,
+    co2_on: bool,
+    rh_amb_on: bool,
     margin_k: f64,
     after_s: f64,
     /// Since when the cabin has been more than the margin off.
@@ -51,8 +65,12 @@ impl CabFeedback {
         let mut f = CabFeedback {
             temperature: ScalarInput::new(cfg.cabin_temperature.scalar_spec()),
             humidity: ScalarInput::new(cfg.cabin_humidity.scalar_spec()),
+            co2: ScalarInput::new(cfg.cabin_co2.scalar_spec()),
+            rh_amb: ScalarInput::new(cfg.ambient_humidity.scalar_spec()),
             temperature_on: false,
             humidity_on: false,
+            co2_on: false,
+            rh_amb_on: false,
             margin_k: 0.0,
             after_s: 0.0,
             off_since_s: None,
@@ -67,6 +85,10 @@ impl CabFeedback {
         self.humidity.spec = cfg.cabin_humidity.scalar_spec();
         self.temperature_on = cfg.cabin_temperature.enabled;
         self.humidity_on = cfg.cabin_humidity.enabled;
+        self.co2.spec = cfg.cabin_co2.scalar_spec();
+        self.rh_amb.spec = cfg.ambient_humidity.scalar_spec();
+        self.co2_on = cfg.cabin_co2.enabled;
+        self.rh_amb_on = cfg.ambient_humidity.enabled;
         self.margin_k = cfg.margin_k;
         self.after_s = cfg.after_s;
     }
@@ -79,12 +101,29 @@ impl CabFeedback {
         self.humidity.sample(t_s, v)
     }
 
+    pub fn sample_co2(&mut self, t_s: f64, v: f64) -> SampleOutcome {
+        self.co2.sample(t_s, v)
+    }
+
+    pub fn sample_rh_amb(&mut self, t_s: f64, v: f64) -> SampleOutcome {
+        self.rh_amb.sample(t_s, v)
+    }
+
+    /// The cabin's CO2 at `now_s` (ppm): None when off, stale or never received.
+    pub fn co2_ppm(&self, now_s: f64) -> Option<f64> {
+        fresh(now_s, self.co2_on, &self.co2)
+    }
+
+    /// The outdoor air's relative humidity at `now_s` (%), likewise.
+    pub fn rh_amb_pct(&self, now_s: f64) -> Option<f64> {
+        fresh(now_s, self.rh_amb_on, &self.rh_amb)
+    }
+
     /// The feedback at `now_s` against the target `target_c`; keeps the
     /// off-target timer (call it at every evaluation).
     pub fn assess(&mut self, now_s: f64, target_c: f64) -> CabAssessment {
-        let fresh = |on: bool, s: &ScalarInput| if on && !s.is_stale(now_s) { s.value() } else { None };
-        let measured = fresh(self.temperature_on, &self.temperature);
-        let rh = fresh(self.humidity_on, &self.humidity);
+        let measured = fresh(now_s, self.temperature_on, &self.temperature);
+        let rh = fresh(now_s, self.humidity_on, &self.humidity);
         let error = measured.map(|m| m - target_c).filter(|e| e.is_finite());
         let off = error.filter(|e| e.abs() > self.margin_k);
         self.off_since_s = off.map(|_| self.off_since_s.unwrap_or(now_s));
@@ -102,6 +141,8 @@ impl CabFeedback {
         CabAssessment {
             t_cab_measured_c: measured,
             rh_measured_pct: rh,
+            co2_measured_ppm: self.co2_ppm(now_s),
+            rh_amb_measured_pct: self.rh_amb_pct(now_s),
             t_cab_error_k: error,
             t_cab_off_target_s: off_s,
             reason,

@@ -1,5 +1,6 @@
-//! The health of each conditioned signal (the four inputs and the two
-//! cabin feedback signals) beyond staleness: which CAN source addresses
+//! The health of each conditioned signal (the four inputs and the four
+//! feedback signals: the cabin's temperature, humidity and CO2, the
+//! outdoor humidity) beyond staleness: which CAN source addresses
 //! send it and which one is used, samples rejected for being outside the
 //! plausibility band, and a value stuck at the same raw bits for longer
 //! than its `stuck_after_s` while the bus is in service. The pipeline
@@ -28,16 +29,20 @@ pub enum Signal {
     Doors,
     CabinTemperature,
     CabinHumidity,
+    CabinCo2,
+    AmbientHumidity,
 }
 
 impl Signal {
-    pub const ALL: [Signal; 6] = [
+    pub const ALL: [Signal; 8] = [
         Signal::Ambient,
         Signal::Irradiance,
         Signal::Passengers,
         Signal::Doors,
         Signal::CabinTemperature,
         Signal::CabinHumidity,
+        Signal::CabinCo2,
+        Signal::AmbientHumidity,
     ];
 
     /// Its table in `daemon.toml`, as status reasons and the status name it.
@@ -49,6 +54,8 @@ impl Signal {
             Signal::Doors => "inputs.doors",
             Signal::CabinTemperature => "feedback.cabin_temperature",
             Signal::CabinHumidity => "feedback.cabin_humidity",
+            Signal::CabinCo2 => "feedback.cabin_co2",
+            Signal::AmbientHumidity => "feedback.ambient_humidity",
         }
     }
 
@@ -62,6 +69,8 @@ impl Signal {
             InputId::Doors => Signal::Doors,
             InputId::CabTemperature => Signal::CabinTemperature,
             InputId::CabHumidity => Signal::CabinHumidity,
+            InputId::CabCo2 => Signal::CabinCo2,
+            InputId::AmbHumidity => Signal::AmbientHumidity,
             InputId::PluggedIn => return None,
         })
     }

@@ -15,12 +15,14 @@
 //! temperature and humidity, and whether the cabin reaches its target),
 //! [`cab_command`] (the controller's single target, the CM1 command) and
 //! [`baseline`] (what the configured status-quo curve would draw, live);
+//! [`fresh_air`] (the fresh-air command corrected by the cabin's CO2);
 //! [`health`] (each signal's sources, plausibility band and stuck-at
 //! state, in the status).
 
 pub mod baseline;
 pub mod cab_command;
 pub mod cab_feedback;
+pub mod fresh_air;
 pub mod health;
 mod inputs;
 pub mod passenger_count;
@@ -39,6 +41,7 @@ use crate::wire::precondition::PreconditionUsed;
 use crate::wire::setpoint::{InputUsed, InputsUsed, SetpointMessage, Status, TableId};
 use baseline::LiveBaseline;
 use cab_feedback::{CabFeedback, table_rh_pct};
+use fresh_air::Co2Correction;
 use health::{Signal, SignalHealth, SourceChoice};
 use passenger_count::{PassengerCounter, count_spec};
 
@@ -66,6 +69,8 @@ pub struct Pipeline {
     feedback: CabFeedback,
     /// The relative humidity the table was built at (%).
     rh_table_pct: Option<f64>,
+    /// The fresh-air command's correction by the cabin's CO2.
+    co2_correction: Co2Correction,
     /// Irradiance from CAN: the latest sensor maximum (W/m²).
     irradiance_max_w_m2: Option<f64>,
     started_s: f64,
@@ -85,9 +90,9 @@ pub struct Pipeline {
     node_reason: Option<String>,
     /// Per signal, in [`Signal::ALL`] order: its CAN sources, whether it
     /// was stuck at the last evaluation, and how often it became so.
-    sources: [SourceChoice; 6],
-    stuck_before: [bool; 6],
-    stuck_episodes: [u64; 6],
+    sources: [SourceChoice; 8],
+    stuck_before: [bool; 8],
+    stuck_episodes: [u64; 8],
     /// False while the bus is out of service (plugged in at the depot):
     /// no stuck-at flags then.
     in_service: bool,
@@ -108,6 +113,12 @@ fn signal_config(cfg: &DaemonConfig, s: Signal) -> (SignalHealthSpec, f64, bool)
             f.cabin_humidity.stale_after_s,
             f.cabin_humidity.enabled,
         ),
+        Signal::CabinCo2 => (f.cabin_co2.health(), f.cabin_co2.stale_after_s, f.cabin_co2.enabled),
+        Signal::AmbientHumidity => (
+            f.ambient_humidity.health(),
+            f.ambient_humidity.stale_after_s,
+            f.ambient_humidity.enabled,
+        ),
         _ => {
             let i = cfg.inputs.get(match s {
                 Signal::Ambient => InputName::Ambient,
@@ -120,7 +131,7 @@ fn signal_config(cfg: &DaemonConfig, s: Signal) -> (SignalHealthSpec, f64, bool)
     }
 }
 
-fn source_choices(cfg: &DaemonConfig) -> [SourceChoice; 6] {
+fn source_choices(cfg: &DaemonConfig) -> [SourceChoice; 8] {
     Signal::ALL.map(|s| {
         let (h, stale_after_s, _) = signal_config(cfg, s);
         SourceChoice::new(h.preferred_source_address, stale_after_s)
@@ -147,6 +158,7 @@ impl Pipeline {
             counter: PassengerCounter::new(count_spec(&cfg)),
             feedback: CabFeedback::new(&cfg.feedback),
             rh_table_pct: table_rh_pct(&table),
+            co2_correction: Co2Correction::default(),
             irradiance_max_w_m2: None,
             started_s: now_s,
             stale_before: [false; 4],
@@ -159,8 +171,8 @@ impl Pipeline {
             precondition: None,
             node_reason: None,
             sources: source_choices(&cfg),
-            stuck_before: [false; 6],
-            stuck_episodes: [0; 6],
+            stuck_before: [false; 8],
+            stuck_episodes: [0; 8],
             in_service: true,
             cfg,
             table,
@@ -271,16 +283,20 @@ impl Pipeline {
             Signal::Doors => None,
             Signal::CabinTemperature => Some(&self.feedback.temperature),
             Signal::CabinHumidity => Some(&self.feedback.humidity),
+            Signal::CabinCo2 => Some(&self.feedback.co2),
+            Signal::AmbientHumidity => Some(&self.feedback.rh_amb),
         }
     }
 
-    fn scalars_mut(&mut self) -> [&mut ScalarInput; 5] {
+    fn scalars_mut(&mut self) -> [&mut ScalarInput; 7] {
         [
             &mut self.ambient,
             &mut self.irradiance,
             &mut self.passengers,
             &mut self.feedback.temperature,
             &mut self.feedback.humidity,
+            &mut self.feedback.co2,
+            &mut self.feedback.rh_amb,
         ]
     }
 
@@ -347,7 +363,9 @@ impl Pipeline {
             }
             self.stuck_before[i] = stuck.is_some();
             match sig {
-                Signal::CabinTemperature | Signal::CabinHumidity => feedback.extend(reasons),
+                Signal::CabinTemperature | Signal::CabinHumidity | Signal::CabinCo2 | Signal::AmbientHumidity => {
+                    feedback.extend(reasons)
+                }
                 _ => inputs.extend(reasons),
             }
         }
@@ -398,6 +416,8 @@ impl Pipeline {
             InputId::Passengers(kind) => self.passenger_count(t_s, kind, v),
             InputId::CabTemperature => self.feedback.sample_temperature(t_s, v),
             InputId::CabHumidity => self.feedback.sample_humidity(t_s, v),
+            InputId::CabCo2 => self.feedback.sample_co2(t_s, v),
+            InputId::AmbHumidity => self.feedback.sample_rh_amb(t_s, v),
             InputId::IrradianceMax => {
                 if v.is_finite() && v >= 0.0 {
                     // mW/cm² → W/m².
@@ -531,7 +551,7 @@ impl Pipeline {
         let (target_heat, target_cool) = match required_stale_since {
             None => {
                 let [amb, irr, pas, door] = states.map(|s| s.value.unwrap_or(0.0));
-                let (heat, cool) = self.table_setpoint(&mut msg, &mut reasons, [amb, irr, pas, door]);
+                let (heat, cool) = self.table_setpoint(now_s, &mut msg, &mut reasons, [amb, irr, pas, door]);
                 if !reasons.is_empty() || suspect {
                     msg.status = Status::Degraded;
                 }
@@ -607,6 +627,8 @@ impl Pipeline {
         let a = self.feedback.assess(now_s, msg.t_cab_target_c);
         msg.t_cab_measured_c = a.t_cab_measured_c;
         msg.rh_measured_pct = a.rh_measured_pct;
+        msg.co2_measured_ppm = a.co2_measured_ppm;
+        msg.rh_amb_measured_pct = a.rh_amb_measured_pct;
         msg.t_cab_error_k = a.t_cab_error_k;
         msg.t_cab_off_target_s = a.t_cab_off_target_s;
         if let Some(reason) = a.reason {
@@ -643,6 +665,8 @@ impl Pipeline {
             t_cab_target_c: f64::NAN,
             t_cab_measured_c: None,
             rh_measured_pct: None,
+            co2_measured_ppm: None,
+            rh_amb_measured_pct: None,
             rh_table_pct: self.rh_table_pct,
             t_cab_error_k: None,
             t_cab_off_target_s: None,
@@ -660,10 +684,19 @@ impl Pipeline {
     }
 
     /// The table's setpoint at the inputs (ambient, irradiance,
-    /// passengers, door fraction), filled into `msg`; returns the target
-    /// (heating, cooling) setpoints.
-    fn table_setpoint(&self, msg: &mut SetpointMessage, reasons: &mut Vec<String>, x: [f64; 4]) -> (f64, f64) {
-        let q = TableInputs::new(x[0], x[1], x[2], x[3]);
+    /// passengers, door fraction, and the outdoor humidity where it is
+    /// measured), filled into `msg` with the cabin air's command corrected
+    /// by the cabin's measured CO2; returns the target (heating, cooling)
+    /// setpoints.
+    fn table_setpoint(
+        &mut self,
+        now_s: f64,
+        msg: &mut SetpointMessage,
+        reasons: &mut Vec<String>,
+        x: [f64; 4],
+    ) -> (f64, f64) {
+        let mut q = TableInputs::new(x[0], x[1], x[2], x[3]);
+        q.rh_amb_pct = self.feedback.rh_amb_pct(now_s);
         let sp = self.table.query(&q, self.window);
         for (d, axis) in self.table.axes().enumerate() {
             let name = match axis {
@@ -686,7 +719,14 @@ impl Pipeline {
         msg.p_tot_w = Some(sp.p_tot_w);
         msg.pmv = Some(sp.pmv);
         msg.ppd = Some(sp.ppd);
-        msg.cabin_air = self.table.query_air(&q, self.window, &sp);
+        msg.cabin_air = match (self.table.query_air(&q, self.window, &sp), self.table.air_config()) {
+            (Some(a), Some(cfg)) => {
+                let co2 = self.feedback.co2_ppm(now_s);
+                let k = self.cfg.feedback.co2_integral_m3_h_per_ppm_s;
+                Some(self.co2_correction.apply(now_s, co2, k, &a, cfg))
+            }
+            (a, _) => a,
+        };
         if let Some(a) = &msg.cabin_air {
             // The table's comfort was worked out at the cabin's own
             // humidity, which the cabin sensor is held against.

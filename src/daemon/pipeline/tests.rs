@@ -670,3 +670,70 @@ fn a_cabin_air_table_gives_the_fresh_air_command_and_the_cabins_humidity() {
     let dry = serde_json::to_value(fed_message(&mut pipeline(&[]), 0.0, -10.0)).unwrap();
     assert!(dry.get("cabin_air").is_none(), "{dry}");
 }
+
+#[test]
+fn the_measured_outdoor_humidity_and_cabin_co2_reach_the_fresh_air_command() {
+    let text = crate::daemon::config::edit_bundled(&[]);
+    let mut cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+    for s in [&mut cfg.feedback.cabin_co2, &mut cfg.feedback.ambient_humidity] {
+        s.enabled = true;
+        s.tau_s = Some(0.0);
+        s.max_step_per_s = None;
+    }
+    let k = cfg.feedback.co2_integral_m3_h_per_ppm_s;
+    let table = Arc::new(cabin_air_table());
+    let w = table.default_window_index().unwrap();
+    let mut p = Pipeline::new(Arc::new(cfg), table.clone(), Arc::new(Counters::default()), 0.0).unwrap();
+    let query = |m: &SetpointMessage, rh: Option<f64>| {
+        let mut q = crate::table::TableInputs::new(
+            m.inputs.t_amb_c.value.unwrap(),
+            m.inputs.ghi_w_m2.value.unwrap(),
+            m.inputs.passengers.value.unwrap(),
+            m.inputs.door_open_frac.value.unwrap(),
+        );
+        q.rh_amb_pct = rh;
+        table.query_air(&q, w, &table.query(&q, w)).unwrap()
+    };
+    // Nothing measured: the bus file's outdoor humidity, the table's command.
+    let m0 = fed_message(&mut p, 0.0, -10.0);
+    let a0 = m0.cabin_air.unwrap();
+    assert_eq!((m0.co2_measured_ppm, m0.rh_amb_measured_pct), (None, None));
+    assert_eq!(a0, query(&m0, None));
+    let json = serde_json::to_value(&m0).unwrap();
+    assert!(json.get("co2_measured_ppm").is_none() && json["cabin_air"].get("v_fresh_co2_m3_h").is_none());
+    // The outdoor humidity measured: the table's states at it.
+    p.on_reading(1.0, InputId::AmbHumidity, Reading::Value(70.0));
+    let m1 = fed_message(&mut p, 1.0, -10.0);
+    let a1 = m1.cabin_air.unwrap();
+    assert_eq!(m1.rh_amb_measured_pct, Some(70.0));
+    assert_eq!(a1, query(&m1, Some(70.0)));
+    assert_eq!(a1.rh_amb_pct, 70.0);
+    assert!(
+        a0.rh_amb_pct != 70.0 && a1.rh_cab_pct > a0.rh_cab_pct,
+        "{a0:?} → {a1:?}"
+    );
+    // The cabin 200 ppm above the limit for 60 s: the command raised by
+    // k · 200 ppm · 60 s over the table's.
+    let over_ppm = a1.co2_limit_ppm + 200.0;
+    let mut m = m1.clone();
+    for t in 2..=62 {
+        let t = f64::from(t);
+        p.on_reading(t, InputId::AmbHumidity, Reading::Value(70.0));
+        p.on_reading(t, InputId::CabCo2, Reading::Value(over_ppm));
+        m = fed_message(&mut p, t, -10.0);
+    }
+    let a = m.cabin_air.unwrap();
+    assert_eq!(m.co2_measured_ppm, Some(over_ppm));
+    let extra = a.v_fresh_co2_m3_h.expect("the CO2 correction");
+    assert!((extra - k * 200.0 * 60.0).abs() < 1e-6, "{extra}");
+    let table_a = query(&m, Some(70.0));
+    assert!((a.v_fresh_m3_h - (table_a.v_fresh_m3_h + extra)).abs() < 1e-9, "{a:?}");
+    assert!(a.co2_ppm.unwrap() < table_a.co2_ppm.unwrap());
+    // The sensor silent past its stale_after_s: the table's command again.
+    for t in 63..=80 {
+        p.on_reading(f64::from(t), InputId::AmbHumidity, Reading::Value(70.0));
+        m = fed_message(&mut p, f64::from(t), -10.0);
+    }
+    assert_eq!(m.co2_measured_ppm, None);
+    assert_eq!(m.cabin_air.unwrap(), query(&m, Some(70.0)));
+}
