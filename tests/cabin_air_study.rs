@@ -1,8 +1,9 @@
 //! `study --cabin-air` (the dry cabin against the humid, ventilated one,
 //! per climate): run on two bundled climates' quick subsets, its dry
 //! variant is the paper's model hour for hour, demand control holds the
-//! CO2 limit in every hour and costs less than the fixed rate, and the
-//! command writes its files.
+//! CO2 limit in every hour and costs less than the fixed rate, the
+//! baselines run on the same dry and fixed-air buses, and the command
+//! writes its files.
 
 use std::process::Command;
 
@@ -13,6 +14,13 @@ use hvac_setpoint::study::config::StudyConfig;
 fn run_two() -> cabin_air::CabinAirStudy {
     let study = StudyConfig::load("config/study.toml").unwrap();
     let bus = BusConfig::load("config/bus.toml").unwrap();
+    let all = hvac_setpoint::baseline::BaselinesConfig::load("config/baselines.toml").unwrap();
+    let baselines: Vec<_> = all
+        .baselines
+        .into_iter()
+        .filter(|b| b.name == "fixed 22 °C" || b.name == "daemon fallback")
+        .collect();
+    assert_eq!(baselines.len(), 2);
     let files = [
         "data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw".into(),
         "data/weather/723170TYA.CSV".into(),
@@ -24,6 +32,7 @@ fn run_two() -> cabin_air::CabinAirStudy {
         &study,
         &bus,
         "config/bus.toml".as_ref(),
+        &baselines,
     )
     .unwrap()
 }
@@ -67,8 +76,39 @@ fn two_climates_dry_humid_fixed_and_demand() {
         }
     }
     let csv = report::table_csv(&s);
-    assert_eq!(csv.lines().count(), 1 + 2 * VARIANTS.len());
+    assert_eq!(csv.lines().count(), 1 + 2 * (VARIANTS.len() + 2 * 2));
     assert!(report::figure_svg(&s).unwrap().contains("<svg"));
+}
+
+#[test]
+fn the_baselines_run_on_the_same_dry_and_fixed_air_buses() {
+    let s = run_two();
+    for c in &s.climates {
+        assert_eq!(c.baselines.len(), 2);
+        let fixed = &c.variants[1];
+        for b in &c.baselines {
+            let what = format!("{} {}", c.id, b.name);
+            // The same hours, the same fresh air per passenger: the fixed
+            // rate does not depend on the controller (summed in the same
+            // order, so equal to the bit).
+            assert_eq!(b.fixed.hours, fixed.hours, "{what}");
+            assert_eq!(b.fixed.mean_fresh_air_m3_h, fixed.mean_fresh_air_m3_h, "{what}");
+            assert_eq!(b.dry.mean_rh_cab_pct, 40.0, "{what}");
+            // Under a baseline too the fresh air is a load and clears the CO2.
+            assert!(b.fixed.energy_kwh > 1.05 * b.dry.energy_kwh, "{what}");
+            assert!(b.fixed.co2_above_limit_h < b.dry.co2_above_limit_h, "{what}");
+        }
+        // The fixed 22 °C curve costs more than the optimum, dry and ventilated.
+        let b22 = c.baselines.iter().find(|b| b.name == "fixed 22 °C").unwrap();
+        let (dry_pct, demand_pct) = report::baseline_savings(c)[0];
+        assert!(dry_pct < 0.0 && demand_pct < 0.0, "{}: {dry_pct} {demand_pct}", c.id);
+        assert!(c.variants[2].energy_kwh < b22.fixed.energy_kwh);
+    }
+    let md = report::summary_md(&s);
+    assert!(
+        md.contains("Against today's controllers") && md.contains("daemon fallback"),
+        "{md}"
+    );
 }
 
 #[test]
@@ -138,4 +178,8 @@ fn the_command_writes_its_tables_summary_and_figure() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.path().join(report::files::SUMMARY_JSON)).unwrap()).unwrap();
     assert!(json["climates"][0]["demand_vs_fixed_pct"].as_f64().unwrap() < 0.0);
+    // The bundled baselines, each with the optimum's saving against it.
+    let b = json["climates"][0]["baselines"].as_array().unwrap();
+    assert!(b.len() >= 5 && b.iter().all(|x| x["demand_vs_baseline_fixed_pct"].is_number()));
+    assert!(text.contains("against fixed 22 °C"), "{text}");
 }

@@ -16,16 +16,33 @@ pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
     a.year.check()?;
     let (study_file, bus_file) = (a.year.study_file(), a.year.bus_file());
     let climates_file = crate::defaults::find("climates.toml", a.climates_file.as_deref(), "--climates-file");
+    let baselines_file =
+        (!a.no_baselines).then(|| crate::defaults::find("baselines.toml", a.baselines.as_deref(), "--baselines"));
     for (role, f) in [
-        ("study file", &study_file),
-        ("bus file", &bus_file),
-        ("climates file", &climates_file),
+        ("study file", Some(&study_file)),
+        ("bus file", Some(&bus_file)),
+        ("climates file", Some(&climates_file)),
+        ("baselines file", baselines_file.as_ref()),
     ] {
-        super::defaults::using(role, f);
+        if let Some(f) = f {
+            super::defaults::using(role, f);
+        }
     }
+    let baselines = match &baselines_file {
+        Some(f) => crate::baseline::BaselinesConfig::load(&f.path)?.baselines,
+        None => Vec::new(),
+    };
     let study = crate::study::config::StudyConfig::load(&study_file.path)?;
     let bus = BusConfig::load(&bus_file.path)?;
-    let s = cabin_air::run(&climates_file.path, &a.weather, a.quick, &study, &bus, &bus_file.path)?;
+    let s = cabin_air::run(
+        &climates_file.path,
+        &a.weather,
+        a.quick,
+        &study,
+        &bus,
+        &bus_file.path,
+        &baselines,
+    )?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
     let out = a.out.as_path();
     write(out, files::TABLE, &report::table_csv(&s))?;
@@ -46,6 +63,7 @@ pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
         let e: Vec<String> = c
             .variants
             .iter()
+            .filter(|v| cabin_air::VARIANTS.contains(&v.variant.as_str()))
             .map(|v| {
                 let unmet = if v.unmet_h > 0 {
                     format!(" ({} h unmet)", v.unmet_h)
@@ -56,6 +74,13 @@ pub fn run(a: &StudyArgs) -> anyhow::Result<()> {
             })
             .collect();
         writeln!(w, "  {:<28} {}; {:.1} s", c.name, e.join(" / "), c.runtime_s)?;
+        for (b, saving) in c.baselines.iter().zip(report::baseline_savings(c)) {
+            writeln!(
+                w,
+                "    against {:<24} dry {:+.1} %, with fresh air {:+.1} % (demand against the baseline's fixed rate)",
+                b.name, saving.0, saving.1
+            )?;
+        }
     }
     writeln!(
         w,

@@ -19,6 +19,13 @@
 //! cabin's humidity (mean, hours below 20 % and above 70 % RH) and CO2
 //! (mean, hours above the limit), and the mean fresh air. [`report`]
 //! writes the tables, the summary and the figure.
+//!
+//! And the savings against today's controllers, recomputed: every
+//! baseline curve of the baselines file ([`crate::baseline`]) held hour by
+//! hour ([`crate::baseline::hold`]) on the dry bus and on the ventilated
+//! one with the fixed fresh-air rate, as today's buses run ([`BaselinePair`]);
+//! the optimum's saving is then `dry` against the dry baseline (the
+//! paper's comparison) and `demand` against the fixed-air baseline.
 
 pub mod report;
 
@@ -33,6 +40,7 @@ use super::climates::climates_to_run;
 use super::climates::config::ClimatesConfig;
 use super::config::StudyConfig;
 use super::scenarios::StudyScenario;
+use crate::baseline::{self, Baseline, RadiantUse};
 use crate::physics::cabin_air_config::{AirOverride, FreshAir, Humidity};
 use crate::physics::config::BusConfig;
 use crate::physics::model::BusModel;
@@ -78,6 +86,15 @@ pub struct VariantYear {
     pub rh_defaulted_h: u64,
 }
 
+/// One baseline curve's year on the dry bus and on the ventilated one
+/// with the fixed fresh-air rate.
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselinePair {
+    pub name: String,
+    pub dry: VariantYear,
+    pub fixed: VariantYear,
+}
+
 /// One climate's variants.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClimateCabinAir {
@@ -87,6 +104,8 @@ pub struct ClimateCabinAir {
     /// The year's service hours (the `--quick` subset scales to them).
     pub service_hours: u64,
     pub variants: Vec<VariantYear>,
+    /// The baselines' years (empty without a baselines file).
+    pub baselines: Vec<BaselinePair>,
     pub runtime_s: f64,
 }
 
@@ -149,6 +168,27 @@ fn hour(model: &BusModel, s: &StudyScenario, window: PmvWindow) -> Option<HourOu
     let air = AirOverride::weather(s.rh_amb_pct, s.p_amb_pa);
     let sol = solver::solve_with_air(model, &s.scenario, window, SolveOptions::default(), air).ok()?;
     let st = sol.best;
+    let r = solver::cabin_air_with(model, &s.scenario, &st, &air)?;
+    Some(HourOutcome {
+        p_tot_w: st.p_tot_w,
+        mode: st.mode,
+        q_latent_w: r.q_latent_w,
+        ppd_pct: st.ppd,
+        rh_cab_pct: r.rh_cab_pct,
+        co2_ppm: r.co2_ppm,
+        fresh_air_m3_h: r.fresh_air_m3_h,
+    })
+}
+
+/// One hour under a baseline curve: the cabin held at its setpoints
+/// ([`baseline::hold`]), its panels while heating where the baseline uses
+/// them and the bus has them; the cabin air at that state.
+fn baseline_hour(model: &BusModel, s: &StudyScenario, b: &Baseline) -> Option<HourOutcome> {
+    let air = AirOverride::weather(s.rh_amb_pct, s.p_amb_pa);
+    let sv = solver::ScenarioSolver::with_air(model, &s.scenario, air).ok()?;
+    let (heat_c, cool_c) = b.curve.setpoints_c(s.scenario.t_amb_c);
+    let panels = b.radiant_panels == RadiantUse::WhenHeating && model.has_radiant_heaters();
+    let st = baseline::hold(&sv, heat_c, cool_c, panels).ok()?;
     let r = solver::cabin_air_with(model, &s.scenario, &st, &air)?;
     Some(HourOutcome {
         p_tot_w: st.p_tot_w,
@@ -233,6 +273,7 @@ pub fn run(
     study: &StudyConfig,
     bus: &BusConfig,
     bus_file: &Path,
+    baselines: &[Baseline],
 ) -> Result<CabinAirStudy, StudyError> {
     let started = Instant::now();
     let cfg = ClimatesConfig::load(climates_file)?;
@@ -252,12 +293,28 @@ pub fn run(
                 summarise(v, &hours, service_hours, limit_ppm)
             })
             .collect();
+        // The dry and the fixed-air bus (VARIANTS' first two).
+        let baselines = baselines
+            .iter()
+            .map(|b| {
+                let year = |m: &BusModel, v: &str| {
+                    let hours: Vec<_> = set.scenarios.par_iter().map(|s| (s, baseline_hour(m, s, b))).collect();
+                    summarise(v, &hours, service_hours, limit_ppm)
+                };
+                BaselinePair {
+                    name: b.name.clone(),
+                    dry: year(&models[0], "dry"),
+                    fixed: year(&models[1], "fixed"),
+                }
+            })
+            .collect();
         climates.push(ClimateCabinAir {
             id: spec.id.clone(),
             name: spec.name.clone(),
             class: spec.class.clone(),
             service_hours,
             variants,
+            baselines,
             runtime_s: t0.elapsed().as_secs_f64(),
         });
     }

@@ -24,6 +24,31 @@ fn variant<'a>(c: &'a ClimateCabinAir, name: &str) -> Option<&'a VariantYear> {
     c.variants.iter().find(|v| v.variant == name)
 }
 
+/// A CSV field, quoted where it holds a comma or a quote (RFC 4180).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Per baseline of `c`, the optimum's energy against the baseline's (%):
+/// `dry` against the dry baseline, and `demand` against the baseline
+/// with the fixed fresh-air rate.
+pub fn baseline_savings(c: &ClimateCabinAir) -> Vec<(f64, f64)> {
+    let e = |n: &str| variant(c, n).map_or(f64::NAN, |v| v.energy_kwh);
+    c.baselines
+        .iter()
+        .map(|b| {
+            (
+                change_pct(e("dry"), b.dry.energy_kwh),
+                change_pct(e("demand"), b.fixed.energy_kwh),
+            )
+        })
+        .collect()
+}
+
 /// (a − b) / b in %.
 fn change_pct(a: f64, b: f64) -> f64 {
     if b.abs() < 1e-9 { 0.0 } else { 100.0 * (a - b) / b }
@@ -35,12 +60,19 @@ pub fn table_csv(s: &CabinAirStudy) -> String {
          mean_rh_cab_pct,rh_below_20_h,rh_above_70_h,mean_co2_ppm,co2_above_limit_h,mean_fresh_air_m3_h,rh_defaulted_h\n",
     );
     for c in &s.climates {
-        for v in &c.variants {
+        let baselines = c.baselines.iter().flat_map(|b| {
+            [
+                (format!("{} (dry)", b.name), &b.dry),
+                (format!("{} (fixed)", b.name), &b.fixed),
+            ]
+        });
+        let rows = c.variants.iter().map(|v| (v.variant.clone(), v)).chain(baselines);
+        for (name, v) in rows {
             let _ = writeln!(
                 out,
                 "{},{},{},{},{:.1},{:.1},{:.1},{:.1},{:.2},{:.2},{},{},{:.1},{},{:.1},{}",
                 c.id,
-                v.variant,
+                csv_field(&name),
                 v.hours,
                 v.unmet_h,
                 v.energy_kwh,
@@ -120,6 +152,38 @@ pub fn summary_md(s: &CabinAirStudy) -> String {
             m.co2_above_limit_h
         );
     }
+    if s.climates.iter().any(|c| !c.baselines.is_empty()) {
+        let _ = writeln!(
+            md,
+            "\n## Against today's controllers\n\nEach baseline curve held hour by hour on the dry bus and on the \
+             ventilated one with the fixed fresh-air rate (today's buses); the optimum's energy against it: `dry` \
+             against the dry baseline (the paper's comparison), `demand` against the fixed-air baseline (what a bus \
+             with this product would save). MWh per bus and year.\n"
+        );
+        let _ = writeln!(
+            md,
+            "| climate | baseline | baseline dry MWh | optimum dry vs it | baseline fixed air MWh | demand vs it | fixed vs it | unmet h dry / fixed |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        for c in &s.climates {
+            let e = |n: &str| variant(c, n).map_or(f64::NAN, |v| v.energy_kwh);
+            for (b, (dry_pct, demand_pct)) in c.baselines.iter().zip(baseline_savings(c)) {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {:.2} | {:+.1} % | {:.2} | {:+.1} % | {:+.1} % | {} / {} |",
+                    c.name,
+                    b.name,
+                    b.dry.energy_kwh / 1000.0,
+                    dry_pct,
+                    b.fixed.energy_kwh / 1000.0,
+                    demand_pct,
+                    change_pct(e("fixed"), b.fixed.energy_kwh),
+                    b.dry.unmet_h,
+                    b.fixed.unmet_h
+                );
+            }
+        }
+    }
     let _ = writeln!(
         md,
         "\nHours counted are the hours solved ({}).",
@@ -143,6 +207,13 @@ pub fn summary_json(s: &CabinAirStudy) -> Value {
                 "fixed_vs_dry_pct": change_pct(e("fixed"), e("dry")),
                 "demand_vs_fixed_pct": change_pct(e("demand"), e("fixed")),
                 "variants": c.variants,
+                "baselines": c.baselines.iter().zip(baseline_savings(c)).map(|(b, (d, m))| json!({
+                    "name": b.name,
+                    "dry": b.dry,
+                    "fixed": b.fixed,
+                    "optimum_dry_vs_baseline_dry_pct": d,
+                    "demand_vs_baseline_fixed_pct": m,
+                })).collect::<Vec<_>>(),
             })
         }).collect::<Vec<_>>(),
         "runtime_s": s.runtime_s,
