@@ -30,6 +30,7 @@ impl Conditions for Route {
     fn at(&mut self, t_s: f64) -> Result<Moment, String> {
         let open = (t_s % 120.0) < 25.0;
         Ok(Moment {
+            outdoor: Default::default(),
             scenario: Scenario {
                 // Hourly, as the weather files give it.
                 t_amb_c: -5.0 + 8.0 * ((t_s / 3600.0).floor() / 18.0),

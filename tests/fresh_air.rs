@@ -5,7 +5,7 @@
 //! no more outdoor air than CO2 asks, and dry, mild outdoor air cools a
 //! sunny, full cabin for free.
 
-use hvac_setpoint::dynamic::run::{DynamicBus, SimError};
+use hvac_setpoint::dynamic::run::DynamicBus;
 use hvac_setpoint::hvac::HvacSystem;
 use hvac_setpoint::physics::cabin_air_config::AirOverride;
 use hvac_setpoint::physics::cabin_air_config::{FreshAir, Humidity};
@@ -227,14 +227,12 @@ fn dry_mild_air_cools_a_sunny_full_cabin_for_free() {
 }
 
 #[test]
-fn the_dynamic_bus_refuses_demand_control_it_does_not_carry() {
+fn the_dynamic_bus_runs_demand_control() {
     let mut cfg = BusConfig::bundled();
     cfg.cabin_air.as_mut().unwrap().fresh_air = FreshAir::Demand;
     let m = BusModel::new(cfg).unwrap();
     let hvac = HvacSystem::from_bus(&m.config, m.config.hvac.heating);
-    let err = DynamicBus::new(&m, &hvac, PmvWindow::DEFAULT).err().expect("refused");
-    assert_eq!(err, SimError::DemandFreshAir);
-    assert!(err.to_string().contains("fresh_air = \"fixed\""), "{err}");
+    assert!(DynamicBus::new(&m, &hvac, PmvWindow::DEFAULT).is_ok());
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! the two minimum-power methods still agree, and every solved state's
 //! energy, water and CO2 balances close.
 
-use hvac_setpoint::dynamic::run::{DynamicBus, SimError};
+use hvac_setpoint::dynamic::run::DynamicBus;
 use hvac_setpoint::hvac::HvacSystem;
 use hvac_setpoint::physics::cabin_air_config::{CabinAirConfig, FreshAir, Humidity};
 use hvac_setpoint::physics::config::BusConfig;
@@ -221,12 +221,9 @@ fn a_humid_summer_loads_the_coil_and_a_dry_one_does_not() {
 }
 
 #[test]
-fn the_dynamic_bus_refuses_the_water_balance_it_does_not_carry() {
+fn the_dynamic_bus_carries_the_water_balance() {
     let m = humid(60.0);
     let hvac = HvacSystem::from_bus(&m.config, m.config.hvac.heating);
-    match DynamicBus::new(&m, &hvac, PmvWindow::DEFAULT) {
-        Err(e @ SimError::HumidityBalance) => assert!(e.to_string().contains("humidity = \"fixed\""), "{e}"),
-        Err(e) => panic!("{e}"),
-        Ok(_) => panic!("accepted"),
-    }
+    let bus = DynamicBus::new(&m, &hvac, PmvWindow::DEFAULT).expect("accepted");
+    assert!(bus.air_capacity.m_air_kg > 100.0, "{:?}", bus.air_capacity);
 }

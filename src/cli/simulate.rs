@@ -434,6 +434,7 @@ impl Runner<'_> {
         let r = simulate(
             dynbus,
             &mut Constant(Moment {
+                outdoor: Default::default(),
                 scenario: sc,
                 ghi_w_m2: a.ghi,
             }),
@@ -521,6 +522,17 @@ fn print_report(out: &mut impl Write, report: &Report) -> anyhow::Result<()> {
         f.p_tot_w,
         f.pmv
     )?;
+    if let Some(co2) = s.co2_max_ppm {
+        writeln!(
+            out,
+            "  cabin air: CO2 up to {co2:.0} ppm ({:.2} h above the limit), RH {:.0} … {:.0} %, outdoor air {:.0} m³, latent coil heat {:.3} kWh",
+            s.co2_above_limit_h,
+            s.rh_cab_min_pct.unwrap_or(f64::NAN),
+            s.rh_cab_max_pct.unwrap_or(f64::NAN),
+            s.fresh_air_m3,
+            s.latent_kwh
+        )?;
+    }
     for d in &report.days {
         writeln!(
             out,
@@ -559,11 +571,26 @@ fn sum(runs: &[Run]) -> Summary {
         t.boundary_j += s.boundary_j;
         t.stored_j += s.stored_j;
         t.moved_j += s.moved_j;
+        t.latent_kwh += s.latent_kwh;
+        t.fresh_air_m3 += s.fresh_air_m3;
+        t.co2_max_ppm = max_of(t.co2_max_ppm, s.co2_max_ppm, f64::max);
+        t.co2_above_limit_h += s.co2_above_limit_h;
+        t.rh_cab_min_pct = max_of(t.rh_cab_min_pct, s.rh_cab_min_pct, f64::min);
+        t.rh_cab_max_pct = max_of(t.rh_cab_max_pct, s.rh_cab_max_pct, f64::max);
+        t.window_condensate_kg += s.window_condensate_kg;
         t.hours += s.hours;
         t.last = s.last;
         offset_h += s.hours;
     }
     t
+}
+
+/// Two optional extremes combined by `pick` (either where one is absent).
+fn max_of(a: Option<f64>, b: Option<f64>, pick: fn(f64, f64) -> f64) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(pick(a, b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The log time of a constant-conditions run's start: 2024-01-01 00:00 UTC.

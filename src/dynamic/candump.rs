@@ -458,6 +458,10 @@ mod tests {
             q_r_so_w: 0.0,
             q_sol_w: 0.0,
             q_pass_w: 0.0,
+            rh_cab_pct: 40.0,
+            co2_ppm: None,
+            fresh_air_m3_h: 0.0,
+            q_latent_w: 0.0,
         }
     }
 

@@ -44,6 +44,43 @@ impl Pi {
     }
 }
 
+/// The unit's outdoor-air damper under demand control (`[cabin_air]
+/// fresh_air = "demand"`): a PI on the cabin's measured CO2 above its
+/// setpoint, `co2_limit_ppm − co2_margin_ppm`, whose output is the
+/// outdoor air above the floor the passengers on board ask for
+/// (`fresh_air_demand_min_m3_h_per_passenger` each, at least
+/// `fresh_air_min_m3_h`), up to the unit's most (`fresh_air_max_m3_h`).
+/// The integral is clamped to the same range (no wind-up): with few
+/// passengers the floor alone holds the CO2 and the loop rests at it.
+/// This is demand-controlled ventilation as ASHRAE 62.1's ventilation
+/// rate procedure writes it (a per-person floor) with a CO2 reset above
+/// it, the form of ASHRAE Guideline 36's DCV loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreshAirController {
+    pub pi: Pi,
+    pub setpoint_ppm: f64,
+}
+
+impl FreshAirController {
+    pub fn new(cfg: &Controller, co2_limit_ppm: f64) -> Self {
+        FreshAirController {
+            pi: Pi {
+                kp: cfg.co2_kp_m3_h_per_ppm,
+                ti_s: cfg.co2_ti_s,
+                integral: 0.0,
+            },
+            setpoint_ppm: co2_limit_ppm - cfg.co2_margin_ppm,
+        }
+    }
+
+    /// The outdoor air (m³/h) for the measured CO2 `co2_ppm` over a sample
+    /// of `dt_s`, between `floor_m3_h` and `max_m3_h`.
+    pub fn update(&mut self, co2_ppm: f64, dt_s: f64, floor_m3_h: f64, max_m3_h: f64) -> f64 {
+        let room = (max_m3_h - floor_m3_h).max(0.0);
+        floor_m3_h.min(max_m3_h) + self.pi.update(co2_ppm - self.setpoint_ppm, dt_s, 0.0, room)
+    }
+}
+
 /// The unit's controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnitController {
@@ -165,6 +202,9 @@ mod tests {
             panel_kp_w_per_k: 500.0,
             panel_ti_s: 120.0,
             p_rh_max_w: 4000.0,
+            co2_kp_m3_h_per_ppm: 2.0,
+            co2_ti_s: 300.0,
+            co2_margin_ppm: 100.0,
         };
         // Setpoints 0.4 K apart: the unit widens the band to 1 K about its
         // middle, i.e. changes over at 19.7 and 20.7 °C.

@@ -7,8 +7,10 @@
 //! - [`reservoirs`]: `C_i dT_i/dt = Σ flows_i`, the flows being the
 //!   steady state's own (`physics::heat`), and the Jacobian.
 //! - [`integrate`]: one L-stable Rosenbrock step (ROS2).
+//! - [`air`]: the cabin air's water and CO2 as states beside the
+//!   reservoirs, stepped exactly with the steady state's balances.
 //! - [`controller`]: the unit's PI with its dead band and clamps, the
-//!   panels' thermostat.
+//!   panels' thermostat, the outdoor-air damper's CO2 loop.
 //! - [`run`]: a closed-loop run under [`run::Conditions`] and a
 //!   [`run::Policy`], its time series and summary.
 //! - [`service`]: the study's hourly scenarios as service days.
@@ -23,6 +25,7 @@
 //! The capacities and the controller's settings are the bus file's
 //! `[dynamic]` section ([`crate::physics::dynamics`]).
 
+pub mod air;
 pub mod candump;
 pub mod controller;
 pub mod integrate;

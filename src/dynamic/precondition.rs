@@ -302,6 +302,7 @@ impl<'a> Planner<'a> {
         let run = simulate(
             self.bus,
             &mut Constant(Moment {
+                outdoor: Default::default(),
                 scenario: self.depot,
                 ghi_w_m2: self.req.ghi_w_m2,
             }),
@@ -348,6 +349,7 @@ impl<'a> Planner<'a> {
             self.bus,
             &mut Stops {
                 moment: Moment {
+                    outdoor: Default::default(),
                     scenario: self.service,
                     ghi_w_m2: self.req.ghi_w_m2,
                 },

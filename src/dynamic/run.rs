@@ -1,20 +1,35 @@
 //! A closed-loop run of the dynamic bus: conditions in time (weather,
 //! passengers, doors), a policy that turns the bus's signals into
 //! setpoints, the unit's controller and the panels' thermostat, the five
-//! reservoirs stepped by ROS2, and what a run reports: its time series
-//! and a summary (energy, comfort, time to comfort, the energy balance).
+//! reservoirs stepped by ROS2, the cabin air's water and CO2 beside them
+//! ([`super::air`]) with the outdoor-air damper's CO2 loop where the bus
+//! file asks for demand control, and what a run reports: its time series
+//! and a summary (energy, comfort, time to comfort, the energy balance,
+//! the cabin's humidity and CO2).
+//!
+//! With the bus file's `[cabin_air] humidity = "balance"` the passengers'
+//! latent heat leaves the cabin air's heat balance, the coil's latent
+//! load is priced with its sensible by the unit's COP, and the PMV is
+//! taken at the cabin's own humidity, as in the steady state; with
+//! `"fixed"` the humidity is the bus file's `comfort.phi_cab_pct` and the
+//! run is the dry one, bit for bit.
 
 use serde::Serialize;
 use thiserror::Error;
 
-use super::controller::{PanelController, UnitController, UnitMode};
+use super::air::{self, AirCapacity};
+use super::controller::{FreshAirController, PanelController, UnitController, UnitMode};
 use super::integrate::Ros2;
 use super::reservoirs::{CAB, Capacities, Drive, INT, RH, SI, SO, Temps5};
 use crate::comfort::pmv::ppd_from_pmv;
 use crate::hvac::{Delivery, HvacSystem};
+use crate::physics::cabin_air as cabin_air_balance;
+use crate::physics::cabin_air_config::{AirOverride, Humidity};
 use crate::physics::dynamics::Dynamics;
 use crate::physics::heat::{BalanceTerms, HeatFlows};
 use crate::physics::model::{BusModel, KELVIN_OFFSET, Scenario};
+use crate::physics::psychro;
+use crate::solver::humid::AirBalance;
 use crate::solver::{Branch, PmvWindow};
 
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -23,14 +38,6 @@ pub enum SimError {
         "the bus file has no [dynamic] section (heat capacities and the unit's controller); copy it from the bundled config/bus.toml (`hvac-setpoint defaults`) and adapt it"
     )]
     NoDynamics,
-    #[error(
-        "the dynamic bus does not yet carry the cabin's water balance: set [cabin_air] humidity = \"fixed\" in the bus file for simulate and study --dynamic (the fresh air's sensible load is simulated either way)"
-    )]
-    HumidityBalance,
-    #[error(
-        "the dynamic bus does not yet choose the fresh air on demand: set [cabin_air] fresh_air = \"fixed\" (or \"none\") in the bus file for simulate and study --dynamic"
-    )]
-    DemandFreshAir,
     #[error("at t = {t_s} s: {message}")]
     Conditions { t_s: f64, message: String },
     #[error("at t = {t_s} s the integration failed (a singular step matrix); check the capacities and conductances")]
@@ -48,6 +55,10 @@ pub struct Moment {
     pub scenario: Scenario,
     /// What a roof sensor reads (W/m²), for the policies.
     pub ghi_w_m2: f64,
+    /// The outdoor air's humidity and pressure where the weather gives
+    /// them (its flow is ignored: the bus file's or the damper's);
+    /// `Default`: the bus file's `[cabin_air]` values.
+    pub outdoor: AirOverride,
 }
 
 /// Conditions over a run.
@@ -132,7 +143,19 @@ pub struct Sample {
     pub q_h_so_w: f64,
     pub q_r_so_w: f64,
     pub q_sol_w: f64,
+    /// The passengers' sensible heat into the cabin air (W): all of their
+    /// heat with the humidity fixed, less their latent heat with the water
+    /// balance.
     pub q_pass_w: f64,
+    /// The cabin's relative humidity (%): the water balance's, or the bus
+    /// file's fixed value.
+    pub rh_cab_pct: f64,
+    /// The cabin's CO2 (ppm); empty without the bus file's `[cabin_air]`.
+    pub co2_ppm: Option<f64>,
+    /// The unit's outdoor air and the leakage (m³/h), as `solve` reports it.
+    pub fresh_air_m3_h: f64,
+    /// The coil's latent load (W), priced with the sensible.
+    pub q_latent_w: f64,
 }
 
 /// The state at the end of a run.
@@ -148,6 +171,10 @@ pub struct Final {
     pub p_rh_w: f64,
     pub p_tot_w: f64,
     pub pmv: f64,
+    pub rh_cab_pct: f64,
+    pub co2_ppm: Option<f64>,
+    pub fresh_air_m3_h: f64,
+    pub q_latent_w: f64,
 }
 
 /// What a run reports.
@@ -185,6 +212,20 @@ pub struct Summary {
     /// Heat moved: ∫ of the boundary flows' magnitudes (J), the scale the
     /// balance is measured against.
     pub moved_j: f64,
+    /// The coil's latent heat over the run (kWh of heat, not electric):
+    /// the part of the unit's cooling that condensed water.
+    pub latent_kwh: f64,
+    /// Outdoor air through the unit and the leakage (m³).
+    pub fresh_air_m3: f64,
+    /// The highest cabin CO2 (ppm) and the time above `co2_limit_ppm`
+    /// (h); `None` and 0 without `[cabin_air]`.
+    pub co2_max_ppm: Option<f64>,
+    pub co2_above_limit_h: f64,
+    /// The cabin's relative humidity range (%).
+    pub rh_cab_min_pct: Option<f64>,
+    pub rh_cab_max_pct: Option<f64>,
+    /// Water condensed on the windows (kg): the cabin saturated.
+    pub window_condensate_kg: f64,
     #[serde(rename = "final")]
     pub last: Final,
 }
@@ -211,28 +252,20 @@ pub struct DynamicBus<'a> {
     pub hvac: &'a HvacSystem,
     pub dynamics: &'a Dynamics,
     pub capacities: Capacities,
+    /// The cabin air's capacities for water and CO2.
+    pub air_capacity: AirCapacity,
     pub window: PmvWindow,
 }
 
 impl<'a> DynamicBus<'a> {
     pub fn new(model: &'a BusModel, hvac: &'a HvacSystem, window: PmvWindow) -> Result<Self, SimError> {
         let dynamics = model.config.dynamic.as_ref().ok_or(SimError::NoDynamics)?;
-        if model
-            .config
-            .cabin_air
-            .as_ref()
-            .is_some_and(|a| a.humidity == crate::physics::cabin_air_config::Humidity::Balance)
-        {
-            return Err(SimError::HumidityBalance);
-        }
-        if crate::solver::fresh_air::is_demand(model) {
-            return Err(SimError::DemandFreshAir);
-        }
         Ok(DynamicBus {
             model,
             hvac,
             dynamics,
             capacities: Capacities::new(dynamics),
+            air_capacity: AirCapacity::new(model, dynamics),
             window,
         })
     }
@@ -277,14 +310,21 @@ struct ComfortCache<'a> {
 }
 
 impl<'a> ComfortCache<'a> {
-    fn comfort(&mut self, model: &'a BusModel, sc: &Scenario, rh_on: bool, x: &Temps5) -> (f64, f64) {
+    /// The PMV and T_mr at `x`, at the cabin's vapour pressure `p_a_pa`
+    /// (Pa; NaN: the bus file's fixed humidity).
+    fn comfort(&mut self, model: &'a BusModel, sc: &Scenario, rh_on: bool, x: &Temps5, p_a_pa: f64) -> (f64, f64) {
         let key = (sc.passengers, sc.t_amb_c, rh_on);
         if self.branch.is_none() || self.key != key {
             self.branch = Some(Branch::new(model, sc, rh_on));
             self.key = key;
         }
         let b = self.branch.as_ref().expect("just built");
-        b.comfort_with_panels_at(x[CAB] - KELVIN_OFFSET, x[SI] - KELVIN_OFFSET, x[RH] - KELVIN_OFFSET)
+        b.comfort_with_panels_at_vapour_pressure(
+            x[CAB] - KELVIN_OFFSET,
+            x[SI] - KELVIN_OFFSET,
+            x[RH] - KELVIN_OFFSET,
+            p_a_pa,
+        )
     }
 }
 
@@ -345,6 +385,19 @@ pub fn simulate(
     let mut s = Summary::at_start(steps as f64 * h / 3600.0, &x);
     let (stored0_j, mut jumps_j) = (cap.stored_j(&x, false), 0.0);
     let mut terms: Option<((Scenario, bool), BalanceTerms)> = None;
+    // The cabin air's water and CO2 (see `air`): from the outdoor air's.
+    let cabin_air = model.config.cabin_air.as_ref();
+    let balance = cabin_air.is_some_and(|a| a.humidity == Humidity::Balance);
+    let demand = crate::solver::fresh_air::is_demand(model);
+    let mut damper = cabin_air.map(|a| FreshAirController::new(ctl, a.co2_limit_ppm));
+    let mut air_terms: Option<(AirKey, AirBalance)> = None;
+    let mut air_state = cabin_air.map(|a| {
+        let outdoor = first.outdoor;
+        let p_pa = outdoor.p_amb_pa.unwrap_or(a.p_amb_pa);
+        let rh = outdoor.rh_amb_pct.unwrap_or(a.rh_amb_pct) / 100.0;
+        let w = psychro::humidity_ratio(first.scenario.t_amb_c, rh.clamp(0.0, 1.0), p_pa);
+        (w, a.co2_outdoor_ppm)
+    });
     for k in 0..steps {
         let t_s = k as f64 * h;
         let m = if k == 0 {
@@ -388,14 +441,51 @@ pub fn simulate(
         } else {
             0.0
         };
-        let p_hvac_w = electric_w(bus.hvac, q_hvac_w, c(x[CAB]) - sc.t_amb_c, sc.t_amb_c);
         // The balance constants change with the conditions only.
         if terms.as_ref().is_none_or(|(k, _)| *k != (sc, panels_on)) {
             terms = Some(((sc, panels_on), BalanceTerms::new(model, &sc, panels_on)));
             ros2.invalidate();
         }
+        let mut step_terms = terms.as_ref().expect("just set").1;
+        // The damper's flow for the CO2 measured now; the kept step matrix
+        // stays (ROS2 is a W-method, and the outdoor air's conductance is
+        // a small part of the cabin air's).
+        if let (true, Some(a), Some(d), Some((_, co2))) = (demand, cabin_air, damper.as_mut(), air_state) {
+            let v = d.update(co2, h, a.fresh_air_m3_h(sc.passengers), a.fresh_air_max_m3_h);
+            step_terms = step_terms.with_fresh_air(model, v);
+        }
+        // The cabin air's balances at the step's start.
+        let mut moist = Moist::default();
+        if let Some((w, co2)) = air_state {
+            let key = AirKey::of(&sc, &m.outdoor, step_terms.v_fresh_m3_h);
+            if air_terms.as_ref().is_none_or(|(k, _)| *k != key) {
+                let outdoor = m.outdoor.with_fresh_air(step_terms.v_fresh_m3_h);
+                air_terms = AirBalance::of_section(model, &sc, &step_terms, &outdoor).map(|b| (key, b));
+            }
+            let ab = &air_terms.as_ref().expect("a [cabin_air] section").1;
+            let inp = ab.inputs(&step_terms, x[CAB], q_hvac_w, false);
+            moist.fresh_air_m3_h = inp.v_fresh_m3_h + inp.v_leak_m3_h;
+            moist.co2_next = air::co2_step(co2, &inp, bus.air_capacity.v_air_m3, h);
+            moist.p_pa = inp.p_pa;
+            if balance {
+                let r = cabin_air_balance::water_rates(&inp, ab.w_amb(), w);
+                let (pass_w, coil_w) = air::latent_w(&r);
+                moist.q_latent_pass_w = pass_w;
+                moist.q_latent_coil_w = coil_w;
+                moist.w_next = air::water_step(w, &r, bus.air_capacity.m_air_kg, h);
+            }
+        }
+        // The passengers' latent heat is not the cabin air's; the COP
+        // applies to the coil's whole load (as the steady state).
+        step_terms.q_pass_w -= moist.q_latent_pass_w;
+        let p_hvac_w = electric_w(
+            bus.hvac,
+            q_hvac_w - moist.q_latent_coil_w,
+            c(x[CAB]) - sc.t_amb_c,
+            sc.t_amb_c,
+        );
         let drive = Drive {
-            terms: terms.as_ref().expect("just set").1,
+            terms: step_terms,
             q_hvac_w,
             p_rh_w,
         };
@@ -406,6 +496,28 @@ pub fn simulate(
         if !x.iter().all(|v| v.is_finite()) {
             return Err(SimError::Diverged { t_s });
         }
+        // The water and CO2 at the step's end; air above saturation at the
+        // new cabin temperature condenses on the windows.
+        let mut rh_cab_pct = model.config.comfort.phi_cab_pct;
+        let mut p_a_pa = f64::NAN;
+        if let Some((w, co2)) = air_state.as_mut() {
+            *co2 = moist.co2_next;
+            if balance {
+                let (w_new, condensed) = air::saturate(moist.w_next, c(x[CAB]), moist.p_pa);
+                *w = w_new;
+                s.window_condensate_kg += condensed * bus.air_capacity.m_air_kg;
+                rh_cab_pct = 100.0 * psychro::relative_humidity(c(x[CAB]), w_new, moist.p_pa);
+                p_a_pa = psychro::vapour_pressure_from_humidity_ratio(w_new, moist.p_pa);
+            }
+            s.count_air(
+                *co2,
+                rh_cab_pct,
+                cabin_air.map_or(f64::INFINITY, |a| a.co2_limit_ppm),
+                h,
+            );
+        }
+        s.latent_kwh += moist.q_latent_coil_w * h / 3.6e6;
+        s.fresh_air_m3 += moist.fresh_air_m3_h * h / 3600.0;
         // What the step delivered and what the passengers feel at its end.
         let p_tot_w = p_hvac_w + p_rh_w;
         s.energy_kwh += p_tot_w * h / 3.6e6;
@@ -419,7 +531,7 @@ pub fn simulate(
         let record = opts.record_every.is_some_and(|every| (k + 1) % every.max(1) == 0);
         let comfort_due = (k + 1) % comfort_every == 0 || k + 1 == steps;
         let (pmv, t_mr_c) = if comfort_due || record {
-            comfort.comfort(model, &sc, panels_on, &x)
+            comfort.comfort(model, &sc, panels_on, &x, p_a_pa)
         } else {
             (f64::NAN, f64::NAN)
         };
@@ -444,6 +556,10 @@ pub fn simulate(
             p_rh_w,
             p_tot_w,
             pmv,
+            rh_cab_pct,
+            co2_ppm: air_state.map(|(_, co2)| co2),
+            fresh_air_m3_h: moist.fresh_air_m3_h,
+            q_latent_w: moist.q_latent_coil_w,
         };
         if record {
             let f = cap.flows(&drive, &x);
@@ -456,6 +572,39 @@ pub fn simulate(
         summary: s,
         state: x,
     })
+}
+
+/// What keys the cabin air's balance constants: the scenario, the
+/// outdoor air's humidity and pressure, the unit's outdoor air (bits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AirKey {
+    scenario: Scenario,
+    rh_amb_pct: Option<f64>,
+    p_amb_pa: Option<f64>,
+    v_fresh_m3_h: f64,
+}
+
+impl AirKey {
+    fn of(sc: &Scenario, outdoor: &AirOverride, v_fresh_m3_h: f64) -> Self {
+        AirKey {
+            scenario: *sc,
+            rh_amb_pct: outdoor.rh_amb_pct,
+            p_amb_pa: outdoor.p_amb_pa,
+            v_fresh_m3_h,
+        }
+    }
+}
+
+/// The cabin air over one step: the latent heats (W), the outdoor air
+/// (m³/h), and the water and CO2 the step ends at.
+#[derive(Debug, Clone, Copy, Default)]
+struct Moist {
+    q_latent_pass_w: f64,
+    q_latent_coil_w: f64,
+    fresh_air_m3_h: f64,
+    w_next: f64,
+    co2_next: f64,
+    p_pa: f64,
 }
 
 /// The step (the bus's own unless the options set one), the number of
@@ -518,8 +667,30 @@ impl Summary {
                 p_rh_w: 0.0,
                 p_tot_w: 0.0,
                 pmv: f64::NAN,
+                rh_cab_pct: f64::NAN,
+                co2_ppm: None,
+                fresh_air_m3_h: 0.0,
+                q_latent_w: 0.0,
             },
+            latent_kwh: 0.0,
+            fresh_air_m3: 0.0,
+            co2_max_ppm: None,
+            co2_above_limit_h: 0.0,
+            rh_cab_min_pct: None,
+            rh_cab_max_pct: None,
+            window_condensate_kg: 0.0,
         }
+    }
+
+    /// The cabin air at the end of a step of `h_s`: its CO2 against
+    /// `limit_ppm`, its humidity's range.
+    fn count_air(&mut self, co2_ppm: f64, rh_cab_pct: f64, limit_ppm: f64, h_s: f64) {
+        self.co2_max_ppm = Some(self.co2_max_ppm.map_or(co2_ppm, |m| m.max(co2_ppm)));
+        if co2_ppm > limit_ppm {
+            self.co2_above_limit_h += h_s / 3600.0;
+        }
+        self.rh_cab_min_pct = Some(self.rh_cab_min_pct.map_or(rh_cab_pct, |m| m.min(rh_cab_pct)));
+        self.rh_cab_max_pct = Some(self.rh_cab_max_pct.map_or(rh_cab_pct, |m| m.max(rh_cab_pct)));
     }
 
     /// One comfort evaluation `pmv` standing for `dt_h` hours that end at
@@ -581,6 +752,10 @@ impl Sample {
             q_r_so_w: f.q_r_so_w,
             q_sol_w: f.q_sol_so_w + f.q_sol_cab_w + f.q_sol_si_w,
             q_pass_w: f.q_pass_w,
+            rh_cab_pct: last.rh_cab_pct,
+            co2_ppm: last.co2_ppm,
+            fresh_air_m3_h: last.fresh_air_m3_h,
+            q_latent_w: last.q_latent_w,
         }
     }
 }

@@ -12,6 +12,7 @@
 //! warm-up of the masses, the stops.
 
 use super::run::{Conditions, Moment};
+use crate::physics::cabin_air_config::AirOverride;
 use crate::physics::model::Scenario;
 use crate::study::scenarios::StudyScenario;
 
@@ -35,6 +36,7 @@ impl Conditions for ServiceDay<'_> {
         let open = since_stop_s < sc.door_open_frac * STOP_PERIOD_S;
         sc.door_open_frac = if open { 1.0 } else { 0.0 };
         Ok(Moment {
+            outdoor: AirOverride::weather(h.rh_amb_pct, h.p_amb_pa),
             ghi_w_m2: ghi_w_m2(&sc),
             scenario: sc,
         })

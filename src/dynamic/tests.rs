@@ -171,6 +171,7 @@ fn a_run_s_energy_balance_closes() {
         fn at(&mut self, t_s: f64) -> Result<Moment, String> {
             let open = (t_s % 120.0) < 25.0;
             Ok(Moment {
+                outdoor: Default::default(),
                 scenario: scenario(
                     -8.0 + t_s / 3600.0,
                     200.0,
@@ -249,6 +250,7 @@ fn converge(sc: &Scenario) -> Option<([f64; 5], f64)> {
     let run = simulate(
         &dynbus,
         &mut Constant(Moment {
+            outdoor: Default::default(),
             scenario: *sc,
             ghi_w_m2: 0.0,
         }),
@@ -316,6 +318,7 @@ fn a_dead_band_rests_on_the_passive_state() {
     let run = simulate(
         &dynbus,
         &mut Constant(Moment {
+            outdoor: Default::default(),
             scenario: sc,
             ghi_w_m2: 0.0,
         }),
@@ -398,6 +401,7 @@ fn comfort_sampled_every_10_s_counts_as_every_second() {
         let run = |comfort_s: f64| {
             let mut route = super::service::Stops {
                 moment: Moment {
+                    outdoor: Default::default(),
                     scenario: scenario(t_amb, dni, 40.0, 0.0),
                     ghi_w_m2: 300.0,
                 },
@@ -438,4 +442,162 @@ fn comfort_sampled_every_10_s_counts_as_every_second() {
         assert!(d_pmv_h <= 0.02 * every_s.pmv_hours_outside.max(0.05), "{d_pmv_h} PMV·h");
         assert_eq!(every_s.energy_kwh, every_10_s.energy_kwh);
     }
+}
+
+/// The bundled bus with the water balance, fixed fresh air and the
+/// ambient at `rh_amb_pct`.
+fn humid_bus(rh_amb_pct: f64, fresh: crate::physics::cabin_air_config::FreshAir) -> BusModel {
+    use crate::physics::cabin_air_config::Humidity;
+    let mut cfg = BusModel::bundled().config;
+    cfg.dynamic.as_mut().unwrap().controller.changeover_k = 0.0;
+    let a = cfg.cabin_air.as_mut().unwrap();
+    a.humidity = Humidity::Balance;
+    a.fresh_air = fresh;
+    a.leakage_m3_h = 30.0;
+    a.rh_amb_pct = rh_amb_pct;
+    BusModel::new(cfg).unwrap()
+}
+
+/// Run `sc` from a soaked bus at the steady state's cabin temperature
+/// until settled: (steady state, the run's final state).
+fn settle_humid(bus: &BusModel, sc: &Scenario) -> (crate::solver::State, super::run::Final) {
+    let mut hvac = HvacSystem::from_bus(&bus.config, bus.config.hvac.heating);
+    hvac.heat.q_rated_w = None;
+    hvac.cool.q_rated_w = None;
+    let ss = solve(bus, sc, PmvWindow::DEFAULT, SolveOptions::default())
+        .unwrap()
+        .best;
+    let dynbus = DynamicBus::new(bus, &hvac, PmvWindow::DEFAULT).unwrap();
+    let mut policy = Fixed(Setpoints {
+        heat_c: ss.t_cab_c,
+        cool_c: ss.t_cab_c,
+        panels: ss.rh_on,
+    });
+    let run = simulate(
+        &dynbus,
+        &mut Constant(Moment {
+            outdoor: Default::default(),
+            scenario: *sc,
+            ghi_w_m2: 0.0,
+        }),
+        &mut policy,
+        Start::Soaked,
+        RunOptions {
+            duration_s: 150.0 * 3600.0,
+            record_every: None,
+            step_s: Some(10.0),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    (ss, run.summary.last)
+}
+
+#[test]
+fn the_cabin_air_settles_on_the_steady_state_s_rh_and_co2() {
+    use crate::physics::cabin_air_config::FreshAir;
+    // A winter day (heating, no condensation), a humid summer day (the
+    // coil wet), a dry hot one (the coil dry).
+    for (rh_amb, sc) in [
+        (80.0, scenario(-10.0, 0.0, 80.0, 0.1)),
+        (70.0, scenario(32.0, 600.0, 60.0, 0.1)),
+        (15.0, scenario(38.0, 700.0, 30.0, 0.05)),
+    ] {
+        let bus = humid_bus(rh_amb, FreshAir::Fixed);
+        let (ss, f) = settle_humid(&bus, &sc);
+        let r = crate::solver::cabin_air(&bus, &sc, &ss).unwrap();
+        let co2 = r.co2_ppm.unwrap();
+        eprintln!(
+            "{} °C / {rh_amb} %: RH {:.6} vs {:.6} %, CO2 {:.6} vs {:.6} ppm, latent {:.3} vs {:.3} W, P {:.4} vs {:.4} W, PMV {:.6} vs {:.6}",
+            sc.t_amb_c,
+            f.rh_cab_pct,
+            r.rh_cab_pct,
+            f.co2_ppm.unwrap(),
+            co2,
+            f.q_latent_w,
+            r.q_latent_w,
+            f.p_tot_w,
+            ss.p_tot_w,
+            f.pmv,
+            ss.pmv
+        );
+        assert!(
+            (f.rh_cab_pct - r.rh_cab_pct).abs() < 1e-6,
+            "RH {} vs {}",
+            f.rh_cab_pct,
+            r.rh_cab_pct
+        );
+        assert!(
+            (f.co2_ppm.unwrap() - co2).abs() < 1e-6 * co2,
+            "CO2 {:?} vs {co2}",
+            f.co2_ppm
+        );
+        assert!(
+            (f.q_latent_w - r.q_latent_w).abs() < 1e-3,
+            "latent {} vs {}",
+            f.q_latent_w,
+            r.q_latent_w
+        );
+        assert!(
+            (f.p_tot_w - ss.p_tot_w).abs() < 1e-6 * ss.p_tot_w.abs(),
+            "{} vs {}",
+            f.p_tot_w,
+            ss.p_tot_w
+        );
+        assert!((f.pmv - ss.pmv).abs() < 1e-6, "PMV {} vs {}", f.pmv, ss.pmv);
+        assert!((f.t_cab_c - ss.t_cab_c).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn the_humid_run_s_energy_balance_closes_and_the_damper_holds_the_co2() {
+    use crate::physics::cabin_air_config::FreshAir;
+    // Demand control on a winter route whose passengers grow from 10 to
+    // 120 in steps: the damper follows, the CO2 stays within its limit.
+    let bus = humid_bus(80.0, FreshAir::Demand);
+    let hvac = HvacSystem::from_bus(&bus.config, bus.config.hvac.heating);
+    let dynbus = DynamicBus::new(&bus, &hvac, PmvWindow::DEFAULT).unwrap();
+    struct Boarding;
+    impl super::run::Conditions for Boarding {
+        fn at(&mut self, t_s: f64) -> Result<Moment, String> {
+            let open = (t_s % 120.0) < 20.0;
+            let n = (10.0 + 20.0 * (t_s / 1200.0).floor()).min(120.0);
+            Ok(Moment {
+                outdoor: Default::default(),
+                scenario: scenario(-5.0, 100.0, n, if open { 1.0 } else { 0.0 }),
+                ghi_w_m2: 100.0,
+            })
+        }
+    }
+    let mut policy = Fixed(Setpoints {
+        heat_c: 20.0,
+        cool_c: 24.0,
+        panels: false,
+    });
+    let run = simulate(
+        &dynbus,
+        &mut Boarding,
+        &mut policy,
+        Start::Soaked,
+        RunOptions {
+            duration_s: 4.0 * 3600.0,
+            record_every: Some(60),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    let s = run.summary;
+    assert!(s.balance_error() < 1e-9, "{}", s.balance_error());
+    let limit = bus.config.cabin_air.as_ref().unwrap().co2_limit_ppm;
+    let max = s.co2_max_ppm.unwrap();
+    eprintln!(
+        "CO2 max {max:.1} ppm, RH {:?} … {:?} %, outdoor air {:.0} m³",
+        s.rh_cab_min_pct, s.rh_cab_max_pct, s.fresh_air_m3
+    );
+    // The doors flush the cabin at every stop and the passengers refill
+    // it between: the damper holds the mean at its setpoint 200 ppm below
+    // the limit; the peaks, after a boarding, stay within 50 ppm of it.
+    assert!(max <= limit + 50.0, "{max} ppm");
+    // The damper opened above its floor (0 m³/h with no minimum set).
+    assert!(run.samples.iter().any(|x| x.fresh_air_m3_h > 500.0));
 }

@@ -288,13 +288,10 @@ fn sealed_empty_humidity(f: &dyn Fn(f64) -> f64, coil_off: bool, w_out: f64) -> 
 /// nearby state of the same scenario: the same root, in fewer steps.
 pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
     let p = inp.p_pa;
-    let v_out = inp.v_fresh_m3_h + inp.v_leak_m3_h + inp.v_door_m3_h;
+    let v_out = outdoor_air_m3_h(inp);
     let m_ex = inp.rho_kg_per_m3 * v_out / 3600.0;
     let n = inp.passengers.max(0.0);
-    let vapour = |w: f64| {
-        let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
-        n * latent_heat_per_passenger_w(p_a, inp.met, inp.a_du_m2) / H_FG_J_PER_KG
-    };
+    let vapour = |w: f64| passenger_vapour_kg_s(inp, w);
     // The unit's heat at cabin humidity w: the passengers' latent heat
     // (vapour · h_fg) is what the cabin air's heat balance no longer gets.
     let q_at = |w: f64| {
@@ -341,7 +338,7 @@ pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
     let m_pass = vapour(w_cab);
     let m_exchange = m_ex * (w_cab - w_amb);
     let p_a = psychro::vapour_pressure_from_humidity_ratio(w_cab, p);
-    let g_m3_h = n * inp.co2_l_h_per_passenger / 1000.0;
+    let g_m3_h = co2_generation_m3_h(inp);
     let co2 = (v_out > 0.0).then(|| inp.co2_outdoor_ppm + 1e6 * g_m3_h / v_out);
     let co2_residual = match co2 {
         Some(c) => g_m3_h + v_out * (inp.co2_outdoor_ppm - c) * 1e-6,
@@ -364,6 +361,75 @@ pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
         co2_residual_m3_h: co2_residual,
         coil: coil_state,
         q_hvac_w,
+    }
+}
+
+/// All outdoor air that enters the cabin (m³/h at ρ∞): fresh air,
+/// leakage and the door exchange, the flow both balances exchange.
+pub fn outdoor_air_m3_h(inp: &AirInputs) -> f64 {
+    inp.v_fresh_m3_h + inp.v_leak_m3_h + inp.v_door_m3_h
+}
+
+/// The passengers' CO2 (m³/h): G·N.
+pub fn co2_generation_m3_h(inp: &AirInputs) -> f64 {
+    inp.passengers.max(0.0) * inp.co2_l_h_per_passenger / 1000.0
+}
+
+/// The passengers' vapour (kg/s) at cabin humidity ratio `w`: their
+/// latent heat at its vapour pressure over h_fg.
+fn passenger_vapour_kg_s(inp: &AirInputs, w: f64) -> f64 {
+    let p_a = psychro::vapour_pressure_from_humidity_ratio(w, inp.p_pa);
+    inp.passengers.max(0.0) * latent_heat_per_passenger_w(p_a, inp.met, inp.a_du_m2) / H_FG_J_PER_KG
+}
+
+/// The water balance's terms at a cabin humidity ratio that need not be
+/// the steady one (the dynamic bus's state): what [`solve`] drives to
+/// zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaterRates {
+    /// Vapour from the passengers (kg/s).
+    pub m_pass_kg_s: f64,
+    /// Water carried out by the air exchange (kg/s; < 0 brings water in).
+    pub m_exchange_kg_s: f64,
+    /// Water condensed on the coil (kg/s).
+    pub m_coil_kg_s: f64,
+    /// Net water into the cabin air, m_pass − m_exchange − m_coil (kg/s).
+    pub net_kg_s: f64,
+    /// d(net)/dw (kg/s per kg/kg, ≤ 0): the passengers' analytic slope,
+    /// the exchange's, the coil's by a difference (as the steady state's
+    /// root search takes it).
+    pub slope_kg_s: f64,
+}
+
+/// The water balance's terms at cabin humidity ratio `w_cab` (kg/kg), the
+/// unit's heat `inp.q_hvac_w` as it is (`latent_into_hvac` is ignored):
+/// the same generation, exchange and coil as [`solve`]'s balance, whose
+/// root is where `net_kg_s` is 0.
+pub fn water_rates(inp: &AirInputs, w_amb: f64, w_cab: f64) -> WaterRates {
+    let m_ex = inp.rho_kg_per_m3 * outdoor_air_m3_h(inp) / 3600.0;
+    let m_pass = passenger_vapour_kg_s(inp, w_cab);
+    let coil_off = inp.q_hvac_w >= 0.0 || inp.v_coil_m3_h <= 0.0;
+    let m_coil = if coil_off {
+        0.0
+    } else {
+        coil(inp, inp.q_hvac_w, w_cab, w_amb).0
+    };
+    let p_a = psychro::vapour_pressure_from_humidity_ratio(w_cab, inp.p_pa);
+    let dpa_dw = inp.p_pa * psychro::MOLAR_RATIO / (psychro::MOLAR_RATIO + w_cab).powi(2);
+    let d_gen = inp.passengers.max(0.0) * latent_slope_w_per_pa(p_a, inp.met, inp.a_du_m2) * dpa_dw / H_FG_J_PER_KG;
+    let d_coil = if coil_off {
+        0.0
+    } else {
+        let h = 1e-9_f64.max(w_cab * 1e-7);
+        (coil(inp, inp.q_hvac_w, w_cab + h, w_amb).0 - m_coil) / h
+    };
+    let m_exchange = m_ex * (w_cab - w_amb);
+    WaterRates {
+        m_pass_kg_s: m_pass,
+        m_exchange_kg_s: m_exchange,
+        m_coil_kg_s: m_coil,
+        net_kg_s: m_pass - m_exchange - m_coil,
+        slope_kg_s: (d_gen - m_ex - d_coil).min(0.0),
     }
 }
 

@@ -52,6 +52,37 @@ pub struct Controller {
     pub panel_ti_s: f64,
     /// The panels' electric rating (W), their output limit.
     pub p_rh_max_w: f64,
+    /// Demand-controlled fresh air (`[cabin_air] fresh_air = "demand"`):
+    /// the CO2 loop's proportional gain, outdoor air per ppm above its
+    /// setpoint (m³/h/ppm). Absent: [`DEFAULT_CO2_KP_M3_H_PER_PPM`].
+    #[serde(default = "default_co2_kp")]
+    pub co2_kp_m3_h_per_ppm: f64,
+    /// The CO2 loop's integral time (s). Absent: [`DEFAULT_CO2_TI_S`].
+    #[serde(default = "default_co2_ti")]
+    pub co2_ti_s: f64,
+    /// The CO2 loop's setpoint below `cabin_air.co2_limit_ppm` (ppm).
+    /// Absent: [`DEFAULT_CO2_MARGIN_PPM`].
+    #[serde(default = "default_co2_margin")]
+    pub co2_margin_ppm: f64,
+}
+
+/// The CO2 loop's gain where the bus file gives none (m³/h/ppm); the
+/// shipped bus file's value and its reasoning are in `config/bus.toml`.
+pub const DEFAULT_CO2_KP_M3_H_PER_PPM: f64 = 2.0;
+/// The CO2 loop's integral time where the bus file gives none (s).
+pub const DEFAULT_CO2_TI_S: f64 = 300.0;
+/// The CO2 loop's margin below the limit where the bus file gives none
+/// (ppm).
+pub const DEFAULT_CO2_MARGIN_PPM: f64 = 200.0;
+
+fn default_co2_kp() -> f64 {
+    DEFAULT_CO2_KP_M3_H_PER_PPM
+}
+fn default_co2_ti() -> f64 {
+    DEFAULT_CO2_TI_S
+}
+fn default_co2_margin() -> f64 {
+    DEFAULT_CO2_MARGIN_PPM
 }
 
 impl Dynamics {
@@ -72,6 +103,8 @@ impl Dynamics {
             ("dynamic.controller.panel_kp_w_per_k", c.panel_kp_w_per_k),
             ("dynamic.controller.panel_ti_s", c.panel_ti_s),
             ("dynamic.controller.p_rh_max_w", c.p_rh_max_w),
+            ("dynamic.controller.co2_kp_m3_h_per_ppm", c.co2_kp_m3_h_per_ppm),
+            ("dynamic.controller.co2_ti_s", c.co2_ti_s),
         ];
         let bad = |key: &str, value: f64, problem: &str| ConfigError::Invalid {
             path: path.to_owned(),
@@ -88,6 +121,13 @@ impl Dynamics {
             return Err(bad(
                 "dynamic.controller.changeover_k",
                 c.changeover_k,
+                "must be a finite number ≥ 0",
+            ));
+        }
+        if !(c.co2_margin_ppm.is_finite() && c.co2_margin_ppm >= 0.0) {
+            return Err(bad(
+                "dynamic.controller.co2_margin_ppm",
+                c.co2_margin_ppm,
                 "must be a finite number ≥ 0",
             ));
         }

@@ -125,6 +125,23 @@ impl BalanceTerms {
         }
     }
 
+    /// These terms with the unit's outdoor air at `v_fresh_m3_h` (m³/h):
+    /// the same as [`Self::with_air`] with that flow, without computing
+    /// again what does not depend on it (the dynamic bus's damper moves
+    /// at every sample).
+    pub fn with_fresh_air(mut self, model: &BusModel, v_fresh_m3_h: f64) -> Self {
+        let c = &model.config;
+        if let Some(a) = c.cabin_air.as_ref() {
+            self.vent_w_per_k = crate::physics::cabin_air::ventilation_w_per_k(
+                c.air.rho_inf_kg_per_m3,
+                c.air.c_p_air_j_per_kgk,
+                v_fresh_m3_h + a.leakage_m3_h,
+            );
+            self.v_fresh_m3_h = v_fresh_m3_h;
+        }
+        self
+    }
+
     /// Door loss (W) and its derivative in T_cab (W/K), eq. (6):
     /// Q_door = coeff·ζ_door·√(|T_cab − T∞|/T∞)·(T_cab − T∞).
     pub fn door_loss_w(&self, t_cab_k: f64) -> (f64, f64) {

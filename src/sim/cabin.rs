@@ -195,6 +195,7 @@ impl Conditions for BlockConditions<'_> {
         };
         let irr = self.ghi.decompose(s.ghi_w_m2, None);
         Ok(Moment {
+            outdoor: Default::default(),
             scenario: Scenario {
                 t_amb_c: s.t_amb_c,
                 dni_w_m2: irr.dni_w_m2,

@@ -46,8 +46,9 @@ impl AirBalance {
     }
 
     /// The balance of the `[cabin_air]` section whatever its humidity
-    /// mode (the report's CO2 and flows hold in both).
-    fn of_section(model: &BusModel, sc: &Scenario, terms: &BalanceTerms, air: &AirOverride) -> Option<Self> {
+    /// mode (the report's CO2 and flows hold in both; the dynamic bus's
+    /// water and CO2 states take their terms from it).
+    pub(crate) fn of_section(model: &BusModel, sc: &Scenario, terms: &BalanceTerms, air: &AirOverride) -> Option<Self> {
         let a = model.config.cabin_air.as_ref()?;
         let c = &model.config;
         let base = AirInputs {
@@ -95,7 +96,20 @@ impl AirBalance {
         a
     }
 
-    fn inputs(&self, terms: &BalanceTerms, t_cab_k: f64, q_hvac_w: f64, latent_into_hvac: bool) -> AirInputs {
+    /// The ambient humidity ratio (kg/kg) of the scenario.
+    pub(crate) fn w_amb(&self) -> f64 {
+        self.w_amb
+    }
+
+    /// The balances' inputs at `t_cab_k` with the unit's heat `q_hvac_w`
+    /// (the door flow of eq. 6 at that cabin temperature).
+    pub(crate) fn inputs(
+        &self,
+        terms: &BalanceTerms,
+        t_cab_k: f64,
+        q_hvac_w: f64,
+        latent_into_hvac: bool,
+    ) -> AirInputs {
         AirInputs {
             t_cab_c: t_cab_k - crate::physics::model::KELVIN_OFFSET,
             v_door_m3_h: door_air_m3_h(terms, t_cab_k, &self.base),

@@ -20,7 +20,7 @@
 //! the methods themselves are `root.rs` and `optimize.rs`.
 
 pub mod fresh_air;
-mod humid;
+pub(crate) mod humid;
 pub use humid::{CabinAirReport, report as cabin_air, report_with_air as cabin_air_with};
 pub mod numeric;
 mod optimize;
@@ -664,6 +664,23 @@ impl<'a> Branch<'a> {
     /// panels' temperature does not matter with them off.
     pub fn comfort_with_panels_at(&self, t_cab_c: f64, t_si_c: f64, t_rh_c: f64) -> (f64, f64) {
         self.comfort_at_panels(t_cab_c, t_si_c, fourth_power_k4(t_rh_c))
+    }
+
+    /// [`Self::comfort_with_panels_at`] at the cabin's water vapour
+    /// pressure `p_a_pa` (Pa; NaN: the bus file's fixed relative
+    /// humidity): the dynamic bus with its water balance.
+    pub fn comfort_with_panels_at_vapour_pressure(
+        &self,
+        t_cab_c: f64,
+        t_si_c: f64,
+        t_rh_c: f64,
+        p_a_pa: f64,
+    ) -> (f64, f64) {
+        if p_a_pa.is_nan() {
+            return self.comfort_with_panels_at(t_cab_c, t_si_c, t_rh_c);
+        }
+        let ctx = self.pmv_base.with_air_temperature_and_vapour_pressure(t_cab_c, p_a_pa);
+        self.comfort_in(&ctx, t_si_c, fourth_power_k4(t_rh_c))
     }
 
     /// [`Self::comfort`] at the cabin's water vapour pressure `p_a_pa`
