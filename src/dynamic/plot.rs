@@ -1,9 +1,10 @@
 //! `simulate --plot run.svg`: a dynamic run in one picture (plotters' SVG
 //! backend, in the house style of `study::plot_style` and the replay's
-//! day plot). Five panels over one time axis: the reservoirs' temperatures
+//! day plot). Five panels (seven with the cabin air) over one time axis: the reservoirs' temperatures
 //! (cabin air, interior mass, inner and outer shell, panels) with the
 //! heating and cooling setpoints; the PMV with the comfort window as a
-//! band; the electric power of the HVAC unit and the panels; the ambient
+//! band; the electric power of the HVAC unit and the panels; with the bus
+//! file's `[cabin_air]` the cabin's CO2 and relative humidity; the ambient
 //! temperature; the door-open fraction.
 //!
 //! A run of hours at 1 s has tens of thousands of samples; each line is
@@ -204,14 +205,39 @@ pub fn run_svg(samples: &[Sample], window: PmvWindow, title: &str) -> Result<Str
         get: |s| Some(s.door_open_frac),
         mean: true,
     }];
-    let panels: [(&str, Vec<Line>, u32); 5] = [
+    let mut panels: Vec<(&str, Vec<Line>, u32)> = vec![
         ("temperature (°C)", temps, 330),
         ("PMV", pmv, 200),
         ("electric power (W)", power, 200),
-        ("ambient (°C)", ambient, 130),
-        ("door-open fraction", doors, 150),
     ];
-    svg_figure((960, 1060), |root| {
+    // The cabin air's CO2 and humidity where the bus file has
+    // `[cabin_air]` (the samples carry a CO2).
+    if samples.iter().any(|s| s.co2_ppm.is_some()) {
+        panels.push((
+            "cabin CO2 (ppm)",
+            vec![Line {
+                label: "CO2",
+                color: RGBColor(90, 90, 90),
+                get: |s| s.co2_ppm,
+                mean: false,
+            }],
+            130,
+        ));
+        panels.push((
+            "cabin RH (%)",
+            vec![Line {
+                label: "RH",
+                color: RGBColor(20, 80, 200),
+                get: |s| Some(s.rh_cab_pct),
+                mean: false,
+            }],
+            130,
+        ));
+    }
+    panels.push(("ambient (°C)", ambient, 130));
+    panels.push(("door-open fraction", doors, 150));
+    let height_px = 50 + panels.iter().map(|p| p.2).sum::<u32>();
+    svg_figure((960, height_px), |root| {
         let (head, body) = root.split_vertically(40);
         head.titled(title, ("sans-serif", 20)).map_err(err)?;
         let mut rest = body;
