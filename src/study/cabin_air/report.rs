@@ -162,15 +162,15 @@ pub fn summary_md(s: &CabinAirStudy) -> String {
         );
         let _ = writeln!(
             md,
-            "| climate | baseline | baseline dry MWh | optimum dry vs it | baseline fixed air MWh | demand vs it | fixed vs it | unmet h dry / fixed |"
+            "| climate | baseline | baseline dry MWh | optimum dry vs it | baseline fixed air MWh | demand vs it | fixed vs it | mean PPD baseline fixed air / demand | unmet h dry / fixed |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
         for c in &s.climates {
             let e = |n: &str| variant(c, n).map_or(f64::NAN, |v| v.energy_kwh);
             for (b, (dry_pct, demand_pct)) in c.baselines.iter().zip(baseline_savings(c)) {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {:.2} | {:+.1} % | {:.2} | {:+.1} % | {:+.1} % | {} / {} |",
+                    "| {} | {} | {:.2} | {:+.1} % | {:.2} | {:+.1} % | {:+.1} % | {:.1} / {:.1} % | {} / {} |",
                     c.name,
                     b.name,
                     b.dry.energy_kwh / 1000.0,
@@ -178,6 +178,8 @@ pub fn summary_md(s: &CabinAirStudy) -> String {
                     b.fixed.energy_kwh / 1000.0,
                     demand_pct,
                     change_pct(e("fixed"), b.fixed.energy_kwh),
+                    b.fixed.mean_ppd_pct,
+                    variant(c, "demand").map_or(f64::NAN, |v| v.mean_ppd_pct),
                     b.dry.unmet_h,
                     b.fixed.unmet_h
                 );
