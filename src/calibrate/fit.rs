@@ -29,7 +29,6 @@ use nalgebra_lm::{DMatrix, DVector, Dyn};
 use serde::Serialize;
 
 use crate::calibrate::params::{Param, dscale_du, scale_from_u, u_from_scale};
-use crate::calibrate::signature::Signature;
 
 /// ASSUMPTION: 1e-6 of the largest singular value of the column-scaled
 /// Jacobian: a direction 10⁶ times less visible than the best one is
@@ -46,6 +45,14 @@ const AT_BOUND: f64 = 1e-3;
 const STARTS: usize = 5;
 /// Step of the central differences in u.
 const DIFF_STEP_U: f64 = 1e-5;
+
+/// A model the fit calibrates: the energy (kWh) of records `which` (indices)
+/// with the parameters at `scales` (in the order of [`Param::ALL`]). The
+/// aggregate record's energy signature and the time series' quasi-stationary
+/// windows are two.
+pub trait EnergyModel {
+    fn energies_kwh(&self, scales: &[f64; 4], which: &[usize]) -> Result<Vec<f64>, String>;
+}
 
 /// What the fit says about one parameter.
 #[derive(Debug, Clone, Serialize)]
@@ -79,7 +86,7 @@ pub struct Fit {
 
 /// The least-squares problem in u for the free parameters.
 struct Problem<'a> {
-    sig: &'a Signature,
+    sig: &'a dyn EnergyModel,
     which: &'a [usize],
     y_kwh: &'a [f64],
     free: Vec<Param>,
@@ -147,7 +154,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
 /// energies `y_kwh`. `not_identifiable_from_data` names parameters already
 /// known not to be (with the reason), e.g. for too little variation.
 pub fn fit(
-    sig: &Signature,
+    sig: &dyn EnergyModel,
     which: &[usize],
     y_kwh: &[f64],
     not_identifiable_from_data: &[(Param, String)],

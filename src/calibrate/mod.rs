@@ -11,12 +11,21 @@
 //! written as a bus file like any other ([`bus_file`]) with a report
 //! ([`report`]). [`synthetic`] makes records from a known bus, for the
 //! tests, the benchmark and the documentation's example.
+//!
+//! From a time-series record (candump logs, [`logs`]): hourly windows in
+//! which the cabin held steady, each modelled by the steady state at the
+//! window's mean conditions and its measured cabin temperature
+//! ([`quasi_steady`], which says why this and not output error on the
+//! dynamic model), fitted by the same least squares, and scored on the
+//! last days of the record, held out.
 
 pub mod aggregates;
 pub mod bus_file;
 pub mod fit;
+pub mod logs;
 pub mod metrics;
 pub mod params;
+pub mod quasi_steady;
 pub mod report;
 pub mod signature;
 pub mod synthetic;
@@ -55,7 +64,19 @@ pub struct Calibration {
     pub seconds: f64,
     /// (index, measured, model) of every period with the calibrated bus.
     pub per_period: Vec<(usize, f64, f64, bool)>,
+    /// What a period's model is (for the reports).
+    pub model: &'static str,
+    /// Held-out cabin-temperature RMSE (K), where the record has it.
+    pub t_cab_rmse_k: Option<f64>,
+    /// What else the reports say about the record (windows left out).
+    pub notes: Vec<String>,
 }
+
+/// The aggregate record's model, in the reports.
+pub const SIGNATURE_MODEL: &str =
+    "energy signature: the baseline controller's steady-state power at each period's mean conditions × hours";
+/// The time series' model, in the reports.
+pub const QUASI_STEADY_MODEL: &str = "quasi-stationary windows: the steady state at each steady hour's mean conditions and measured cabin temperature × hours";
 
 /// Which periods are held out: every `every`-th (the 5th, 10th, … with 5),
 /// so that every season is in both; none with `every` 0.
@@ -122,5 +143,120 @@ pub fn calibrate_aggregates(
             .map(|i| (i, periods[i].hvac_kwh, model[i], held.contains(&i)))
             .collect(),
         fit,
+        model: SIGNATURE_MODEL,
+        t_cab_rmse_k: None,
+        notes: Vec::new(),
+    })
+}
+
+/// Fewest steady windows the time-series fit accepts.
+pub const MIN_FIT_WINDOWS: usize = 8;
+
+/// Calibrate from a time-series record read into `windows` (in time
+/// order), the last `holdout_days` days held out.
+pub fn calibrate_logs(
+    prior: &BusConfig,
+    ghi: &GhiDecomposition,
+    windows: &[logs::Window],
+    holdout_days: f64,
+) -> Result<Calibration, String> {
+    let t0 = Instant::now();
+    let mut left_out: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    let steady: Vec<logs::Window> = windows
+        .iter()
+        .filter(|w| match quasi_steady::unsteady_reason(w) {
+            Some(why) => {
+                *left_out.entry(why).or_default() += 1;
+                false
+            }
+            None => true,
+        })
+        .cloned()
+        .collect();
+    let end_s = windows
+        .iter()
+        .map(|w| w.start_s + w.hours * 3600.0)
+        .fold(f64::MIN, f64::max);
+    let cut_s = end_s - holdout_days * 86_400.0;
+    let (fitted, held): (Vec<usize>, Vec<usize>) = (0..steady.len()).partition(|&i| steady[i].start_s < cut_s);
+    if fitted.len() < MIN_FIT_WINDOWS {
+        return Err(format!(
+            "{} steady windows to fit (of {} read, after holding out the last {holdout_days} days): at least {MIN_FIT_WINDOWS} needed; left out: {}",
+            fitted.len(),
+            windows.len(),
+            left_out
+                .iter()
+                .map(|(why, n)| format!("{n} ({why})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let model = quasi_steady::QuasiSteady::new(prior, ghi, &steady)?;
+    let y: Vec<f64> = fitted
+        .iter()
+        .map(|&i| steady[i].p_hvac_w * steady[i].hours / 1000.0)
+        .collect();
+    let mut known: Vec<(Param, String)> = Vec::new();
+    let (lo, hi) = fitted.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &i| {
+        (lo.min(steady[i].t_amb_c), hi.max(steady[i].t_amb_c))
+    });
+    if hi - lo < MIN_T_AMB_SPAN_K {
+        for p in Param::ALL {
+            known.push((
+                p,
+                format!(
+                    "too little variation: the fitted windows' t_amb_c spans {:.1} K (at least {MIN_T_AMB_SPAN_K} K needed)",
+                    hi - lo
+                ),
+            ));
+        }
+    }
+    let fit = fit::fit(&model, &fitted, &y, &known)?;
+    let all: Vec<usize> = (0..steady.len()).collect();
+    let e_model = fit::EnergyModel::energies_kwh(&model, &fit.scales, &all)?;
+    let measured = |i: usize| steady[i].p_hvac_w * steady[i].hours / 1000.0;
+    let pick = |idx: &[usize]| -> (Vec<f64>, Vec<f64>) { idx.iter().map(|&i| (measured(i), e_model[i])).unzip() };
+    let (fy, fm) = pick(&fitted);
+    let (hy, hm) = pick(&held);
+    let mut sq = 0.0;
+    for &i in &held {
+        let t = model.t_cab_for_power_c(&fit.scales, i, steady[i].p_hvac_w)?;
+        sq += (t - steady[i].t_cab_c).powi(2);
+    }
+    let t_cab_rmse_k = (!held.is_empty()).then(|| (sq / held.len() as f64).sqrt());
+    let mut absent_columns = Vec::new();
+    for (name, absent) in [
+        ("passengers", steady.iter().all(|w| w.passengers.is_none())),
+        ("door_frac", steady.iter().all(|w| w.door_frac.is_none())),
+        ("ghi_w_m2", steady.iter().all(|w| w.ghi_w_m2.is_none())),
+    ] {
+        if absent {
+            absent_columns.push(name);
+        }
+    }
+    let mut notes = vec![format!(
+        "{} windows of {:.2} h read, {} steady; the last {holdout_days} days held out",
+        windows.len(),
+        windows.first().map_or(0.0, |w| w.hours),
+        steady.len()
+    )];
+    for (why, n) in &left_out {
+        notes.push(format!("{n} windows left out: {why}"));
+    }
+    Ok(Calibration {
+        fit_metrics: metrics::metrics(&fy, &fm, fit.p),
+        holdout: metrics::metrics(&hy, &hm, fit.p),
+        fitted_periods: fitted.len(),
+        holdout_periods: held.len(),
+        mean_period_h: steady.iter().map(|w| w.hours).sum::<f64>() / steady.len() as f64,
+        absent_columns,
+        seconds: t0.elapsed().as_secs_f64(),
+        per_period: (0..steady.len())
+            .map(|i| (i, measured(i), e_model[i], held.contains(&i)))
+            .collect(),
+        fit,
+        model: QUASI_STEADY_MODEL,
+        t_cab_rmse_k,
+        notes,
     })
 }

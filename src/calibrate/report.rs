@@ -43,14 +43,15 @@ pub fn json(c: &Calibration, source: &str, controller: &str, bus: &str, out: Opt
         );
     }
     let mut holdout = metrics_json(&c.holdout);
-    holdout["t_cab_rmse_k"] = Value::Null;
+    holdout["t_cab_rmse_k"] = json!(c.t_cab_rmse_k);
     holdout["periods"] = json!(c.holdout_periods);
     json!({
         "source": source,
         "controller": controller,
         "bus": bus,
         "out": out,
-        "model": "energy signature: the baseline controller's steady-state power at each period's mean conditions × hours",
+        "model": c.model,
+        "notes": c.notes,
         "periods": {"fitted": c.fitted_periods, "held_out": c.holdout_periods, "mean_hours": c.mean_period_h},
         "absent_columns": c.absent_columns,
         "parameters": params,
@@ -82,10 +83,15 @@ fn fmt_metrics(m: &Option<Metrics>) -> String {
 pub fn markdown(c: &Calibration, source: &str, controller: &str, bus: &str) -> String {
     let mut s = format!(
         "# Calibration of {bus}\n\nFrom `{source}`: {} periods fitted, {} held out (mean period {:.1} h), \
-         under the baseline controller \"{controller}\". Model: the energy signature (the controller's \
-         steady-state power at each period's mean conditions × hours).\n\n",
-        c.fitted_periods, c.holdout_periods, c.mean_period_h
+         under the controller \"{controller}\". Model: {}.\n\n",
+        c.fitted_periods, c.holdout_periods, c.mean_period_h, c.model
     );
+    for n in &c.notes {
+        s += &format!("- {n}\n");
+    }
+    if !c.notes.is_empty() {
+        s += "\n";
+    }
     if !c.absent_columns.is_empty() {
         s += &format!(
             "Columns absent (taken as 0 in every period): {}.\n\n",
@@ -126,10 +132,13 @@ pub fn markdown(c: &Calibration, source: &str, controller: &str, bus: &str) -> S
     }
     s += &format!(
         "\n## Fit metrics (ASHRAE Guideline 14, degrees of freedom n − p)\n\n\
-         - held-out periods: {}\n- fitted periods: {}\n\n\
+         - held-out periods: {}{}\n- fitted periods: {}\n\n\
          Thresholds: hourly data CV(RMSE) ≤ {} % and |NMBE| ≤ {} %, monthly ≤ {} % and ≤ {} %. \
          This record: {}.\n",
         fmt_metrics(&c.holdout),
+        c.t_cab_rmse_k
+            .map(|k| format!("; cabin-temperature RMSE {k:.3} K"))
+            .unwrap_or_default(),
         fmt_metrics(&c.fit_metrics),
         HOURLY.0,
         HOURLY.1,

@@ -16,6 +16,7 @@ use chrono::Datelike;
 
 use crate::baseline::{Baseline, RadiantUse, hold};
 use crate::calibrate::aggregates::Period;
+use crate::calibrate::fit::EnergyModel;
 use crate::calibrate::params::scaled_bus;
 use crate::physics::config::BusConfig;
 use crate::physics::ghi::GhiDecomposition;
@@ -100,5 +101,11 @@ impl Signature {
                 Ok(s.p_tot_w * hours / 1000.0)
             })
             .collect()
+    }
+}
+
+impl EnergyModel for Signature {
+    fn energies_kwh(&self, scales: &[f64; 4], which: &[usize]) -> Result<Vec<f64>, String> {
+        Signature::energies_kwh(self, scales, which)
     }
 }

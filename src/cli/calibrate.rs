@@ -1,23 +1,27 @@
 //! `hvac-setpoint calibrate`: fit the bus file to an operator's aggregate
-//! record (see [`crate::calibrate`]), write the calibrated bus file and
-//! the report; `--residuals-stdin` serves the fit's residual function to
-//! an independent optimiser (the scipy cross-check of the tests).
+//! record (`--aggregates`) or time series (`--logs`, candump logs; see
+//! [`crate::calibrate`]), write the calibrated bus file and the report;
+//! `--residuals-stdin` serves the aggregate fit's residual function to an
+//! independent optimiser (the scipy cross-check of the tests).
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 use anyhow::{Context, anyhow};
-use clap::Args;
+use clap::{ArgGroup, Args};
 
 use crate::baseline::BaselinesConfig;
-use crate::calibrate::{self, aggregates, params::Param, report, signature::Signature};
+use crate::calibrate::{self, Calibration, aggregates, logs, params::Param, report, signature::Signature};
 use crate::physics::config::BusConfig;
 
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("record").required(true).args(["aggregates", "logs"])))]
 #[command(after_long_help = "\
 Examples:
   hvac-setpoint calibrate --aggregates fleet-2025.csv --controller \"daemon fallback\" \\
       --bus config/bus.toml --out calibrated.toml --report cal.md
+  hvac-setpoint calibrate --logs day1.log day2.log day3.log --bus config/bus.toml \\
+      --out calibrated.toml --holdout-days 2 --report cal.md
   hvac-setpoint table build --bus calibrated.toml --out lookup/calibrated.table
 
 The CSV: a header `start,hours,t_amb_c,hvac_kwh` and, where known,
@@ -34,16 +38,35 @@ at 1 and is reported as not identifiable. Every fifth period is held out
 of the fit and scored by CV(RMSE) and NMBE (Guideline 14, n − p degrees of
 freedom). See docs/calibration.md.
 
---residuals-stdin (for cross-checks): reads lines of four scales in the
+The logs (`candump -L`, as `simulate --candump` writes them), decoded with
+the DBC (default: the bundled config/bus.dbc): cabin temperature SPN 170,
+ambient SPN 171, irradiance SPN 2610, the doors (DC2), the count on board
+(PC) and the HVAC electric power (--power-signal MESSAGE.SIGNAL). They are
+cut into hourly windows; a window whose cabin temperature held steady is
+modelled by the steady state at its mean conditions and measured cabin
+temperature (quasi-stationary windows), the others are left out. The last
+--holdout-days days are held out and scored by hourly CV(RMSE), NMBE and
+the cabin-temperature RMSE (K).
+
+--residuals-stdin (for cross-checks, with --aggregates): reads lines of four scales in the
 order above from stdin and writes, per line, a JSON array of the fitted
 periods' residuals E_model − E_measured (kWh); nothing else is done.")]
 pub struct CalibrateArgs {
     /// The aggregate record (CSV, see below).
     #[arg(long, value_name = "FILE.csv")]
-    pub aggregates: PathBuf,
-    /// The baseline the buses ran (a `name` of the baselines file).
-    #[arg(long, value_name = "BASELINE_NAME")]
-    pub controller: String,
+    pub aggregates: Option<PathBuf>,
+    /// The time-series record: candump -L logs (see below).
+    #[arg(long, value_name = "LOG", num_args = 1..)]
+    pub logs: Vec<PathBuf>,
+    /// The baseline the buses ran (a `name` of the baselines file), with
+    /// --aggregates.
+    #[arg(
+        long,
+        value_name = "BASELINE_NAME",
+        required_unless_present = "logs",
+        conflicts_with = "logs"
+    )]
+    pub controller: Option<String>,
     /// The prior bus file (default: config/bus.toml, else the built-in).
     #[arg(long)]
     pub bus: Option<PathBuf>,
@@ -63,12 +86,46 @@ pub struct CalibrateArgs {
     /// Print the report as JSON instead of the summary.
     #[arg(long)]
     pub json: bool,
-    /// Hold out every N-th period from the fit for the metrics (0: none).
+    /// Hold out every N-th period from the fit for the metrics (0: none),
+    /// with --aggregates.
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub holdout_every: usize,
+    /// Hold out the last N days of the logs from the fit, with --logs.
+    #[arg(long, default_value_t = 2.0, value_name = "N", conflicts_with = "aggregates")]
+    pub holdout_days: f64,
+    /// The CAN database of the logs (default: the bundled config/bus.dbc).
+    #[arg(long, conflicts_with = "aggregates")]
+    pub dbc: Option<PathBuf>,
+    /// The DBC signal of the HVAC's electric power in the logs.
+    #[arg(long, value_name = "MESSAGE.SIGNAL", default_value = logs::DEFAULT_POWER_SIGNAL)]
+    pub power_signal: String,
     /// Serve the residual function on stdin/stdout instead of fitting.
-    #[arg(long)]
+    #[arg(long, requires = "aggregates")]
     pub residuals_stdin: bool,
+}
+
+/// The decoder of `--dbc`, or the bundled one.
+fn decoder(dbc: Option<&std::path::Path>) -> anyhow::Result<crate::can::Decoder> {
+    Ok(match dbc {
+        Some(p) => crate::can::Decoder::from_dbc_file(p)?,
+        None => crate::can::Decoder::from_dbc_str(crate::can::DEFAULT_DBC, crate::can::DEFAULT_DBC_PATH)?,
+    })
+}
+
+/// Read the logs into hourly windows.
+pub fn read_logs(
+    paths: &[PathBuf],
+    decoder: &crate::can::Decoder,
+    power_signal: &str,
+) -> anyhow::Result<Vec<logs::Window>> {
+    let mut reader = logs::LogReader::new(decoder, power_signal, 3600.0).map_err(|e| anyhow!(e))?;
+    for p in paths {
+        let f = std::fs::File::open(p).with_context(|| format!("cannot read {}", p.display()))?;
+        reader
+            .read(std::io::BufReader::with_capacity(1 << 16, f), &p.display().to_string())
+            .map_err(|e| anyhow!(e))?;
+    }
+    Ok(reader.finish())
 }
 
 pub fn run(a: CalibrateArgs) -> anyhow::Result<()> {
@@ -84,57 +141,89 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<()> {
     }
     let bus_text = crate::physics::config::read_file(&bus_found.path, "pass an existing file with --bus")?;
     let prior = BusConfig::from_toml_str(&bus_text, &bus_found.path)?;
+    let grid_text = crate::physics::config::read_file(&grid_found.path, "pass an existing file with --grid")?;
+    let ghi = crate::table::grid::GridConfig::from_toml_str(&grid_text, &grid_found.path)?.ghi;
+    let Some(aggregates_path) = a.aggregates.clone() else {
+        if !(a.holdout_days.is_finite() && a.holdout_days >= 0.0) {
+            return Err(anyhow!("--holdout-days {}: give a number of days ≥ 0", a.holdout_days));
+        }
+        let dec = decoder(a.dbc.as_deref())?;
+        let windows = read_logs(&a.logs, &dec, &a.power_signal)?;
+        let source = a
+            .logs
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" ");
+        let cal = calibrate::calibrate_logs(&prior, &ghi, &windows, a.holdout_days).map_err(|e| anyhow!(e))?;
+        return write_outputs(
+            &a,
+            &cal,
+            &bus_text,
+            &bus_found.path,
+            &source,
+            "as recorded (closed loop)",
+        );
+    };
+    let controller = a
+        .controller
+        .clone()
+        .ok_or_else(|| anyhow!("--controller is needed with --aggregates"))?;
     let baselines = BaselinesConfig::load(&base_found.path)?;
     let baseline = baselines
         .baselines
         .iter()
-        .find(|b| b.name == a.controller)
+        .find(|b| b.name == controller)
         .ok_or_else(|| {
             let names: Vec<String> = baselines.baselines.iter().map(|b| format!("{:?}", b.name)).collect();
             anyhow!(
                 "{}: no baseline named {:?} (there are {})",
                 base_found.path.display(),
-                a.controller,
+                controller,
                 names.join(", ")
             )
         })?;
-    let grid_text = crate::physics::config::read_file(&grid_found.path, "pass an existing file with --grid")?;
-    let ghi = crate::table::grid::GridConfig::from_toml_str(&grid_text, &grid_found.path)?.ghi;
     let csv_text = crate::bounded_io::read_text_capped(
-        &a.aggregates,
+        &aggregates_path,
         crate::bounded_io::caps::CONFIG_BYTES * 16,
         "aggregate record",
     )
-    .with_context(|| format!("cannot read {}", a.aggregates.display()))?;
-    let periods = aggregates::parse(&csv_text, &a.aggregates)?;
-    let source = a.aggregates.display().to_string();
+    .with_context(|| format!("cannot read {}", aggregates_path.display()))?;
+    let periods = aggregates::parse(&csv_text, &aggregates_path)?;
+    let source = aggregates_path.display().to_string();
     let prefix = |e: String| anyhow!("{source}: {e}");
     if a.residuals_stdin {
         return serve_residuals(&prior, baseline, &ghi, &periods, a.holdout_every).map_err(prefix);
     }
-    let out_path = a.out.as_ref().ok_or_else(|| anyhow!("--out is needed"))?;
     let cal = calibrate::calibrate_aggregates(&prior, baseline, &ghi, &periods, a.holdout_every).map_err(prefix)?;
-    let text = calibrate::bus_file::calibrated_text(
-        &bus_text,
-        &bus_found.path,
-        &prior,
-        &cal.fit,
-        &source,
-        cal.fitted_periods,
-    )
-    .map_err(|e| anyhow!(e))?;
+    write_outputs(&a, &cal, &bus_text, &bus_found.path, &source, &controller)
+}
+
+/// The calibrated bus file, the report and the summary (or the JSON).
+fn write_outputs(
+    a: &CalibrateArgs,
+    cal: &Calibration,
+    bus_text: &str,
+    bus_path: &std::path::Path,
+    source: &str,
+    controller: &str,
+) -> anyhow::Result<()> {
+    let prior = BusConfig::from_toml_str(bus_text, bus_path)?;
+    let out_path = a.out.as_ref().ok_or_else(|| anyhow!("--out is needed"))?;
+    let text = calibrate::bus_file::calibrated_text(bus_text, bus_path, &prior, &cal.fit, source, cal.fitted_periods)
+        .map_err(|e| anyhow!(e))?;
     std::fs::write(out_path, text).with_context(|| format!("cannot write {}", out_path.display()))?;
-    let bus_name = bus_found.path.display().to_string();
+    let bus_name = bus_path.display().to_string();
     if let Some(r) = &a.report {
-        std::fs::write(r, report::markdown(&cal, &source, &a.controller, &bus_name))
+        std::fs::write(r, report::markdown(cal, source, controller, &bus_name))
             .with_context(|| format!("cannot write {}", r.display()))?;
     }
     let mut out = super::stdout();
     if a.json {
         let v = report::json(
-            &cal,
-            &source,
-            &a.controller,
+            cal,
+            source,
+            controller,
             &bus_name,
             Some(&out_path.display().to_string()),
         );
@@ -158,6 +247,9 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<()> {
                 m.n, m.cv_rmse_pct, m.nmbe_pct
             )?,
             None => writeln!(out, "held out: no metrics (too few periods)")?,
+        }
+        if let Some(k) = cal.t_cab_rmse_k {
+            writeln!(out, "held out: cabin-temperature RMSE {k:.3} K")?;
         }
         writeln!(out, "wrote {} ({:.2} s)", out_path.display(), cal.seconds)?;
     }
