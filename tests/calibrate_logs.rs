@@ -306,30 +306,26 @@ fn the_binary_reads_logs_and_writes_the_report() {
         .collect();
     let bad = dir.path().join("no-cabin.log");
     std::fs::write(&bad, no_cabin).unwrap();
-    let o = bin()
-        .args(["calibrate", "--logs"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && e.contains("no-cabin.log") && e.contains("SPN 170"),
-        "{e}"
-    );
+    let e = refused(&bad, &out);
+    assert!(e.contains("no-cabin.log") && e.contains("SPN 170"), "{e}");
     // A line that is not candump: the file and the line.
     let bad = dir.path().join("garbled.log");
     std::fs::write(&bad, format!("{}not a frame\n", &text[..text.find('\n').unwrap() + 1])).unwrap();
+    let e = refused(&bad, &out);
+    assert!(e.contains("garbled.log line 2"), "{e}");
+}
+
+/// The error of `calibrate --logs LOG --out OUT`, which must fail.
+fn refused(log: &Path, out: &Path) -> String {
     let o = bin()
         .args(["calibrate", "--logs"])
-        .arg(&bad)
+        .arg(log)
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("garbled.log line 2"), "{e}");
+    assert!(!o.status.success());
+    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// The benchmark's record (docs/calibration.md, "Speed"): ten days of
