@@ -69,6 +69,9 @@ pub struct Window {
     pub ghi_w_m2: Option<f64>,
     /// The unit both heated and cooled within the window.
     pub mixed_modes: bool,
+    /// The fraction of the power frames with the unit idle (0 where the
+    /// log has no unit mode).
+    pub idle_frac: f64,
     /// No gap longer than [`MAX_GAP_S`], readings to both ends.
     pub complete: bool,
 }
@@ -115,6 +118,7 @@ struct Acc {
     sum_pass: f64,
     heating: bool,
     cooling: bool,
+    n_idle: u64,
 }
 
 /// Reads logs one after the other into windows.
@@ -288,6 +292,7 @@ impl<'d> LogReader<'d> {
                 n_pow += 1;
             }
             match mode {
+                Some(0.0) => acc.n_idle += 1,
                 Some(1.0) => acc.heating = true,
                 Some(2.0) => acc.cooling = true,
                 _ => {}
@@ -390,6 +395,7 @@ impl<'d> LogReader<'d> {
                     passengers: (a.n_pass > 0).then(|| a.sum_pass / a.n_pass as f64),
                     ghi_w_m2: (a.n_ghi > 0).then(|| a.sum_ghi / a.n_ghi as f64),
                     mixed_modes: a.heating && a.cooling,
+                    idle_frac: a.n_idle as f64 / a.n_pow as f64,
                     complete,
                 }
             })

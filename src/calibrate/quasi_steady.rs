@@ -66,12 +66,20 @@ pub const MAX_T_CAB_STD_K: f64 = 3.0;
 /// store is not.
 pub const MAX_T_CAB_DRIFT_K: f64 = 1.0;
 
+/// ASSUMPTION: a window in which the unit stood idle for more than a
+/// quarter of its power frames is not held by the unit: the cabin floated
+/// (warmed by sun and passengers between the setpoints), and the steady
+/// state at its mean temperature is not what the unit delivered.
+pub const MAX_IDLE_FRAC: f64 = 0.25;
+
 /// Whether a window is one the model applies to, and if not, why.
 pub fn unsteady_reason(w: &Window) -> Option<&'static str> {
     if !w.complete {
         Some("a gap in the cabin temperature")
     } else if w.mixed_modes {
         Some("the unit both heated and cooled")
+    } else if w.idle_frac > MAX_IDLE_FRAC {
+        Some("the unit stood idle (the cabin floated)")
     } else if w.t_cab_std_k > MAX_T_CAB_STD_K {
         Some("the cabin temperature varied")
     } else if w.t_cab_drift_k.abs() > MAX_T_CAB_DRIFT_K {
