@@ -80,6 +80,7 @@ impl Conditions for Route {
                 zeta_sh: self.zeta_sh,
             },
             ghi_w_m2,
+            outdoor: Default::default(),
         })
     }
 }
