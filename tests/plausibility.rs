@@ -218,7 +218,9 @@ async fn the_status_lists_each_signals_health() {
             "inputs.passengers",
             "inputs.doors",
             "feedback.cabin_temperature",
-            "feedback.cabin_humidity"
+            "feedback.cabin_humidity",
+            "feedback.cabin_co2",
+            "feedback.ambient_humidity"
         ]
     );
     let cab = &signals[4];
