@@ -171,7 +171,7 @@ fn unlimited_capacity_and_todays_curve_are_todays_results() {
     let mut compared = 0;
     let mut rh_on = 0;
     for (i, s) in scenarios.iter().enumerate() {
-        let r = evaluate::hour(&bare, &radiant, &systems, &windows, (&[], 0), s);
+        let r = evaluate::hour(&bare, &radiant, &systems, &windows, (&[], 0), s, false);
         for (w, _) in half_widths.iter().enumerate() {
             for (ci, c) in study_concepts.iter().enumerate() {
                 let k = usize::from(c.heating == Heating::Hp);
@@ -254,7 +254,7 @@ fn capacity_limits_never_lower_the_energy() {
         let (mut held, mut unmet) = (0, 0);
         let mut energy = vec![0.0; systems.len()];
         for s in &set.scenarios {
-            let r = evaluate::hour(&bare, &[], &systems, &[w], (&[], 0), s);
+            let r = evaluate::hour(&bare, &[], &systems, &[w], (&[], 0), s, false);
             let free = r.off[0][0].unwrap();
             assert!(free.met);
             for (k, o) in r.off[0].iter().enumerate().skip(1) {
@@ -304,6 +304,7 @@ fn quick_climates() -> &'static (ClimateStudy, PathBuf) {
                 climates_file: root().join("config/climates.toml"),
                 weather_files: Vec::new(),
                 quick: true,
+                ventilated: false,
             },
             &StudyConfig::bundled(),
             &BusConfig::bundled(),
@@ -485,11 +486,89 @@ fn the_smallest_capacity_is_exact() {
     let w = PmvWindow::new(-s.config.sizing.half_width, s.config.sizing.half_width).unwrap();
     let (mut short_at, mut short_below) = (0, 0);
     for sc in &set.scenarios {
-        let r = evaluate::hour(&bare, &[], &systems, &[w], (&[], 0), sc);
+        let r = evaluate::hour(&bare, &[], &systems, &[w], (&[], 0), sc, false);
         let (a, b) = (r.off[0][0].unwrap(), r.off[0][1].unwrap());
         short_at += usize::from(!a.met && a.heating);
         short_below += usize::from(!b.met && b.heating);
     }
     assert_eq!(short_at, 0);
     assert!(short_below > 0);
+}
+
+/// On the ventilated bus (`study --climates --ventilated`) the climate
+/// evaluation prices the coil's whole load, the latent heat with the
+/// sensible, as the solver itself does: with unlimited capacity and the
+/// bus file's own COP, every hour's power is the solver's on the same bus
+/// at the hour's own humidity, in Miami's quick year, where the coil
+/// condenses water in most cooling hours. Pricing the sensible heat alone
+/// (the dry bus's rule) would fail here.
+#[test]
+fn the_ventilated_bus_prices_the_latent_heat_as_the_solver_does() {
+    use hvac_setpoint::physics::cabin_air_config::{AirOverride, FreshAir, Humidity};
+    use hvac_setpoint::solver::{RadiantChoice, ScenarioSolver};
+    std::env::set_current_dir(root()).unwrap();
+    let mut bus = BusConfig::bundled();
+    let section = bus
+        .cabin_air
+        .clone()
+        .expect("the bundled bus has a [cabin_air] section");
+    bus.cabin_air = Some(section.with_modes(Humidity::Balance, FreshAir::Fixed));
+    let base = BusModel::new(bus.clone()).unwrap();
+    let bare = base.with_radiant_heaters(0.0, base.t_rh_target_c).unwrap();
+    let cfg = ClimatesConfig::load(root().join("config/climates.toml")).unwrap();
+    let spec = cfg.climates.iter().find(|c| c.id == "miami").unwrap();
+    let (set, ..) = climates::climate_scenarios(spec, &StudyConfig::bundled(), &base, true).unwrap();
+    let systems = vec![resolved("HP", HvacSystem::from_bus(&bus, Heating::Hp))];
+    let w = PmvWindow::new(-0.5, 0.5).unwrap();
+    let (mut compared, mut latent_h) = (0, 0);
+    for s in &set.scenarios {
+        let r = evaluate::hour(&bare, &[], &systems, &[w], (&[], 0), s, true);
+        let air = AirOverride::weather(s.rh_amb_pct, s.p_amb_pa);
+        let want = ScenarioSolver::with_air(&bare, &s.scenario, air)
+            .and_then(|sv| sv.min_power(w, RadiantChoice::Off, false))
+            .map(|sol| sol.best)
+            .ok();
+        let got = r.off[0][0];
+        match (&want, got) {
+            (Some(st), Some(o)) => {
+                assert!(o.met, "unlimited capacity holds every hour");
+                assert!(
+                    (o.p_tot_w - st.p_tot_w).abs() <= 1e-9 * st.p_tot_w.abs().max(1.0),
+                    "hour at {} °C, {:?} % RH: priced {} W, the solver's {} W (latent {} W)",
+                    s.scenario.t_amb_c,
+                    s.rh_amb_pct,
+                    o.p_tot_w,
+                    st.p_tot_w,
+                    st.q_coil_latent_w
+                );
+                latent_h += usize::from(st.q_coil_latent_w > 100.0);
+                compared += 1;
+            }
+            (None, None) => {}
+            _ => panic!("the evaluation and the solver disagree on whether the hour solves"),
+        }
+    }
+    assert!(
+        compared > 300 && latent_h > 50,
+        "{compared} hours compared, {latent_h} with more than 100 W of latent heat (347 and 94 when written)"
+    );
+}
+
+/// `--ventilated` belongs to the climate study: alone it is refused with
+/// what to add, and nothing is written.
+#[test]
+fn ventilated_without_the_climate_study_is_refused() {
+    let out_dir = scratch("ventilated-alone");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let o = bin()
+        .args(["study", "--quick", "--ventilated", "--no-progress", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--ventilated applies to the climate study") && err.contains("--climates"),
+        "{err}"
+    );
+    assert!(!out_dir.join("summary.json").exists(), "nothing written");
 }

@@ -70,7 +70,11 @@ Climate study (--climates, or --weather more than once):
   capacity that holds the window. Extra outputs: climates.csv,
   tipping_points.csv, sizing.csv, sizing_required.csv, fig11_climates.svg,
   fig12_sizing.svg, and the Climates and Sizing sections of
-  summary.md (the `climates` object of summary.json).
+  summary.md (the `climates` object of summary.json). With --ventilated,
+  on the bus with its cabin air: the water and CO2 balances at each
+  hour's outdoor humidity, the fixed fresh air per passenger of today's
+  buses, the coil's latent heat priced with the sensible, so that the
+  tipping points, unmet hours and sizing include them.
 
 Dynamic year (--dynamic): every climate (or --weather file) × the daemon
 and each baseline: every service day through the dynamic bus (a bus soaked
@@ -97,6 +101,7 @@ Examples:
   hvac-setpoint study --weather my_tmy.csv --lat 47.37 --lon 8.54 --out zurich
   hvac-setpoint study --weather data/weather/USA_IL_Chicago.OHare.Intl.AP.725300_TMY3.epw --dst us --out chicago
   hvac-setpoint study --climates --out climates
+  hvac-setpoint study --climates --ventilated --out climates-ventilated
   hvac-setpoint study --dynamic --out dynamic
   hvac-setpoint study --cabin-air --out cabin-air
   hvac-setpoint study --weather a.epw --weather b.csv --out two-climates
@@ -123,6 +128,12 @@ pub struct StudyArgs {
     /// systems, the tipping points and the heat pumps' sizing sweep.
     #[arg(long)]
     pub climates: bool,
+    /// With the climate study: the bus with its cabin air (the bus file's
+    /// [cabin_air] water and CO2 balances at each hour's outdoor humidity
+    /// and pressure, with the fixed fresh air per passenger) instead of
+    /// the paper's dry cabin.
+    #[arg(long, conflicts_with_all = ["dynamic", "cabin_air"])]
+    pub ventilated: bool,
     /// The dynamic bus over the year instead: every service day of every
     /// climate (or --weather file) closed loop under the daemon and each
     /// baseline, against the steady state for the same hours
@@ -167,6 +178,12 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
     let mut w = super::stdout();
     a.year.check()?;
     let climate_study = a.climates || a.weather.len() > 1;
+    if a.ventilated && !climate_study {
+        anyhow::bail!(
+            "--ventilated applies to the climate study: add --climates (or give --weather more than once); \
+             for the cabin air of one year use --cabin-air"
+        );
+    }
     let (main_weather, climate_weather) = if climate_study {
         (None, a.weather.clone())
     } else {
@@ -205,6 +222,7 @@ pub fn run(a: StudyArgs) -> anyhow::Result<()> {
             climates_file: f.path,
             weather_files: climate_weather,
             quick: a.quick,
+            ventilated: a.ventilated,
         }),
         progress: !a.no_progress,
         ..a.year.options(main_weather)

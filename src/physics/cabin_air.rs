@@ -315,6 +315,15 @@ pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
         }
     };
     let w_sat = psychro::saturation_humidity_ratio(inp.t_cab_c.clamp(psychro::T_MIN_C, psychro::T_MAX_C), p);
+    // With the coil dry the balance has a closed form (the solvers' heating
+    // states, most of a year's hours): no root search.
+    if coil_off
+        && (m_ex > 0.0 || n > 0.0)
+        && let Some(w) = dry_coil_humidity(inp, w_amb, m_ex, n)
+    {
+        let solved = if w < w_sat { (w, 0.0) } else { (w_sat, f(w_sat)) };
+        return finish(inp, w_amb, v_out, m_ex, solved);
+    }
     // A guess below saturation where f < 0 already says the root is below
     // it (f decreases): no need to look at saturated air.
     let f_guess = (w_guess > 0.0 && w_guess < w_sat).then(|| f(w_guess));
@@ -333,9 +342,52 @@ pub fn solve_from(inp: &AirInputs, w_amb: f64, w_guess: f64) -> AirState {
         let start = Start { w_guess, w_amb, m_ex };
         (root_decreasing(&f, &q_at, coil_off, 0.0, w_sat, inp, start, n), 0.0)
     };
-    let q_hvac_w = q_at(w_cab);
+    finish(inp, w_amb, v_out, m_ex, (w_cab, m_window))
+}
+
+/// The cabin's humidity ratio where the coil is dry, in closed form: with
+/// the passengers' latent heat linear in the vapour pressure (ISO 7730's
+/// diffusion and respiration terms, neither floored) and
+/// p_a = p·w/(ε + w), the balance G0 − G1·p_a(w) + ṁ_ex·(w∞ − w) = 0 times
+/// (ε + w) is the quadratic ṁ_ex·w² + (ṁ_ex·ε + G1·p − K)·w − K·ε = 0,
+/// K = G0 + ṁ_ex·w∞, whose positive root is taken in the form that does
+/// not cancel. `None` where a term is floored at the root (the root search
+/// then takes over).
+fn dry_coil_humidity(inp: &AirInputs, w_amb: f64, m_ex: f64, n: f64) -> Option<f64> {
+    let m = inp.met * MET_W_PER_M2;
+    let e_sw = (0.42 * (m - MET_W_PER_M2)).max(0.0);
+    let per_w = n * inp.a_du_m2 / H_FG_J_PER_KG;
+    let g0 = per_w * (3.05e-3 * (5733.0 - 6.99 * m) + e_sw + 1.7e-5 * m * 5867.0);
+    let g1 = per_w * (3.05e-3 + 1.7e-5 * m);
+    let (p, eps) = (inp.p_pa, psychro::MOLAR_RATIO);
+    let k = g0 + m_ex * w_amb;
+    let b = m_ex * eps + g1 * p - k;
+    let w = if m_ex > 0.0 {
+        let d = (b * b + 4.0 * m_ex * k * eps).sqrt();
+        if b > 0.0 {
+            2.0 * k * eps / (b + d)
+        } else {
+            (d - b) / (2.0 * m_ex)
+        }
+    } else {
+        k * eps / b
+    };
+    let p_a = psychro::vapour_pressure_from_humidity_ratio(w, p);
+    let unfloored = 5733.0 - 6.99 * m - p_a > 0.0 && 5867.0 - p_a > 0.0;
+    (w.is_finite() && w > 0.0 && unfloored).then_some(w)
+}
+
+/// The air state at the solved cabin humidity ratio `w_cab` (and the water
+/// condensing on the windows, kg/s).
+fn finish(inp: &AirInputs, w_amb: f64, v_out: f64, m_ex: f64, (w_cab, m_window): (f64, f64)) -> AirState {
+    let p = inp.p_pa;
+    let q_hvac_w = if inp.latent_into_hvac {
+        inp.q_hvac_w + passenger_vapour_kg_s(inp, w_cab) * H_FG_J_PER_KG
+    } else {
+        inp.q_hvac_w
+    };
     let (m_coil, coil_state) = coil(inp, q_hvac_w, w_cab, w_amb);
-    let m_pass = vapour(w_cab);
+    let m_pass = passenger_vapour_kg_s(inp, w_cab);
     let m_exchange = m_ex * (w_cab - w_amb);
     let p_a = psychro::vapour_pressure_from_humidity_ratio(w_cab, p);
     let g_m3_h = co2_generation_m3_h(inp);
@@ -609,6 +661,30 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// With the coil dry, the closed form is the root search's root.
+        #[test]
+        fn the_dry_coil_closed_form_is_the_root(
+            t_amb in -30.0..30.0f64, rh_amb in 0.0..1.0f64, t_cab in 10.0..32.0f64,
+            n in 0.0..160.0f64, fresh in 0.0..3000.0f64, door in 0.0..2000.0f64,
+            q in 0.0..30_000.0f64,
+        ) {
+            let inp = AirInputs {
+                t_amb_c: t_amb, rh_amb, t_cab_c: t_cab, passengers: n,
+                v_fresh_m3_h: fresh, v_door_m3_h: door, q_hvac_w: q, ..base()
+            };
+            let w_amb = ambient_humidity_ratio(&inp);
+            let m_ex = inp.rho_kg_per_m3 * outdoor_air_m3_h(&inp) / 3600.0;
+            prop_assume!(m_ex > 0.0 || n > 0.0);
+            let f = |w: f64| passenger_vapour_kg_s(&inp, w) + m_ex * (w_amb - w);
+            let w_sat = psychro::saturation_humidity_ratio(t_cab, inp.p_pa);
+            prop_assume!(f(w_sat) < 0.0);
+            let start = Start { w_guess: f64::NAN, w_amb, m_ex };
+            let searched = root_decreasing(&f, &|_| q, true, 0.0, w_sat, &inp, start, n);
+            let closed = dry_coil_humidity(&inp, w_amb, m_ex, n).expect("no term floored");
+            prop_assert!((closed - searched).abs() <= 1e-12 * searched.max(1e-9),
+                "closed form {closed}, root search {searched}");
+        }
+
         #[test]
         fn balances_close(
             t_amb in -30.0..45.0f64, rh_amb in 0.0..1.0f64, t_cab in 10.0..32.0f64,

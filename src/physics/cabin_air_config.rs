@@ -114,6 +114,18 @@ pub struct CabinAirConfig {
 }
 
 impl CabinAirConfig {
+    /// This section with the humidity and fresh-air modes set: the
+    /// studies' cabins (the dry one of the paper also without leakage,
+    /// the doors its only air exchange).
+    pub fn with_modes(&self, humidity: Humidity, fresh_air: FreshAir) -> Self {
+        let mut a = self.clone();
+        (a.humidity, a.fresh_air) = (humidity, fresh_air);
+        if humidity == Humidity::Fixed && fresh_air == FreshAir::None {
+            a.leakage_m3_h = 0.0;
+        }
+        a
+    }
+
     /// The outdoor air through the unit with `passengers` on board (m³/h);
     /// with demand control the least it may take (a solve chooses the
     /// flow, [`crate::solver::fresh_air`]).

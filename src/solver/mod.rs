@@ -144,6 +144,12 @@ pub struct State {
     /// the one demand control chose; not written where it is 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub v_fresh_m3_h: f64,
+    /// The coil's latent load (W, water condensed out of the air), which
+    /// the COP prices with the sensible `q_hvac_w`: the unit's whole coil
+    /// load is `q_hvac_w - q_coil_latent_w`. 0 (and not written) without
+    /// the water balance.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub q_coil_latent_w: f64,
     /// The four rows of eq. (16) at this state (W).
     pub residuals_w: [f64; 4],
     /// Function evaluations the solver spent.
@@ -849,6 +855,7 @@ pub(crate) fn finish_state(
         clo: b.clo,
         flows,
         v_fresh_m3_h: b.terms.v_fresh_m3_h,
+        q_coil_latent_w,
         residuals_w,
         iterations,
     })

@@ -146,16 +146,12 @@ fn variant_models(bus: &BusConfig, bus_file: &Path) -> Result<Vec<BusModel>, Stu
         .iter()
         .map(|v| {
             let mut cfg = bus.clone();
-            let mut a = section.clone();
-            (a.humidity, a.fresh_air) = match *v {
+            let (humidity, fresh_air) = match *v {
                 "dry" => (Humidity::Fixed, FreshAir::None),
                 "fixed" => (Humidity::Balance, FreshAir::Fixed),
                 _ => (Humidity::Balance, FreshAir::Demand),
             };
-            if *v == "dry" {
-                a.leakage_m3_h = 0.0;
-            }
-            cfg.cabin_air = Some(a);
+            cfg.cabin_air = Some(section.with_modes(humidity, fresh_air));
             BusModel::new(cfg).map_err(|e| StudyError::Model {
                 path: bus_file.to_owned(),
                 message: e.to_string(),

@@ -13,6 +13,13 @@
 //! the bus file's COP this is exactly the study's [`super::super::concepts`]
 //! pricing (a test checks it hour by hour).
 //!
+//! On the ventilated bus (`study --climates --ventilated`) each hour is
+//! solved with its own outdoor humidity and pressure, and the unit prices
+//! its coil's whole load, latent heat included, as the solver does. A
+//! capacity limit is checked against that whole load; where it is short,
+//! the state at full capacity is solved with the sensible heat the coil
+//! has left beside the needed state's latent heat.
+//!
 //! Scenarios run on all cores in fixed batches, accumulated in scenario
 //! order, so the results are the same on every run.
 
@@ -20,6 +27,7 @@ use rayon::prelude::*;
 
 use super::config::ResolvedSystem;
 use crate::hvac::{Delivery, HvacSystem};
+use crate::physics::cabin_air_config::AirOverride;
 use crate::physics::model::BusModel;
 use crate::solver::{Mode, PmvWindow, RadiantChoice, ScenarioSolver, SolveError, State};
 use crate::study::aggregate::MonthlyMean;
@@ -106,15 +114,22 @@ fn price_branch(
         heating: s.mode != Mode::Cooling,
         rh_on,
     };
-    match sys.price(st.q_hvac_w, st.t_cab_c - t_amb_c, t_amb_c) {
+    // The unit prices its coil's whole load: the sensible heat and, with
+    // the water balance, the latent heat condensed out of the air.
+    match sys.price(st.q_hvac_w - st.q_coil_latent_w, st.t_cab_c - t_amb_c, t_amb_c) {
         Delivery::Held(p) => Ok(outcome(st, p.p_hvac_w, p.q_backup_w, true)),
         Delivery::Short { q_max_w } => {
             let at_max = if q_max_w == 0.0 {
                 solver.passive(rh_on)?
             } else {
-                solver.at_q_hvac(q_max_w, st, rh_on)?
+                // The coil at its capacity: sensible heat less the latent.
+                solver.at_q_hvac(q_max_w + st.q_coil_latent_w, st, rh_on)?
             };
-            let p = sys.price_at_capacity(at_max.q_hvac_w, at_max.t_cab_c - t_amb_c, t_amb_c);
+            let p = sys.price_at_capacity(
+                at_max.q_hvac_w - at_max.q_coil_latent_w,
+                at_max.t_cab_c - t_amb_c,
+                t_amb_c,
+            );
             let mut o = outcome(&at_max, p.p_hvac_w, p.q_backup_w, false);
             // The mode is the one the window asked for.
             o.heating = st.mode != Mode::Cooling;
@@ -149,7 +164,9 @@ pub struct HourResults {
 }
 
 /// Solve and price one hour: every system of the comparison at every
-/// window, and the sizing systems at window `sizing_window`.
+/// window, and the sizing systems at window `sizing_window`. With
+/// `weather_air`, the cabin air's inputs are the hour's own outdoor
+/// humidity and pressure (the ventilated bus); otherwise the bus file's.
 pub fn hour(
     bare: &BusModel,
     radiant: &[BusModel],
@@ -157,10 +174,19 @@ pub fn hour(
     windows: &[PmvWindow],
     sizing: (&[HvacSystem], usize),
     s: &StudyScenario,
+    weather_air: bool,
 ) -> HourResults {
     let t_amb = s.scenario.t_amb_c;
-    let off_solver = ScenarioSolver::new(bare, &s.scenario);
-    let rh_solvers: Vec<_> = radiant.iter().map(|m| ScenarioSolver::new(m, &s.scenario)).collect();
+    let air = if weather_air {
+        AirOverride::weather(s.rh_amb_pct, s.p_amb_pa)
+    } else {
+        AirOverride::default()
+    };
+    let off_solver = ScenarioSolver::with_air(bare, &s.scenario, air);
+    let rh_solvers: Vec<_> = radiant
+        .iter()
+        .map(|m| ScenarioSolver::with_air(m, &s.scenario, air))
+        .collect();
     let mut res = HourResults {
         off: Vec::with_capacity(windows.len()),
         rh: Vec::with_capacity(windows.len()),

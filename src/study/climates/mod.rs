@@ -55,6 +55,10 @@ pub struct ClimateOptions {
     pub weather_files: Vec<PathBuf>,
     /// Every `[quick] scenario_stride`-th hour only.
     pub quick: bool,
+    /// The ventilated bus: the `[cabin_air]` section's water and CO2
+    /// balances at each hour's outdoor humidity and pressure, with the
+    /// fixed fresh-air rate (the paper's dry cabin otherwise).
+    pub ventilated: bool,
 }
 
 /// Everything the climate study computed.
@@ -63,6 +67,8 @@ pub struct ClimateStudy {
     pub file: PathBuf,
     pub config: ClimatesConfig,
     pub quick: bool,
+    /// Solved on the ventilated bus ([`ClimateOptions::ventilated`]).
+    pub ventilated: bool,
     pub systems: Vec<ResolvedSystem>,
     /// The comparison windows' half-widths.
     pub half_widths: Vec<f64>,
@@ -130,7 +136,7 @@ pub fn run(
     let units = units_used(&cfg, bus)?;
     let sizing_template = sizing::cells(&sizing_units, &sizing_backup, &cfg.sizing.q_heat_rated_w)
         .map_err(|m| err(&opts.climates_file, m))?;
-    let models = Models::new(bus, bus_file, &cfg)?;
+    let models = Models::new(bus, bus_file, &cfg, opts.ventilated)?;
     let windows = Windows::new(&cfg);
     // Every climate's scenarios first, the climates side by side on the
     // cores (the passenger fit of a year is serial).
@@ -159,6 +165,7 @@ pub fn run(
         file: opts.climates_file.clone(),
         config: cfg,
         quick: opts.quick,
+        ventilated: opts.ventilated,
         systems,
         half_widths: windows.half_widths[..windows.n_compare].to_vec(),
         climates,

@@ -334,6 +334,7 @@ pub fn summary_json(s: &ClimateStudy) -> Value {
     json!({
         "file": s.file,
         "quick": s.quick,
+        "ventilated": s.ventilated,
         "pmv_half_widths": s.half_widths,
         "climates": climates,
         "tipping_points": tipping,

@@ -77,12 +77,18 @@ fn climates_intro(m: &mut String, s: &ClimateStudy) {
     let _ = writeln!(m, "## Climates: which concept wins where\n");
     let _ = writeln!(
         m,
-        "The same bus, service and passengers in {} climates (`{}`{}), every hour solved for {} concepts: \
+        "The same bus{}, service and passengers in {} climates (`{}`{}), every hour solved for {} concepts: \
          each HVAC system (config/hvac/) with and without its PTC backup heater, with and without radiant \
          panels (the configuration of {} that draws least per climate). Capacities: the unit files' rated \
          heating and cooling capacity times their fraction of the ambient temperature; hours where even the \
          backup cannot hold the window are unmet (counted, with their PMV, not failures). Energy: the Sec. 4.3 \
          annual mean power × the service hours, in MWh per bus and year. Runtime {:.1} s for all climates.\n",
+        if s.ventilated {
+            " with its cabin air (**ventilated**: the water and CO2 balances at each hour's outdoor humidity, \
+             the fixed fresh air per passenger, the coil's latent heat priced with the sensible)"
+        } else {
+            " (the paper's dry cabin, the doors its only air exchange)"
+        },
         s.climates.len(),
         s.file.display(),
         if s.quick {

@@ -11,6 +11,7 @@ use super::config::{ClimateSpec, ClimatesConfig, ResolvedSystem};
 use super::evaluate::{self, HourResults, Stats};
 use super::sizing::{Required, SizingCell};
 use crate::hvac::HvacUnit;
+use crate::physics::cabin_air_config::{FreshAir, Humidity};
 use crate::physics::config::BusConfig;
 use crate::physics::model::BusModel;
 use crate::solver::{Mode, PmvWindow};
@@ -87,15 +88,35 @@ pub(super) struct Models {
     pub(super) bare: BusModel,
     pub(super) radiant: Vec<BusModel>,
     pub(super) radiant_cfg: Vec<RadiantConfig>,
+    /// The ventilated bus: the cabin air's balances at each hour's weather.
+    pub(super) ventilated: bool,
 }
 
 impl Models {
     /// The models for `bus` (named `bus_file` in errors) and the sweep of
-    /// `cfg`.
-    pub(super) fn new(bus: &BusConfig, bus_file: &Path, cfg: &ClimatesConfig) -> Result<Self, StudyError> {
+    /// `cfg`; with `ventilated`, the bus with its `[cabin_air]` section's
+    /// water and CO2 balances and the fixed fresh-air rate of today's
+    /// buses.
+    pub(super) fn new(
+        bus: &BusConfig,
+        bus_file: &Path,
+        cfg: &ClimatesConfig,
+        ventilated: bool,
+    ) -> Result<Self, StudyError> {
         // The capacities live in the unit files: the bus file's optional limits
         // are not applied on top.
         let mut bus = bus.clone();
+        if ventilated {
+            let Some(section) = bus.cabin_air.as_ref() else {
+                return Err(StudyError::Model {
+                    path: bus_file.to_owned(),
+                    message: "study --climates --ventilated needs a [cabin_air] section; copy it from the \
+                              built-in bus file (`hvac-setpoint defaults write`)"
+                        .into(),
+                });
+            };
+            bus.cabin_air = Some(section.with_modes(Humidity::Balance, FreshAir::Fixed));
+        }
         bus.hvac.q_heat_max_w = None;
         bus.hvac.q_cool_max_w = None;
         bus.hvac.p_rh_max_w = None;
@@ -123,6 +144,7 @@ impl Models {
             bare,
             radiant,
             radiant_cfg,
+            ventilated,
         })
     }
 }
@@ -192,6 +214,7 @@ impl Evaluation<'_> {
                     &windows.windows,
                     (&sizing_systems, windows.sizing),
                     s,
+                    models.ventilated,
                 )
             },
             |s, r: HourResults| tally.add(s, &r, windows),
