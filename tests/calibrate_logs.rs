@@ -8,9 +8,12 @@
 //! The fit is the library's, as the binary runs it; the binary itself on a
 //! shorter log, for its interface and errors.
 
+mod common;
+
 use std::f64::consts::PI;
+use std::io::Write;
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 
 use hvac_setpoint::baseline::BaselinesConfig;
@@ -213,7 +216,6 @@ fn five_days_of_logs_identify_shell_doors_and_cop() {
 }
 
 #[test]
-#[ignore = "not met yet: shell 1.636 (true 1.3, +26 %), doors 1.308 (true 1.5, -13 %), solar 0.956 (true 1.0), COP 0.849 (true 0.85)"]
 fn five_days_of_logs_recover_every_identifiable_parameter_within_5_percent() {
     let cal = calibration();
     for (pf, truth) in cal.fit.params.iter().zip(TRUTH) {
@@ -279,7 +281,14 @@ fn the_binary_reads_logs_and_writes_the_report() {
     }
     let text = std::fs::read_to_string(&out).unwrap();
     BusConfig::from_toml_str(&text, &out).unwrap();
-    assert!(std::fs::read_to_string(&report).unwrap().contains("quasi-stationary"));
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.contains("quasi-stationary"), "{md}");
+    // The residual plots beside the report, linked from it.
+    for name in ["cal-residuals-time.svg", "cal-residuals-ambient.svg"] {
+        let svg = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("held out"), "{name}");
+        assert!(md.contains(&format!("]({name})")), "{name} is not linked");
+    }
 
     // Both records, or neither: a usage error.
     let csv = dir.path().join("a.csv");
@@ -314,6 +323,75 @@ fn the_binary_reads_logs_and_writes_the_report() {
     std::fs::write(&bad, format!("{}not a frame\n", &text[..text.find('\n').unwrap() + 1])).unwrap();
     let e = refused(&bad, &out);
     assert!(e.contains("garbled.log line 2"), "{e}");
+}
+
+/// scipy's least_squares on the same residual function (the binary's
+/// `--residuals-stdin` with the same logs) lands on the same parameters
+/// (1e-3 relative) as the binary's own fit: three days, the last held out.
+#[test]
+fn scipy_least_squares_agrees_on_the_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut paths = Vec::new();
+    for_each_day_log(3, |day, text| {
+        let p = dir.path().join(format!("day{day}.log"));
+        std::fs::write(&p, text).unwrap();
+        paths.push(p);
+    });
+    let out = dir.path().join("calibrated.toml");
+    let record: Vec<std::ffi::OsString> = ["--logs".into()]
+        .into_iter()
+        .chain(paths.iter().map(|p| p.clone().into_os_string()))
+        .chain(["--holdout-days", "1", "--bus", "config/bus.toml"].map(Into::into))
+        .collect();
+    let o = bin()
+        .args(["calibrate"])
+        .args(&record)
+        .args(["--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let free: Vec<&str> = Param::ALL
+        .iter()
+        .map(|p| p.name())
+        .filter(|n| v["parameters"][n]["identifiable"] == true)
+        .collect();
+    assert!(free.len() >= 2, "{v}");
+    let spec = serde_json::json!({
+        "names": Param::ALL.map(|p| p.name()),
+        "bounds": Param::ALL.map(|p| p.bounds()),
+    });
+    let (python, from) = common::python::python();
+    let mut child = Command::new(&python)
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/calibrate_least_squares.py"))
+        .arg(env!("CARGO_BIN_EXE_hvac-setpoint"))
+        .args(&record)
+        .arg("--")
+        .args(&free)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {} (from {from}): {e}", python.display()));
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(spec.to_string().as_bytes())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let py: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    eprintln!("Rust {}\nscipy {py}", v["parameters"]);
+    for n in free {
+        let (r, s) = (
+            v["parameters"][n]["estimate"].as_f64().unwrap(),
+            py["estimate"][n].as_f64().unwrap(),
+        );
+        assert!((r - s).abs() <= 1e-3 * s.abs(), "{n}: Rust {r}, scipy {s}");
+    }
 }
 
 /// The error of `calibrate --logs LOG --out OUT`, which must fail.

@@ -4,7 +4,9 @@
 //! length (an hour by default) with the means the quasi-stationary model
 //! needs ([`super::quasi_steady`]): ambient and cabin temperature, HVAC
 //! electric power, the door-open fraction, passengers and irradiance
-//! where the log has them, and how steady the cabin was.
+//! where the log has them, and how steady the cabin was; and within each
+//! window the means of every minute ([`Minute`]), which drive the
+//! reservoirs the cabin exchanges heat with ([`super::reservoirs`]).
 //!
 //! Signals (by SPN where J1939 has one, by name where it has not):
 //! cabin temperature SPN 170 and ambient SPN 171 (AMB), the roof sensor's
@@ -34,6 +36,31 @@ pub const MAX_GAP_S: f64 = 10.0;
 pub const DEFAULT_POWER_SIGNAL: &str = "HVAC_POWER.HvacElectricPower";
 const PANEL_SIGNAL: (&str, &str) = ("HVAC_POWER", "PanelElectricPower");
 const MODE_SIGNAL: (&str, &str) = ("HVAC_POWER", "UnitMode");
+
+/// Length (s) of the sub-windows whose means drive the reservoirs: short
+/// against their time constants (5 min for the inner shell, 43 min for the
+/// interior mass with the bundled bus), long enough to keep a week small.
+pub const MINUTE_S: f64 = 60.0;
+
+/// One sub-window's means (cabin and ambient °C, GHI W/m², 0 without the
+/// roof sensor); only sub-windows with a cabin and an ambient reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Minute {
+    pub start_s: f64,
+    pub t_cab_c: f64,
+    pub t_amb_c: f64,
+    pub ghi_w_m2: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct MinuteAcc {
+    n_cab: u64,
+    sum_cab: f64,
+    n_amb: u64,
+    sum_amb: f64,
+    n_ghi: u64,
+    sum_ghi: f64,
+}
 
 /// One window's means.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +101,8 @@ pub struct Window {
     pub idle_frac: f64,
     /// No gap longer than [`MAX_GAP_S`], readings to both ends.
     pub complete: bool,
+    /// The means of its minutes, in time order.
+    pub minutes: Vec<Minute>,
 }
 
 /// The signals looked up in the DBC.
@@ -119,6 +148,7 @@ struct Acc {
     heating: bool,
     cooling: bool,
     n_idle: u64,
+    minutes: BTreeMap<i64, MinuteAcc>,
 }
 
 /// Reads logs one after the other into windows.
@@ -245,11 +275,18 @@ impl<'d> LogReader<'d> {
                 first_cab_s: f64::NAN,
                 ..Acc::default()
             });
+            let minute = acc.minutes.entry((t_s / MINUTE_S).floor() as i64).or_default();
             if let Some(a) = amb_now {
                 t_amb = Some(a);
                 acc.n_amb += 1;
                 acc.sum_amb += a;
                 n_amb += 1;
+                minute.n_amb += 1;
+                minute.sum_amb += a;
+            }
+            if let Some(c) = cab_now {
+                minute.n_cab += 1;
+                minute.sum_cab += c;
             }
             if let Some(c) = cab_now {
                 t_cab = Some(c);
@@ -276,8 +313,13 @@ impl<'d> LogReader<'d> {
             }
             if let (Some(pct), Some(max)) = solar {
                 // SPN 2610: percent of the sensor's maximum (mW/cm², 10 W/m² each).
+                let ghi_w_m2 = pct / 100.0 * max * 10.0;
                 acc.n_ghi += 1;
-                acc.sum_ghi += pct / 100.0 * max * 10.0;
+                acc.sum_ghi += ghi_w_m2;
+                if let Some(m) = acc.minutes.get_mut(&((t_s / MINUTE_S).floor() as i64)) {
+                    m.n_ghi += 1;
+                    m.sum_ghi += ghi_w_m2;
+                }
             }
             if let Some(p) = pow {
                 acc.n_pow += 1;
@@ -397,6 +439,17 @@ impl<'d> LogReader<'d> {
                     mixed_modes: a.heating && a.cooling,
                     idle_frac: a.n_idle as f64 / a.n_pow as f64,
                     complete,
+                    minutes: a
+                        .minutes
+                        .iter()
+                        .filter(|(_, m)| m.n_cab > 0 && m.n_amb > 0)
+                        .map(|(&k, m)| Minute {
+                            start_s: k as f64 * MINUTE_S,
+                            t_cab_c: m.sum_cab / m.n_cab as f64,
+                            t_amb_c: m.sum_amb / m.n_amb as f64,
+                            ghi_w_m2: if m.n_ghi > 0 { m.sum_ghi / m.n_ghi as f64 } else { 0.0 },
+                        })
+                        .collect(),
                 }
             })
             .collect()

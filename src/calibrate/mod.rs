@@ -25,8 +25,10 @@ pub mod fit;
 pub mod logs;
 pub mod metrics;
 pub mod params;
+pub mod plot;
 pub mod quasi_steady;
 pub mod report;
+pub mod reservoirs;
 pub mod signature;
 pub mod synthetic;
 
@@ -64,6 +66,9 @@ pub struct Calibration {
     pub seconds: f64,
     /// (index, measured, model) of every period with the calibrated bus.
     pub per_period: Vec<(usize, f64, f64, bool)>,
+    /// (start in h from the first period's, mean ambient °C) of every
+    /// period, in the order of `per_period` (the residual plots' axes).
+    pub period_axes: Vec<(f64, f64)>,
     /// What a period's model is (for the reports).
     pub model: &'static str,
     /// Held-out cabin-temperature RMSE (K), where the record has it.
@@ -142,6 +147,13 @@ pub fn calibrate_aggregates(
         per_period: (0..periods.len())
             .map(|i| (i, periods[i].hvac_kwh, model[i], held.contains(&i)))
             .collect(),
+        period_axes: periods
+            .iter()
+            .map(|p| {
+                let h = (p.start - periods[0].start).num_seconds() as f64 / 3600.0;
+                (h, p.t_amb_c)
+            })
+            .collect(),
         fit,
         model: SIGNATURE_MODEL,
         t_cab_rmse_k: None,
@@ -152,24 +164,59 @@ pub fn calibrate_aggregates(
 /// Fewest steady windows the time-series fit accepts.
 pub const MIN_FIT_WINDOWS: usize = 8;
 
-/// Calibrate from a time-series record read into `windows` (in time
-/// order), the last `holdout_days` days held out.
-pub fn calibrate_logs(
+/// A time-series record ready to fit: its steady windows, the model of
+/// them, which are fitted and which held out, the fitted windows' measured
+/// energies (kWh) and the parameters known beforehand not to be
+/// identifiable.
+pub struct LogsProblem {
+    pub steady: Vec<logs::Window>,
+    pub model: quasi_steady::QuasiSteady,
+    pub fitted: Vec<usize>,
+    pub held: Vec<usize>,
+    pub y_kwh: Vec<f64>,
+    pub known: Vec<(Param, String)>,
+    /// Windows left out, by reason.
+    pub left_out: std::collections::BTreeMap<&'static str, usize>,
+}
+
+/// The steady windows of `windows` (in time order) modelled, the last
+/// `holdout_days` days held out.
+pub fn logs_problem(
     prior: &BusConfig,
     ghi: &GhiDecomposition,
     windows: &[logs::Window],
     holdout_days: f64,
-) -> Result<Calibration, String> {
-    let t0 = Instant::now();
+) -> Result<LogsProblem, String> {
     let mut left_out: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    let base =
+        crate::physics::model::BusModel::new(prior.clone()).map_err(|e| format!("the bus cannot be built: {e}"))?;
+    let series = prior.dynamic.is_some().then(|| {
+        let month = |t_s: f64| chrono::DateTime::from_timestamp(t_s as i64, 0).map(|t| chrono::Datelike::month(&t));
+        reservoirs::Series::new(windows.iter().flat_map(|w| w.minutes.iter()), ghi, |t_s| {
+            base.zeta_sh(month(t_s))
+        })
+    });
+    let spinning = |w: &logs::Window| {
+        series.as_ref().is_some_and(|s| {
+            w.minutes
+                .first()
+                .and_then(|m| s.index_of(m.start_s))
+                .is_none_or(|k| s.since_start_s(k) < reservoirs::SPIN_UP_S)
+        })
+    };
     let steady: Vec<logs::Window> = windows
         .iter()
-        .filter(|w| match quasi_steady::unsteady_reason(w) {
-            Some(why) => {
-                *left_out.entry(why).or_default() += 1;
-                false
+        .filter(|w| {
+            let why = quasi_steady::unsteady_reason(w).or_else(|| {
+                spinning(w).then_some("the reservoirs were not yet known (the first 2 h of the record or after a gap)")
+            });
+            match why {
+                Some(why) => {
+                    *left_out.entry(why).or_default() += 1;
+                    false
+                }
+                None => true,
             }
-            None => true,
         })
         .cloned()
         .collect();
@@ -191,8 +238,8 @@ pub fn calibrate_logs(
                 .join(", ")
         ));
     }
-    let model = quasi_steady::QuasiSteady::new(prior, ghi, &steady)?;
-    let y: Vec<f64> = fitted
+    let model = quasi_steady::QuasiSteady::new(prior, ghi, &steady, series)?;
+    let y_kwh: Vec<f64> = fitted
         .iter()
         .map(|&i| steady[i].p_hvac_w * steady[i].hours / 1000.0)
         .collect();
@@ -211,6 +258,35 @@ pub fn calibrate_logs(
             ));
         }
     }
+    Ok(LogsProblem {
+        steady,
+        model,
+        fitted,
+        held,
+        y_kwh,
+        known,
+        left_out,
+    })
+}
+
+/// Calibrate from a time-series record read into `windows` (in time
+/// order), the last `holdout_days` days held out.
+pub fn calibrate_logs(
+    prior: &BusConfig,
+    ghi: &GhiDecomposition,
+    windows: &[logs::Window],
+    holdout_days: f64,
+) -> Result<Calibration, String> {
+    let t0 = Instant::now();
+    let LogsProblem {
+        steady,
+        model,
+        fitted,
+        held,
+        y_kwh: y,
+        known,
+        left_out,
+    } = logs_problem(prior, ghi, windows, holdout_days)?;
     let fit = fit::fit(&model, &fitted, &y, &known)?;
     let all: Vec<usize> = (0..steady.len()).collect();
     let e_model = fit::EnergyModel::energies_kwh(&model, &fit.scales, &all)?;
@@ -253,6 +329,10 @@ pub fn calibrate_logs(
         seconds: t0.elapsed().as_secs_f64(),
         per_period: (0..steady.len())
             .map(|i| (i, measured(i), e_model[i], held.contains(&i)))
+            .collect(),
+        period_axes: steady
+            .iter()
+            .map(|w| ((w.start_s - steady[0].start_s) / 3600.0, w.t_amb_c))
             .collect(),
         fit,
         model: QUASI_STEADY_MODEL,

@@ -30,12 +30,16 @@
 //!   mean, from the reader's weighted moments), not over the COP at the
 //!   mean ΔT.
 //!
-//! The heat the cabin air and the interior mass store as the cabin drifts
-//! (their capacities from the bus file's `[dynamic]`, times the drift's
-//! rate) is added to the unit's; a window that drifts more than
-//! [`MAX_T_CAB_DRIFT_K`] is left out, as the shells' storage, which the
-//! log does not show, then matters too.
-//!
+//! The heat the cabin air stores as the cabin drifts (its capacity from
+//! the bus file's `[dynamic]`, times the drift's rate) is added to the
+//! unit's; what the interior mass and the shells store or give back is
+//! their exchange with the cabin air from the dynamic bus's reservoirs,
+//! driven by the measured cabin temperature minute by minute
+//! ([`super::reservoirs`]), in place of the steady state's (which is nil
+//! for the interior mass). A window that drifts more than
+//! [`MAX_T_CAB_DRIFT_K`] is still left out. Without `[dynamic]` in the
+//! bus file the shells are the steady state's and the interior mass's
+//! storage is its capacity times the cabin's drift.
 //!
 //! the sun is the log's GHI split as the aggregate record's is (the grid
 //! file's `[ghi]`), the shading the bus file's for the window's month.
@@ -50,6 +54,10 @@ use chrono::{DateTime, Datelike};
 use crate::calibrate::fit::EnergyModel;
 use crate::calibrate::logs::Window;
 use crate::calibrate::params::scaled_bus;
+use std::sync::{Arc, Mutex};
+
+use crate::calibrate::reservoirs::{MinuteHeat, Series};
+use crate::dynamic::reservoirs::Capacities;
 use crate::physics::config::BusConfig;
 use crate::physics::ghi::GhiDecomposition;
 use crate::physics::model::{BusModel, Scenario};
@@ -62,8 +70,7 @@ use crate::solver::ScenarioSolver;
 pub const MAX_T_CAB_STD_K: f64 = 3.0;
 /// … and its mean moves by at most 1 K between the window's halves (a
 /// setpoint curve sliding with the ambient temperature); what the cabin
-/// air and the interior mass store meanwhile is modelled, what the shells
-/// store is not.
+/// air, the interior mass and the shells store meanwhile is modelled.
 pub const MAX_T_CAB_DRIFT_K: f64 = 1.0;
 
 /// ASSUMPTION: a window in which the unit stood idle for more than a
@@ -98,18 +105,49 @@ pub struct QuasiSteady {
     /// (power-weighted mean ΔT, its square's mean, stored heat W) per window.
     swings: Vec<(f64, f64, f64)>,
     lines: Vec<String>,
+    /// The record's minutes and each window's (first index, count) in
+    /// them, with the capacities; `None` without `[dynamic]`.
+    reservoirs: Option<(Series, Vec<(usize, usize)>, Capacities)>,
+    /// The last reservoir run, by the scales it depends on (shell and
+    /// solar: the doors and the COP do not reach the reservoirs), so that
+    /// the fit's steps in those two cost no run.
+    last_run: Mutex<Option<([f64; 2], Arc<Vec<MinuteHeat>>)>>,
 }
 
 impl QuasiSteady {
-    pub fn new(prior: &BusConfig, ghi: &GhiDecomposition, windows: &[Window]) -> Result<Self, String> {
+    /// The model of the steady `windows` (in time order), the reservoirs
+    /// driven by `series` (the whole record's minutes, unsteady windows
+    /// too) where the bus file has `[dynamic]`.
+    pub fn new(
+        prior: &BusConfig,
+        ghi: &GhiDecomposition,
+        windows: &[Window],
+        series: Option<Series>,
+    ) -> Result<Self, String> {
         let base = BusModel::new(prior.clone()).map_err(|e| format!("the bus cannot be built: {e}"))?;
         let mut items = Vec::with_capacity(windows.len());
         let mut lines = Vec::with_capacity(windows.len());
         let mut swings = Vec::with_capacity(windows.len());
-        let c_store_j_per_k = prior
-            .dynamic
-            .as_ref()
-            .map_or(0.0, |d| d.c_cab_j_per_k + d.c_int_j_per_k);
+        let reservoirs = match (prior.dynamic.as_ref(), series) {
+            (Some(d), Some(series)) => {
+                let spans = windows
+                    .iter()
+                    .map(|w| {
+                        let first = w.minutes.first().and_then(|m| series.index_of(m.start_s));
+                        first.map(|k| (k, w.minutes.len())).ok_or_else(|| {
+                            format!("{} line {}: the window's minutes are not in the record", w.file, w.line)
+                        })
+                    })
+                    .collect::<Result<Vec<_>, String>>()?;
+                Some((series, spans, Capacities::new(d)))
+            }
+            _ => None,
+        };
+        // With the reservoirs simulated, only the cabin air's storage is
+        // the drift's; without, the interior mass's too.
+        let c_store_j_per_k = prior.dynamic.as_ref().map_or(0.0, |d| {
+            d.c_cab_j_per_k + if reservoirs.is_some() { 0.0 } else { d.c_int_j_per_k }
+        });
         for w in windows {
             let irr = ghi.decompose(w.ghi_w_m2.unwrap_or(0.0), None);
             let month = DateTime::from_timestamp(w.start_s as i64, 0).map(|t| t.month());
@@ -136,7 +174,56 @@ impl QuasiSteady {
             items,
             swings,
             lines,
+            reservoirs,
+            last_run: Mutex::new(None),
         })
+    }
+
+    /// Per window `which`: the heat (W) the reservoirs' departure from the
+    /// steady state adds to the unit's, given each window's steady state's
+    /// loss to the inner shell (W); zeros without the reservoirs or with
+    /// the panels on.
+    fn reservoir_w(
+        &self,
+        scales: &[f64; 4],
+        model: &BusModel,
+        which: &[usize],
+        q_h_si_ss_w: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let Some((series, spans, cap)) = &self.reservoirs else {
+            return Ok(vec![0.0; which.len()]);
+        };
+        let key = [scales[0], scales[2]];
+        let cached = self
+            .last_run
+            .lock()
+            .ok()
+            .and_then(|g| g.as_ref().filter(|(k, _)| *k == key).map(|(_, h)| Arc::clone(h)));
+        let heats = match cached {
+            Some(h) => h,
+            None => {
+                let h = Arc::new(series.heats(model, cap)?);
+                if let Ok(mut g) = self.last_run.lock() {
+                    *g = Some((key, Arc::clone(&h)));
+                }
+                h
+            }
+        };
+        Ok(which
+            .iter()
+            .zip(q_h_si_ss_w)
+            .map(|(&i, q_ss)| {
+                let (k0, n) = spans[i];
+                if self.items[i].3 || n == 0 {
+                    return 0.0;
+                }
+                let h = &heats[k0..(k0 + n).min(heats.len())];
+                let len = h.len().max(1) as f64;
+                let q_h_si = h.iter().map(|m| m.q_h_si_w).sum::<f64>() / len;
+                let q_int = h.iter().map(|m| m.q_int_w).sum::<f64>() / len;
+                q_h_si - q_ss - q_int
+            })
+            .collect())
     }
 
     fn model(&self, scales: &[f64; 4]) -> Result<BusModel, String> {
@@ -148,26 +235,34 @@ impl QuasiSteady {
     /// The model's electric power (W) of the windows `which`.
     pub fn powers_w(&self, scales: &[f64; 4], which: &[usize]) -> Result<Vec<f64>, String> {
         let model = self.model(scales)?;
-        which
+        let states = which
             .iter()
             .map(|&i| {
                 let (sc, t_cab_c, _, panels) = self.items.get(i).ok_or("window index out of range")?;
                 let at = &self.lines[i];
                 let solver = ScenarioSolver::new(&model, sc).map_err(|e| format!("{at}: {e}"))?;
-                let s = solver
+                solver
                     .at_t_cab(*t_cab_c, *panels)
-                    .map_err(|e| format!("{at}: the steady state at the measured cabin temperature: {e}"))?;
-                Ok(self.corrected_w(&model, i, &s))
+                    .map_err(|e| format!("{at}: the steady state at the measured cabin temperature: {e}"))
             })
-            .collect()
+            .collect::<Result<Vec<_>, String>>()?;
+        let q_ss: Vec<f64> = states.iter().map(|s| s.flows.q_h_si_w).collect();
+        let extra = self.reservoir_w(scales, &model, which, &q_ss)?;
+        Ok(which
+            .iter()
+            .zip(&states)
+            .zip(&extra)
+            .map(|((&i, s), x)| self.corrected_w(&model, i, s, *x))
+            .collect())
     }
 
     /// The electric power (W) of a window's steady state `s` with the
-    /// stored heat and the COP's swing (see the module's doc).
-    fn corrected_w(&self, model: &BusModel, i: usize, s: &crate::solver::State) -> f64 {
+    /// stored heat, the reservoirs' `extra_w` and the COP's swing (see the
+    /// module's doc).
+    fn corrected_w(&self, model: &BusModel, i: usize, s: &crate::solver::State, extra_w: f64) -> f64 {
         let (sc, t_cab_c, _, _) = &self.items[i];
         let (mu1, mu2, store_w) = self.swings[i];
-        let q = s.q_hvac_w + store_w;
+        let q = s.q_hvac_w + store_w + extra_w;
         if s.q_hvac_w.abs() < 1.0 || q * s.q_hvac_w <= 0.0 {
             return s.p_rh_w;
         }
@@ -190,16 +285,21 @@ impl QuasiSteady {
 
     /// The cabin temperature (°C) at which the steady state of window `i`
     /// draws `p_w` (secant steps from the measured one; the passive cabin
-    /// where the power is nil).
+    /// where the power is nil). It simulates the whole record's reservoirs
+    /// once per call.
     pub fn t_cab_for_power_c(&self, scales: &[f64; 4], i: usize, p_w: f64) -> Result<f64, String> {
         let model = self.model(scales)?;
         let (sc, t_meas_c, _, panels) = self.items.get(i).ok_or("window index out of range")?;
         let at = &self.lines[i];
         let solver = ScenarioSolver::new(&model, sc).map_err(|e| format!("{at}: {e}"))?;
+        // The reservoirs' departure from the steady state held at its value
+        // at the measured cabin temperature.
+        let s_meas = solver.at_t_cab(*t_meas_c, *panels).map_err(|e| format!("{at}: {e}"))?;
+        let extra_w = self.reservoir_w(scales, &model, &[i], &[s_meas.flows.q_h_si_w])?[0];
         let p_at = |t: f64| -> Result<f64, String> {
             solver
                 .at_t_cab(t, *panels)
-                .map(|s| self.corrected_w(&model, i, &s))
+                .map(|s| self.corrected_w(&model, i, &s, extra_w))
                 .map_err(|e| format!("{at}: {e}"))
         };
         if p_w <= 1.0 {

@@ -1,7 +1,7 @@
 //! `hvac-setpoint calibrate`: fit the bus file to an operator's aggregate
 //! record (`--aggregates`) or time series (`--logs`, candump logs; see
 //! [`crate::calibrate`]), write the calibrated bus file and the report;
-//! `--residuals-stdin` serves the aggregate fit's residual function to an
+//! `--residuals-stdin` serves either fit's residual function to an
 //! independent optimiser (the scipy cross-check of the tests).
 
 use std::io::{BufRead, Write};
@@ -11,6 +11,7 @@ use anyhow::{Context, anyhow};
 use clap::{ArgGroup, Args};
 
 use crate::baseline::BaselinesConfig;
+use crate::calibrate::fit::EnergyModel;
 use crate::calibrate::{self, Calibration, aggregates, logs, params::Param, report, signature::Signature};
 use crate::physics::config::BusConfig;
 
@@ -48,9 +49,10 @@ temperature (quasi-stationary windows), the others are left out. The last
 --holdout-days days are held out and scored by hourly CV(RMSE), NMBE and
 the cabin-temperature RMSE (K).
 
---residuals-stdin (for cross-checks, with --aggregates): reads lines of four scales in the
-order above from stdin and writes, per line, a JSON array of the fitted
-periods' residuals E_model − E_measured (kWh); nothing else is done.")]
+--residuals-stdin (for cross-checks, with --aggregates or --logs): reads lines of four
+scales in the order above from stdin and writes, per line, a JSON array of
+the fitted periods' (or steady windows') residuals E_model − E_measured
+(kWh); nothing else is done.")]
 pub struct CalibrateArgs {
     /// The aggregate record (CSV, see below).
     #[arg(long, value_name = "FILE.csv")]
@@ -100,7 +102,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "MESSAGE.SIGNAL", default_value = logs::DEFAULT_POWER_SIGNAL)]
     pub power_signal: String,
     /// Serve the residual function on stdin/stdout instead of fitting.
-    #[arg(long, requires = "aggregates")]
+    #[arg(long)]
     pub residuals_stdin: bool,
 }
 
@@ -155,6 +157,10 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<()> {
             .map(|p| p.display().to_string())
             .collect::<Vec<_>>()
             .join(" ");
+        if a.residuals_stdin {
+            let lp = calibrate::logs_problem(&prior, &ghi, &windows, a.holdout_days).map_err(|e| anyhow!(e))?;
+            return serve(&lp.model, &lp.fitted, &lp.y_kwh).map_err(|e| anyhow!(e));
+        }
         let cal = calibrate::calibrate_logs(&prior, &ghi, &windows, a.holdout_days).map_err(|e| anyhow!(e))?;
         return write_outputs(
             &a,
@@ -215,8 +221,18 @@ fn write_outputs(
     std::fs::write(out_path, text).with_context(|| format!("cannot write {}", out_path.display()))?;
     let bus_name = bus_path.display().to_string();
     if let Some(r) = &a.report {
-        std::fs::write(r, report::markdown(cal, source, controller, &bus_name))
-            .with_context(|| format!("cannot write {}", r.display()))?;
+        let (time, ambient) = calibrate::plot::write_beside(cal, r).map_err(|e| anyhow!(e))?;
+        let name = |p: &std::path::Path| {
+            p.file_name()
+                .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+        };
+        let md = format!(
+            "{}\n## Residual plots\n\n![Residuals against time]({})\n\n![Residuals against the ambient temperature]({})\n",
+            report::markdown(cal, source, controller, &bus_name),
+            name(&time),
+            name(&ambient)
+        );
+        std::fs::write(r, md).with_context(|| format!("cannot write {}", r.display()))?;
     }
     let mut out = super::stdout();
     if a.json {
@@ -256,7 +272,7 @@ fn write_outputs(
     Ok(())
 }
 
-/// The residual function of the fit, one evaluation per stdin line.
+/// The aggregate fit's residual function on stdin/stdout.
 fn serve_residuals(
     prior: &BusConfig,
     baseline: &crate::baseline::Baseline,
@@ -266,6 +282,13 @@ fn serve_residuals(
 ) -> Result<(), String> {
     let sig = Signature::new(prior, baseline, ghi, periods)?;
     let (fitted, _) = calibrate::split(periods.len(), holdout_every);
+    let y: Vec<f64> = fitted.iter().map(|&i| periods[i].hvac_kwh).collect();
+    serve(&sig, &fitted, &y)
+}
+
+/// The residual function of a fit, one evaluation per stdin line: the
+/// model's energies of the periods `fitted` less the measured `y_kwh`.
+fn serve(model: &dyn EnergyModel, fitted: &[usize], y_kwh: &[f64]) -> Result<(), String> {
     let stdin = std::io::stdin();
     let mut out = std::io::stdout().lock();
     for (n, line) in stdin.lock().lines().enumerate() {
@@ -289,8 +312,8 @@ fn serve_residuals(
                 p.bounds()
             ));
         }
-        let e = sig.energies_kwh(&scales, &fitted)?;
-        let r: Vec<f64> = e.iter().zip(&fitted).map(|(m, &i)| m - periods[i].hvac_kwh).collect();
+        let e = model.energies_kwh(&scales, fitted)?;
+        let r: Vec<f64> = e.iter().zip(y_kwh).map(|(m, y)| m - y).collect();
         writeln!(out, "{}", serde_json::to_string(&r).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
         out.flush().map_err(|e| e.to_string())?;
     }

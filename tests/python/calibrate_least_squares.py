@@ -1,16 +1,18 @@
 """The calibration's fit done again by scipy.optimize.least_squares
 (trust-region reflective, scipy's own bound handling and its own
 finite-difference Jacobian), on the same residual function: the Rust
-model served by `hvac-setpoint calibrate --residuals-stdin`, one line of
-four scales in, one JSON array of the fitted periods' residuals
-E_model - E_measured (kWh) out. Only the optimiser is independent; the
-model is the one being calibrated.
+model served by `hvac-setpoint calibrate ... --residuals-stdin`, one line
+of four scales in, one JSON array of the fitted periods' (or steady
+windows') residuals E_model - E_measured (kWh) out. Only the optimiser is
+independent; the model is the one being calibrated.
 
-    python calibrate_least_squares.py BIN CSV CONTROLLER BUS NAME...
+    python calibrate_least_squares.py BIN CALIBRATE_ARG... -- NAME...
 
-NAME: the parameters to fit (the others stay at their prior, 1); the
-order of all four and their bounds are given on stdin as JSON
-{"names": [...], "bounds": [[lo, hi], ...]}. Prints JSON
+CALIBRATE_ARG: the record and its options as `calibrate` takes them
+(`--aggregates CSV --controller NAME --bus BUS`, or `--logs LOG...
+--holdout-days N --bus BUS`); NAME: the parameters to fit (the others
+stay at their prior, 1); the order of all four and their bounds are given
+on stdin as JSON {"names": [...], "bounds": [[lo, hi], ...]}. Prints JSON
 {"estimate": {name: value}, "std_error": {name: value}, "nfev": n}.
 """
 
@@ -23,13 +25,14 @@ from scipy.optimize import least_squares
 
 
 def main():
-    binary, csv, controller, bus, *free = sys.argv[1:]
+    binary, *rest = sys.argv[1:]
+    cut = rest.index("--")
+    args, free = rest[:cut], rest[cut + 1:]
     spec = json.load(sys.stdin)
     names, bounds = spec["names"], spec["bounds"]
     idx = [names.index(n) for n in free]
     proc = subprocess.Popen(
-        [binary, "calibrate", "--aggregates", csv, "--controller", controller,
-         "--bus", bus, "--residuals-stdin"],
+        [binary, "calibrate", *args, "--residuals-stdin"],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, bufsize=1)
 
     def residuals(x):
