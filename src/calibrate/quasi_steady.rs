@@ -96,6 +96,12 @@ pub fn unsteady_reason(w: &Window) -> Option<&'static str> {
     }
 }
 
+/// The record's minutes and each window's (first index, count) in them,
+/// with the capacities.
+type Reservoirs = (Series, Vec<(usize, usize)>, Capacities);
+/// A reservoir run and the (shell, solar) scales it was made with.
+type Run = ([f64; 2], Arc<Vec<MinuteHeat>>);
+
 /// The windows' scenarios on the prior bus.
 pub struct QuasiSteady {
     prior: BusConfig,
@@ -107,11 +113,11 @@ pub struct QuasiSteady {
     lines: Vec<String>,
     /// The record's minutes and each window's (first index, count) in
     /// them, with the capacities; `None` without `[dynamic]`.
-    reservoirs: Option<(Series, Vec<(usize, usize)>, Capacities)>,
+    reservoirs: Option<Reservoirs>,
     /// The last reservoir run, by the scales it depends on (shell and
     /// solar: the doors and the COP do not reach the reservoirs), so that
     /// the fit's steps in those two cost no run.
-    last_run: Mutex<Option<([f64; 2], Arc<Vec<MinuteHeat>>)>>,
+    last_run: Mutex<Option<Run>>,
 }
 
 impl QuasiSteady {
