@@ -16,8 +16,11 @@
 //! which the cabin held steady, each modelled by the steady state at the
 //! window's mean conditions and its measured cabin temperature
 //! ([`quasi_steady`], which says why this and not output error on the
-//! dynamic model), fitted by the same least squares, and scored on the
-//! last days of the record, held out.
+//! dynamic model), with what the interior mass and the shells store from
+//! the dynamic bus's reservoirs driven by the measured cabin temperature
+//! ([`reservoirs`]), fitted by the same least squares, and scored on the
+//! last days of the record, held out. [`plot`] draws either record's
+//! residuals against time and ambient temperature.
 
 pub mod aggregates;
 pub mod bus_file;

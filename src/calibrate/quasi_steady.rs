@@ -13,8 +13,9 @@
 //! not be known (the logs are closed loop under whatever it was) and no
 //! state is carried from one window to the next (an error in one hour
 //! does not drift into the next); each model evaluation is one steady
-//! state per window (no search: the shells follow from T_cab), so ten
-//! days of 1 Hz logs fit in about a second once read. The price: a window
+//! state per window (no search: the shells follow from T_cab) and one run
+//! of the reservoirs' minute steps per record, so a week of 1 Hz logs fits
+//! in one or two seconds once read. The price: a window
 //! whose cabin was not steady is left out ([`MAX_T_CAB_STD_K`],
 //! [`MAX_T_CAB_DRIFT_K`]), and the interior heat capacity, which only a
 //! transient shows, is not fitted (it stays the bus file's).
