@@ -7,9 +7,8 @@
 
 mod common;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use hvac_setpoint::baseline::{Baseline, BaselinesConfig};
 use hvac_setpoint::calibrate::{self, aggregates, params::Param, synthetic};
@@ -338,33 +337,16 @@ fn scipy_least_squares_agrees() {
         .filter(|n| v["parameters"][n]["identifiable"] == true)
         .collect();
     assert!(!free.is_empty());
-    let spec = serde_json::json!({
-        "names": Param::ALL.map(|p| p.name()),
-        "bounds": Param::ALL.map(|p| p.bounds()),
-    });
-    let (python, from) = common::python::python();
-    let mut child = Command::new(&python)
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/calibrate_least_squares.py"))
-        .arg(env!("CARGO_BIN_EXE_hvac-setpoint"))
-        .arg("--aggregates")
-        .arg(&csv)
-        .args(["--controller", CONTROLLER, "--bus", "config/bus.toml", "--"])
-        .args(&free)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {} (from {from}): {e}", python.display()));
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(spec.to_string().as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let py: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let record: Vec<std::ffi::OsString> = ["--aggregates".into(), csv.clone().into_os_string()]
+        .into_iter()
+        .chain(["--controller", CONTROLLER, "--bus", "config/bus.toml"].map(Into::into))
+        .collect();
+    let py = common::python::scipy_least_squares(
+        &record,
+        &Param::ALL.map(|p| p.name()),
+        &Param::ALL.map(|p| p.bounds()),
+        &free,
+    );
     for n in free {
         let (r, s) = (
             v["parameters"][n]["estimate"].as_f64().unwrap(),

@@ -11,9 +11,8 @@
 mod common;
 
 use std::f64::consts::PI;
-use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::OnceLock;
 
 use hvac_setpoint::baseline::BaselinesConfig;
@@ -358,32 +357,12 @@ fn scipy_least_squares_agrees_on_the_logs() {
         .filter(|n| v["parameters"][n]["identifiable"] == true)
         .collect();
     assert!(free.len() >= 2, "{v}");
-    let spec = serde_json::json!({
-        "names": Param::ALL.map(|p| p.name()),
-        "bounds": Param::ALL.map(|p| p.bounds()),
-    });
-    let (python, from) = common::python::python();
-    let mut child = Command::new(&python)
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/calibrate_least_squares.py"))
-        .arg(env!("CARGO_BIN_EXE_hvac-setpoint"))
-        .args(&record)
-        .arg("--")
-        .args(&free)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {} (from {from}): {e}", python.display()));
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(spec.to_string().as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let py: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let py = common::python::scipy_least_squares(
+        &record,
+        &Param::ALL.map(|p| p.name()),
+        &Param::ALL.map(|p| p.bounds()),
+        &free,
+    );
     eprintln!("Rust {}\nscipy {py}", v["parameters"]);
     for n in free {
         let (r, s) = (

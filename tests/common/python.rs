@@ -83,3 +83,40 @@ impl Drop for Collected {
         let _ = self.child.wait();
     }
 }
+
+/// `tests/python/calibrate_least_squares.py`: scipy's least_squares on the
+/// calibration's own residuals (`hvac-setpoint calibrate RECORD...
+/// --residuals-stdin`) for the parameters `free`, within `bounds` (name →
+/// (lower, upper) for every parameter, in `names` order). Its JSON answer
+/// (`estimate`, `std_error` by name).
+pub fn scipy_least_squares(
+    record: &[std::ffi::OsString],
+    names: &[&str],
+    bounds: &[(f64, f64)],
+    free: &[&str],
+) -> serde_json::Value {
+    use std::io::Write;
+    let spec = serde_json::json!({ "names": names, "bounds": bounds });
+    let (python, from) = python();
+    let mut child = Command::new(&python)
+        .arg(Path::new(ROOT).join("tests/python/calibrate_least_squares.py"))
+        .arg(super::BIN)
+        .args(record)
+        .arg("--")
+        .args(free)
+        .current_dir(ROOT)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {} (from {from}): {e}", python.display()));
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(spec.to_string().as_bytes())
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
