@@ -44,7 +44,7 @@ pub struct BenchArgs {
     /// desktop core).
     #[arg(long)]
     pub iterations: Option<u64>,
-    /// Table for `table-query`.
+    /// Table for `table-query` and `humidity-shift`.
     #[arg(long, default_value = "lookup/default.table")]
     pub table: PathBuf,
 }
@@ -62,6 +62,10 @@ pub enum Kernel {
     TableQuery,
     /// One PMV and PPD (EN ISO 7730), clothing temperature iteration included.
     Pmv,
+    /// The daemon's humidity correction: the table's model solved at the
+    /// table's cabin humidity and at a measured one (two solves, the
+    /// window's both limits each), at the winter hour's inputs.
+    HumidityShift,
 }
 
 /// The inputs a kernel works on, made before the clock starts.
@@ -69,6 +73,7 @@ enum Work {
     Solve(Box<BusModel>, SolveOptions),
     Query(Box<Table>),
     Pmv,
+    Humidity(Box<crate::table::humidity::HumidityModel>),
 }
 
 /// The winter hour of the solve kernels, here and in `benches/solve.rs`.
@@ -110,6 +115,15 @@ fn run_kernel(work: &Work, n: u64) -> f64 {
             for i in 0..n {
                 let q = query_inputs(i);
                 sum += table.query(black_box(&q), 1).heating_setpoint_c;
+            }
+        }
+        Work::Humidity(model) => {
+            let q = TableInputs::new(-5.0, 280.0, 30.0, 0.1);
+            for i in 0..n {
+                let rh_measured_pct = 50.0 + (i % 11) as f64;
+                if let Ok([heat_k, _]) = model.shifts_k(black_box(&q), 1, false, 40.0, rh_measured_pct) {
+                    sum += heat_k;
+                }
             }
         }
         Work::Pmv => {
@@ -158,6 +172,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             (Work::Query(Box::new(table)), 5_000_000)
         }
         Kernel::Pmv => (Work::Pmv, 2_000_000),
+        Kernel::HumidityShift => {
+            let table = Table::load(&args.table)
+                .with_context(|| format!("cannot load the table {} (pass one with --table)", args.table.display()))?;
+            let model = crate::table::humidity::HumidityModel::of_table(&table)
+                .map_err(|e| anyhow::anyhow!("the table {}: {e}", args.table.display()))?;
+            (Work::Humidity(Box::new(model)), 50_000)
+        }
     };
     let n = args.iterations.unwrap_or(default_n);
     let t0 = Instant::now();

@@ -376,6 +376,7 @@ impl Model {
             co2_measured_ppm: None,
             rh_amb_measured_pct: None,
             rh_table_pct: Some(40.0),
+            humidity_shift: None,
             t_cab_error_k: Some(measured - target),
             t_cab_off_target_s: None,
             passenger_count: PassengerCountUsed {

@@ -48,8 +48,10 @@ pub enum FreshAir {
 /// What one solve takes for the cabin air where it is not the bus file's
 /// `[cabin_air]`: the unit's outdoor-air flow (a demand-controlled choice,
 /// [`crate::solver::fresh_air`]) and the outdoor air's humidity and
-/// pressure (a weather hour's). `None` takes the bus file's; without the
-/// section none of it applies (the paper's dry cabin).
+/// pressure (a weather hour's); and a cabin humidity held where the
+/// model's is fixed (a measured one: the daemon's humidity correction,
+/// [`crate::table::humidity`]). `None` takes the bus file's; without the
+/// section only the cabin humidity applies (the paper's dry cabin).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AirOverride {
     /// The unit's outdoor air (m³/h at ρ∞).
@@ -58,6 +60,10 @@ pub struct AirOverride {
     pub rh_amb_pct: Option<f64>,
     /// Ambient (station) pressure (Pa).
     pub p_amb_pa: Option<f64>,
+    /// The cabin's relative humidity (%) the PMV is at where the model
+    /// holds it fixed (instead of `comfort.phi_cab_pct`); a water balance
+    /// (`humidity = "balance"`) ignores it.
+    pub rh_cab_pct: Option<f64>,
 }
 
 impl AirOverride {
@@ -68,6 +74,7 @@ impl AirOverride {
             v_fresh_m3_h: None,
             rh_amb_pct,
             p_amb_pa,
+            rh_cab_pct: None,
         }
     }
 

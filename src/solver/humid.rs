@@ -184,7 +184,7 @@ pub fn report_with_air(
         rh_cab_pct: if balance {
             a.rh_cab_pct
         } else {
-            model.config.comfort.phi_cab_pct
+            outdoor.rh_cab_pct.unwrap_or(model.config.comfort.phi_cab_pct)
         },
         co2_ppm: a.co2_ppm,
         co2_limit_ppm: cfg.co2_limit_ppm,

@@ -625,7 +625,7 @@ impl<'a> Branch<'a> {
         let pmv_base = PmvContext::new(
             f64::NAN,
             c.comfort.v_cab_m_per_s,
-            c.comfort.phi_cab_pct,
+            air.rh_cab_pct.unwrap_or(c.comfort.phi_cab_pct),
             c.passengers.met,
             clo,
             0.0,

@@ -15,6 +15,7 @@ use super::interp::RectGrid;
 use super::{NB, field_list};
 use crate::physics::cabin_air_config::AirOverride;
 use crate::physics::config::Heating;
+use crate::physics::ghi::GhiDecomposition;
 use crate::physics::model::{BusModel, ModelError, Scenario};
 use crate::solver::{ScenarioSolver, SolveError};
 
@@ -39,8 +40,14 @@ pub fn scenario_at(loaded: &LoadedGrid, coords: &[f64]) -> Scenario {
             .map(|d| coords[d])
             .or(g.defaults.get(name))
     };
-    let ghi = value(AxisName::GhiWM2).unwrap_or(0.0);
-    let irr = g.ghi.decompose(ghi, value(AxisName::SunAltitudeDeg));
+    scenario_of(value, &g.ghi)
+}
+
+/// The scenario of the axes' and defaults' `value`s (absent: 0), the GHI
+/// decomposed by `ghi` for DNI, DHI and (unless given) the sun altitude:
+/// at a grid point here, at a query's inputs in `humidity`.
+pub(super) fn scenario_of(value: impl Fn(AxisName) -> Option<f64>, ghi: &GhiDecomposition) -> Scenario {
+    let irr = ghi.decompose(value(AxisName::GhiWM2).unwrap_or(0.0), value(AxisName::SunAltitudeDeg));
     Scenario {
         t_amb_c: value(AxisName::TAmbC).unwrap_or(0.0),
         dni_w_m2: irr.dni_w_m2,

@@ -21,6 +21,7 @@ pub mod climate;
 pub mod estimate;
 pub mod file;
 pub mod grid;
+pub mod humidity;
 pub mod interp;
 pub mod pricing;
 mod query;
@@ -333,6 +334,15 @@ impl Table {
             return Err(mismatch("the bus config differs (rebuild the table)".into()));
         }
         Ok(())
+    }
+
+    /// The relative humidity (%) the table's comfort model holds the
+    /// cabin at where it is fixed: the bus file's `comfort.phi_cab_pct`,
+    /// kept in the header.
+    pub fn comfort_rh_pct(&self) -> Option<f64> {
+        let bus: toml::Table = self.header.bus_toml.parse().ok()?;
+        let v = bus.get("comfort")?.get("phi_cab_pct")?;
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
     }
 
     pub fn axes(&self) -> impl Iterator<Item = AxisName> + '_ {

@@ -112,6 +112,21 @@ pub struct PassengerCountUsed {
     pub last_drift: Option<f64>,
 }
 
+/// The setpoints' shift for the cabin's measured humidity
+/// (`daemon::pipeline::humidity`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HumidityShiftUsed {
+    /// Added to the heating and to the cooling setpoint (K).
+    pub heating_k: f64,
+    pub cooling_k: f64,
+    /// The humidity it is for, and the table's it is against (%): the
+    /// water balance's RH of the table's state in a cabin-air table.
+    pub rh_measured_pct: f64,
+    pub rh_table_pct: f64,
+    /// The model's shift was beyond `max_shift_k` and is held there.
+    pub limited: bool,
+}
+
 /// Which table produced it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableId {
@@ -160,8 +175,9 @@ pub struct SetpointMessage {
     /// The cabin's measured air temperature (SPN 170), conditioned; null
     /// when stale or never received.
     pub t_cab_measured_c: Option<f64>,
-    /// The cabin's measured relative humidity (SPN 354, %): reported, not
-    /// given to the table, which was built at `rh_table_pct`.
+    /// The cabin's measured relative humidity (SPN 354, %); where it is
+    /// not the table's (`rh_table_pct`) the setpoints are moved by what
+    /// keeps the PMV (`humidity_shift`).
     pub rh_measured_pct: Option<f64>,
     /// The cabin's measured CO2 (ppm, `[feedback.cabin_co2]`) and the
     /// outdoor air's measured relative humidity (%,
@@ -174,6 +190,12 @@ pub struct SetpointMessage {
     /// The relative humidity of the table's comfort model (the bus file's
     /// `comfort.phi_cab_pct` it was built from), %.
     pub rh_table_pct: Option<f64>,
+    /// The setpoints' shift for the cabin's measured humidity
+    /// (`[feedback.humidity_correction]`), already in the setpoints and
+    /// `t_cab_c`; absent (not null) without a fresh humidity reading, with
+    /// the correction off, and in fallback.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub humidity_shift: Option<HumidityShiftUsed>,
     /// Tracking error: measured minus target (K).
     pub t_cab_error_k: Option<f64>,
     /// How long the cabin has been more than `feedback.margin_k` off its

@@ -52,6 +52,7 @@ fn full_message() -> SetpointMessage {
         co2_measured_ppm: Some(1612.0),
         rh_amb_measured_pct: Some(71.5),
         rh_table_pct: Some(40.0),
+        humidity_shift: None,
         t_cab_error_k: Some(-1.125),
         t_cab_off_target_s: Some(62.0),
         passenger_count: PassengerCountUsed {

@@ -45,6 +45,13 @@ fn cabin_feedback_and_the_not_reaching_reason() {
         Some(45.2),
         "{v}"
     );
+    // The cabin more humid than the table's 40 %: both setpoints move by
+    // what keeps the PMV (heating here), and the error is against the
+    // moved target.
+    let shift_k = f(&v, &["humidity_shift", "heating_k"]);
+    assert!(shift_k < -0.05 && shift_k > -0.6, "45 % against 40 %: {v}");
+    assert!((f(&v, &["t_cab_target_c"]) - (target + shift_k)).abs() < 1e-9, "{v}");
+    let target = f(&v, &["t_cab_target_c"]);
     assert!((f(&v, &["t_cab_error_k"]) - (cold - target)).abs() < 1e-9);
     assert_eq!(v["status"], "ok", "not yet longer than after_s: {}", v["reasons"]);
     let (t_deg, v) = drive(
@@ -73,7 +80,7 @@ fn cabin_feedback_and_the_not_reaching_reason() {
     });
     assert!(v["t_cab_off_target_s"].is_null() && f(&v, &["t_cab_error_k"]).abs() <= 0.03125);
     report(&format!(
-        "cabin: target {target:.4} °C; cabin {cold} °C, RH 45.2 % published as measured; degraded 'not reaching' \
+        "cabin: target {target:.4} °C ({shift_k:+.3} K for RH 45.2 %); cabin {cold} °C, RH 45.2 % published as measured; degraded 'not reaching' \
          {after_s:.2} s after the first cold frame (after_s 3 s); ok again at the target"
     ));
     d.assert_running();

@@ -176,6 +176,34 @@ pub struct FeedbackConfig {
     /// over the limit per second; `daemon::pipeline::fresh_air`).
     #[serde(default = "FeedbackConfig::default_co2_integral")]
     pub co2_integral_m3_h_per_ppm_s: f64,
+    /// The setpoints' correction for the cabin's measured humidity
+    /// (`daemon::pipeline::humidity`).
+    #[serde(default)]
+    pub humidity_correction: HumidityCorrectionConfig,
+}
+
+/// `[feedback.humidity_correction]`: the setpoints moved by what keeps the
+/// PMV where the cabin's measured humidity is not the table's
+/// (`table::humidity`); its reasons in config/daemon.toml.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HumidityCorrectionConfig {
+    pub enabled: bool,
+    /// The shift is held within ± this (K).
+    pub max_shift_k: f64,
+    /// The shift is worked out again at most this often (s).
+    pub period_s: f64,
+}
+
+impl Default for HumidityCorrectionConfig {
+    /// The shipped values.
+    fn default() -> Self {
+        HumidityCorrectionConfig {
+            enabled: true,
+            max_shift_k: 1.5,
+            period_s: 10.0,
+        }
+    }
 }
 
 impl Default for FeedbackConfig {
@@ -198,6 +226,7 @@ impl Default for FeedbackConfig {
             cabin_co2: FeedbackSpec::cabin_co2(),
             ambient_humidity: FeedbackSpec::ambient_humidity(),
             co2_integral_m3_h_per_ppm_s: FeedbackConfig::default_co2_integral(),
+            humidity_correction: HumidityCorrectionConfig::default(),
         }
     }
 }
@@ -277,10 +306,20 @@ pub(crate) fn validate(c: &Cm1Config, p: &PassengerCountConfig, f: &FeedbackConf
         ("feedback.margin_k", f.margin_k),
         ("feedback.after_s", f.after_s),
         ("feedback.co2_integral_m3_h_per_ppm_s", f.co2_integral_m3_h_per_ppm_s),
+        (
+            "feedback.humidity_correction.max_shift_k",
+            f.humidity_correction.max_shift_k,
+        ),
     ] {
         if !v.is_finite() || v < 0.0 {
             return Err(format!("{k} = {v} must be 0 or more"));
         }
+    }
+    let period_s = f.humidity_correction.period_s;
+    if !(period_s.is_finite() && period_s > 0.0) {
+        return Err(format!(
+            "feedback.humidity_correction.period_s = {period_s} must be more than 0"
+        ));
     }
     for (name, s) in f.all() {
         let key = |k: &str| format!("feedback.{name}.{k}");

@@ -19,7 +19,9 @@ use crate::wire::{self, Template};
 
 pub use depot::{DepotDaemonConfig, PluggedInConfig};
 pub use inputs::{InputSpec, Inputs, SignalHealthSpec, Source};
-pub use interfaces::{Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, PassengerCountConfig};
+pub use interfaces::{
+    Cm1Config, DoorCounts, FeedbackConfig, FeedbackSpec, HumidityCorrectionConfig, PassengerCountConfig,
+};
 pub use j1939::{Cm1Policy, J1939Config, NameConfig};
 
 #[derive(Debug, Error)]

@@ -4,8 +4,9 @@
 //! reported with each setpoint with the tracking error against the
 //! controller's target, and watched: a cabin more than `margin_k` off its
 //! target for longer than `after_s` is a status reason (the HVAC unit is
-//! not reaching it: undersized, faulty, or a door stuck open). Neither
-//! feeds the table: the table was built for the comfort model's humidity.
+//! not reaching it: undersized, faulty, or a door stuck open). The
+//! humidity moves the setpoints where it is not the table's
+//! (`super::humidity`).
 //! Beside them the air sensors, conditioned the same way: the cabin's CO2
 //! (the fresh-air command's correction, `super::fresh_air`) and the
 //! outdoor air's relative humidity (a cabin-air table's `rh_amb_pct`).
@@ -18,9 +19,7 @@ use crate::table::Table;
 /// The relative humidity (%) the table's comfort model was built at: the
 /// bus file's `comfort.phi_cab_pct`, kept in the table's header.
 pub fn table_rh_pct(table: &Table) -> Option<f64> {
-    let bus: toml::Table = table.header.bus_toml.parse().ok()?;
-    let v = bus.get("comfort")?.get("phi_cab_pct")?;
-    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+    table.comfort_rh_pct()
 }
 
 /// A signal's value at `now_s` when it is on and fresh.
@@ -112,6 +111,11 @@ impl CabFeedback {
     /// The cabin's CO2 at `now_s` (ppm): None when off, stale or never received.
     pub fn co2_ppm(&self, now_s: f64) -> Option<f64> {
         fresh(now_s, self.co2_on, &self.co2)
+    }
+
+    /// The cabin's relative humidity at `now_s` (%), likewise.
+    pub fn rh_cab_pct(&self, now_s: f64) -> Option<f64> {
+        fresh(now_s, self.humidity_on, &self.humidity)
     }
 
     /// The outdoor air's relative humidity at `now_s` (%), likewise.

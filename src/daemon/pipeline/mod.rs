@@ -16,6 +16,7 @@
 //! [`cab_command`] (the controller's single target, the CM1 command) and
 //! [`baseline`] (what the configured status-quo curve would draw, live);
 //! [`fresh_air`] (the fresh-air command corrected by the cabin's CO2);
+//! [`humidity`] (the setpoints moved for the cabin's measured humidity);
 //! [`health`] (each signal's sources, plausibility band and stuck-at
 //! state, in the status).
 
@@ -24,6 +25,7 @@ pub mod cab_command;
 pub mod cab_feedback;
 pub mod fresh_air;
 pub mod health;
+pub mod humidity;
 mod inputs;
 pub mod passenger_count;
 
@@ -43,6 +45,7 @@ use baseline::LiveBaseline;
 use cab_feedback::{CabFeedback, table_rh_pct};
 use fresh_air::Co2Correction;
 use health::{Signal, SignalHealth, SourceChoice};
+use humidity::HumidityShift;
 use passenger_count::{PassengerCounter, count_spec};
 
 /// What was last published, and when.
@@ -71,6 +74,8 @@ pub struct Pipeline {
     rh_table_pct: Option<f64>,
     /// The fresh-air command's correction by the cabin's CO2.
     co2_correction: Co2Correction,
+    /// The setpoints' correction for the cabin's measured humidity.
+    humidity_shift: HumidityShift,
     /// Irradiance from CAN: the latest sensor maximum (W/m²).
     irradiance_max_w_m2: Option<f64>,
     started_s: f64,
@@ -159,6 +164,7 @@ impl Pipeline {
             feedback: CabFeedback::new(&cfg.feedback),
             rh_table_pct: table_rh_pct(&table),
             co2_correction: Co2Correction::default(),
+            humidity_shift: HumidityShift::for_table(&table, &cfg.feedback.humidity_correction),
             irradiance_max_w_m2: None,
             started_s: now_s,
             stale_before: [false; 4],
@@ -193,6 +199,7 @@ impl Pipeline {
         self.counter.spec = count_spec(&cfg);
         self.feedback.reconfigure(&cfg.feedback);
         self.rh_table_pct = table_rh_pct(&table);
+        self.humidity_shift = HumidityShift::for_table(&table, &cfg.feedback.humidity_correction);
         for (c, new) in self.sources.iter_mut().zip(source_choices(&cfg)) {
             // The sources seen are kept; the choice starts again if the
             // preferred address changed.
@@ -668,6 +675,7 @@ impl Pipeline {
             co2_measured_ppm: None,
             rh_amb_measured_pct: None,
             rh_table_pct: self.rh_table_pct,
+            humidity_shift: None,
             t_cab_error_k: None,
             t_cab_off_target_s: None,
             passenger_count: self.counter.used(),
@@ -735,7 +743,36 @@ impl Pipeline {
         if sp.exceeds_capacity {
             reasons.push("needed heat exceeds the unit's capacity".into());
         }
-        (sp.heating_setpoint_c, sp.cooling_setpoint_c)
+        let (mut heat_c, mut cool_c) = (sp.heating_setpoint_c, sp.cooling_setpoint_c);
+        let (shift, reason) = self.humidity_shift.at(
+            now_s,
+            &self.cfg.feedback.humidity_correction,
+            self.feedback.rh_cab_pct(now_s),
+            msg.rh_table_pct,
+            &q,
+            self.window,
+            sp.rh_on,
+        );
+        if let Some(u) = shift {
+            heat_c += u.heating_k;
+            cool_c = (cool_c + u.cooling_k).max(heat_c);
+            msg.t_cab_c = Some(match sp.mode {
+                crate::solver::Mode::Heating => heat_c,
+                crate::solver::Mode::Cooling => cool_c,
+                _ => sp.t_cab_c.clamp(heat_c, cool_c),
+            });
+            msg.humidity_shift = Some(u);
+        }
+        reasons.extend(reason);
+        if let Some(why) = self
+            .humidity_shift
+            .unavailable
+            .as_ref()
+            .filter(|_| msg.rh_measured_pct.is_some())
+        {
+            reasons.push(why.clone());
+        }
+        (heat_c, cool_c)
     }
 
     /// A required input has been stale for `stale_for_s`: hold the last

@@ -299,7 +299,17 @@ fn the_target_and_the_cabin_feedback_are_in_each_message() {
     }
     assert_eq!(last.t_cab_measured_c, Some(cold));
     assert_eq!(last.rh_measured_pct, Some(35.0));
-    assert!((last.t_cab_error_k.unwrap() + 3.0).abs() < 1e-9);
+    // The drier cabin (35 % against the table's 40 %) raised the target by
+    // the humidity's shift; the error is against the raised target.
+    let shift = last
+        .humidity_shift
+        .expect("a fresh humidity reading moves the setpoints");
+    assert!(shift.heating_k > 0.0, "{shift:?}");
+    assert!((last.t_cab_error_k.unwrap() - (cold - last.t_cab_target_c)).abs() < 1e-9);
+    assert!(
+        (last.t_cab_error_k.unwrap() + 3.0 + shift.heating_k).abs() < 1e-6,
+        "{last:?}"
+    );
     assert_eq!(last.t_cab_off_target_s, Some(6.0));
     assert!(
         last.reasons.iter().any(|r| r.contains("not reaching")),
@@ -736,4 +746,90 @@ fn the_measured_outdoor_humidity_and_cabin_co2_reach_the_fresh_air_command() {
     }
     assert_eq!(m.co2_measured_ppm, None);
     assert_eq!(m.cabin_air.unwrap(), query(&m, Some(70.0)));
+}
+
+#[test]
+fn the_measured_cabin_humidity_moves_the_setpoints_by_what_keeps_the_pmv() {
+    use crate::table::humidity::HumidityModel;
+    // No rate limit: the setpoints go where the table and the shift put them.
+    let mut p = pipeline(&[("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9")]);
+    let w = p.window;
+    let m0 = fed_message(&mut p, 0.0, -5.0);
+    assert!(
+        m0.humidity_shift.is_none(),
+        "no humidity measured: the table's setpoints"
+    );
+    let json = serde_json::to_value(&m0).unwrap();
+    assert!(json.get("humidity_shift").is_none(), "{json}");
+    // A humid cabin: both setpoints lower by the table model's shifts.
+    p.on_reading(1.0, InputId::CabHumidity, Reading::Value(60.0));
+    let m1 = fed_message(&mut p, 1.0, -5.0);
+    let u = m1.humidity_shift.expect("the shift");
+    let i = &m1.inputs;
+    let q = crate::table::TableInputs::new(
+        i.t_amb_c.value.unwrap(),
+        i.ghi_w_m2.value.unwrap(),
+        i.passengers.value.unwrap(),
+        i.door_open_frac.value.unwrap(),
+    );
+    let model = HumidityModel::of_table(p.table()).unwrap();
+    let want = model.shifts_k(&q, w, m1.rh_on.unwrap(), 40.0, 60.0).unwrap();
+    assert_eq!([u.heating_k, u.cooling_k], want);
+    assert_eq!((u.rh_measured_pct, u.rh_table_pct, u.limited), (60.0, 40.0, false));
+    assert!(want[0] < -0.2 && want[1] < -0.2, "{want:?}");
+    let sp = p.table().query(&q, w);
+    assert!((m1.heating_setpoint_c - (sp.heating_setpoint_c + want[0])).abs() < 1e-9);
+    assert!((m1.cooling_setpoint_c - (sp.cooling_setpoint_c + want[1])).abs() < 1e-9);
+    assert_eq!(m1.mode, Some(crate::solver::Mode::Heating));
+    assert!((m1.t_cab_c.unwrap() - m1.heating_setpoint_c).abs() < 1e-12);
+    assert_eq!(m1.reasons, ["daemon stopping"], "no other reason");
+    // The sensor silent past its stale_after_s (10 s): the table's again.
+    let mut m = m1;
+    for t in 2..=13 {
+        m = fed_message(&mut p, f64::from(t), -5.0);
+    }
+    assert!(m.humidity_shift.is_none() && m.rh_measured_pct.is_none());
+    assert!((m.heating_setpoint_c - sp.heating_setpoint_c).abs() < 1e-9);
+    // A saturated cabin: the shift (about −2.5 K) held at max_shift_k, degraded.
+    p.on_reading(14.0, InputId::CabHumidity, Reading::Value(100.0));
+    feed(&mut p, 14.0, -5.0);
+    let m = p.evaluate(14.0, 14.0);
+    let u = m.humidity_shift.expect("the shift");
+    assert!(u.limited && u.heating_k == -1.5 && u.cooling_k == -1.5, "{u:?}");
+    assert_eq!(m.status, Status::Degraded);
+    assert!(m.reasons.iter().any(|r| r.contains("held at 1.5 K")), "{:?}", m.reasons);
+    assert!((m.heating_setpoint_c - (sp.heating_setpoint_c - 1.5)).abs() < 1e-9);
+    // Off in the config: reported, not used.
+    let mut off = pipeline(&[
+        ("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9"),
+        (
+            "[feedback.humidity_correction]\nenabled = true",
+            "[feedback.humidity_correction]\nenabled = false",
+        ),
+    ]);
+    off.on_reading(0.0, InputId::CabHumidity, Reading::Value(60.0));
+    let m = fed_message(&mut off, 0.0, -5.0);
+    assert_eq!((m.rh_measured_pct, m.humidity_shift), (Some(60.0), None));
+    assert!((m.heating_setpoint_c - sp.heating_setpoint_c).abs() < 1e-9);
+}
+
+#[test]
+fn a_cabin_air_tables_humidity_is_the_reference_of_the_shift() {
+    let text = crate::daemon::config::edit_bundled(&[("rate_limit_k_per_min = 2.0", "rate_limit_k_per_min = 1e9")]);
+    let cfg = DaemonConfig::from_toml_str(&text, Path::new("daemon.toml")).unwrap();
+    let table = Arc::new(cabin_air_table());
+    let mut p = Pipeline::new(Arc::new(cfg), table, Arc::new(Counters::default()), 0.0).unwrap();
+    let m0 = fed_message(&mut p, 0.0, -10.0);
+    let rh_state = m0.cabin_air.unwrap().rh_cab_pct;
+    // The sensor reads the table's state: nothing to move.
+    p.on_reading(1.0, InputId::CabHumidity, Reading::Value(rh_state));
+    let m1 = fed_message(&mut p, 1.0, -10.0);
+    let u = m1.humidity_shift.unwrap();
+    assert_eq!((u.heating_k, u.cooling_k, u.rh_table_pct), (0.0, 0.0, rh_state));
+    assert_eq!(m1.heating_setpoint_c, m0.heating_setpoint_c);
+    // 20 points more humid than the state: lower.
+    p.on_reading(12.0, InputId::CabHumidity, Reading::Value(rh_state + 20.0));
+    let m2 = fed_message(&mut p, 12.0, -10.0);
+    assert!(m2.humidity_shift.unwrap().heating_k < -0.2, "{:?}", m2.humidity_shift);
+    assert!(m2.heating_setpoint_c < m0.heating_setpoint_c - 0.2);
 }
