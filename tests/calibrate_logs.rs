@@ -109,7 +109,13 @@ fn samples() -> &'static [Sample] {
 
 /// `days` days of the true bus at 1 Hz after the warm-up, with sensor noise.
 fn simulate_days(days: usize) -> Vec<Sample> {
-    let cfg = scaled_bus(&BusConfig::bundled(), &TRUTH);
+    simulate_days_of(TRUTH, days, 0x9E37_79B9_7F4A_7C15)
+}
+
+/// `days` days at 1 Hz after the warm-up of the bus whose parameters are
+/// `truth` (the scales of `Param::ALL`), with the sensor noise of `seed`.
+fn simulate_days_of(truth: [f64; 4], days: usize, seed: u64) -> Vec<Sample> {
+    let cfg = scaled_bus(&BusConfig::bundled(), &truth);
     let model = BusModel::new(cfg.clone()).unwrap();
     let hvac = HvacSystem::from_bus(&cfg, cfg.hvac.heating);
     let bus = DynamicBus::new(&model, &hvac, PmvWindow::DEFAULT).unwrap();
@@ -138,7 +144,7 @@ fn simulate_days(days: usize) -> Vec<Sample> {
         },
     )
     .unwrap();
-    let mut noise = Noise(0x9E37_79B9_7F4A_7C15);
+    let mut noise = Noise(seed.max(1));
     run.samples
         .into_iter()
         .map(|mut s| {
@@ -178,10 +184,27 @@ fn for_each_day_log_of(s: &[Sample], days: usize, mut f: impl FnMut(usize, &[u8]
 }
 
 fn windows(days: usize) -> Vec<Window> {
+    windows_of(samples(), days)
+}
+
+fn windows_of(s: &[Sample], days: usize) -> Vec<Window> {
     let dec = decoder();
     let mut reader = LogReader::new(&dec, DEFAULT_POWER_SIGNAL, 3600.0).unwrap();
-    for_each_day_log(days, |day, text| reader.read(text, &format!("day{day}.log")).unwrap());
+    for_each_day_log_of(s, days, |day, text| {
+        reader.read(text, &format!("day{day}.log")).unwrap()
+    });
     reader.finish()
+}
+
+/// The first `days` days' logs written to `dir` as `day{N}.log`.
+fn write_day_logs(dir: &Path, days: usize) -> Vec<std::path::PathBuf> {
+    let mut paths = Vec::new();
+    for_each_day_log(days, |day, text| {
+        let p = dir.join(format!("day{day}.log"));
+        std::fs::write(&p, text).unwrap();
+        paths.push(p);
+    });
+    paths
 }
 
 fn calibration() -> &'static Calibration {
@@ -242,6 +265,60 @@ fn the_held_out_days_meet_the_cabin_target() {
     assert!(k <= 0.3, "cabin RMSE {k:.3} K");
 }
 
+/// Random true buses inside the bounds (a tenth of each range away from
+/// them, where the noise could push an estimate out), a week each under
+/// the same route and controller, five days fitted and two held out:
+/// every parameter the fit calls identifiable within 5 % of the truth,
+/// the held-out days within the energy and cabin targets.
+mod random_true_buses {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn recovers(f: [f64; 4], seed: u64) -> Result<(), TestCaseError> {
+        let truth: [f64; 4] = std::array::from_fn(|i| {
+            let (lo, hi) = Param::ALL[i].bounds();
+            lo + f[i] * (hi - lo)
+        });
+        let s = simulate_days_of(truth, DAYS, seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+        let w = windows_of(&s, DAYS);
+        let cal = calibrate::calibrate_logs(&BusConfig::bundled(), &ghi(), &w, 2.0).unwrap();
+        eprintln!(
+            "truth {truth:?}: {:?}; holdout {:?}, cabin {:?} K",
+            cal.fit
+                .params
+                .iter()
+                .map(|p| (p.param.name(), p.estimate, p.std_error))
+                .collect::<Vec<_>>(),
+            cal.holdout,
+            cal.t_cab_rmse_k
+        );
+        for (pf, t) in cal.fit.params.iter().zip(truth) {
+            match pf.estimate {
+                Some(e) => prop_assert!(
+                    (e - t).abs() <= 0.05 * t,
+                    "{}: {e:.4} ± {:?} vs {t:.4}",
+                    pf.param.name(),
+                    pf.std_error
+                ),
+                None => prop_assert!(pf.reason.is_some(), "{}: no estimate and no reason", pf.param.name()),
+            }
+        }
+        let h = cal.holdout.expect("held-out metrics");
+        prop_assert!(h.cv_rmse_pct <= 10.0 && h.nmbe_pct.abs() <= 2.0, "{h:?}");
+        let k = cal.t_cab_rmse_k.expect("a cabin RMSE");
+        prop_assert!(k <= 0.3, "cabin RMSE {k:.3} K");
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
+        #[test]
+        fn are_recovered_from_their_logs(f in prop::array::uniform4(0.1f64..0.9), seed in 0u64..1000) {
+            recovers(f, seed)?;
+        }
+    }
+}
+
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_hvac-setpoint"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
@@ -251,12 +328,7 @@ fn bin() -> Command {
 #[test]
 fn the_binary_reads_logs_and_writes_the_report() {
     let dir = tempfile::tempdir().unwrap();
-    let mut paths = Vec::new();
-    for_each_day_log(2, |day, text| {
-        let p = dir.path().join(format!("day{day}.log"));
-        std::fs::write(&p, text).unwrap();
-        paths.push(p);
-    });
+    let paths = write_day_logs(dir.path(), 2);
     let out = dir.path().join("calibrated.toml");
     let report = dir.path().join("cal.md");
     let o = bin()
@@ -330,12 +402,7 @@ fn the_binary_reads_logs_and_writes_the_report() {
 #[test]
 fn scipy_least_squares_agrees_on_the_logs() {
     let dir = tempfile::tempdir().unwrap();
-    let mut paths = Vec::new();
-    for_each_day_log(3, |day, text| {
-        let p = dir.path().join(format!("day{day}.log"));
-        std::fs::write(&p, text).unwrap();
-        paths.push(p);
-    });
+    let paths = write_day_logs(dir.path(), 3);
     let out = dir.path().join("calibrated.toml");
     let record: Vec<std::ffi::OsString> = ["--logs".into()]
         .into_iter()
