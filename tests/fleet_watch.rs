@@ -254,3 +254,59 @@ fn sighup_stops_watch_and_the_router_cleanly() {
         assert!(status.success(), "{name} exit status {status} on SIGHUP");
     }
 }
+
+/// Late watchers, one after another, each get every bus's history: the
+/// row's message count (every sample heard, history and live, in any
+/// order) reaches the cache's within 1.5 s, far more than the one a
+/// second published live. Four rounds, so that a live sample reaching a
+/// new watcher while its history query is still out (the moment at which
+/// a watcher's own bookkeeping must not cost the history) is likely.
+///
+/// Not met yet, on this code and with the key declarations of the fleet's
+/// routing work alike: in 1 of 6 runs on a quiet host a late watcher heard
+/// 16 of one bus's 22 messages within the 1.5 s (the other 5 runs, 20 late
+/// watchers, heard them all; with the key declarations 5 of 5 runs
+/// passed). The shorter check in `two_buses_behind_a_router_appear_and_one_goes`
+/// (4 messages within 0.7 s) passes 20 of 20 runs beside two CPU hogs here,
+/// and failed 1 of 20 with the key declarations (one bus's history: one
+/// message).
+#[test]
+#[ignore = "not met yet: a late watcher sometimes hears only part of a bus's history (1 of 6 runs)"]
+fn late_watchers_get_the_history_of_every_bus() {
+    let router = Router::start(&[]);
+    let _a = bus_daemon(A, &router.endpoint, &[]);
+    let _b = bus_daemon(B, &router.endpoint, &[]);
+    let mut w = Watch::start(&["--connect", &router.endpoint]);
+    let count = |x: &Value| x["messages"].as_u64().unwrap_or(0);
+    for v in [A, B] {
+        w.wait_for(&format!("{v} past 20 messages"), SLOW, |x| {
+            is(x, "setpoint", v) && count(x) >= 20
+        });
+    }
+    for round in 0..4 {
+        let mut before = [0; 2];
+        for (i, v) in [A, B].into_iter().enumerate() {
+            before[i] = count(&w.wait_for(&format!("{v} live"), SLOW, |x| is(x, "setpoint", v)));
+        }
+        let mut late = Watch::start(&["--connect", &router.endpoint]);
+        late.wait_for("a first line", SLOW, |_| true);
+        std::thread::sleep(Duration::from_millis(1500));
+        while let Ok(v) = late.lines.try_recv() {
+            late.seen.push(v);
+        }
+        for (v, before) in [A, B].into_iter().zip(before) {
+            let heard = late
+                .seen
+                .iter()
+                .filter(|x| is(x, "setpoint", v))
+                .map(count)
+                .max()
+                .unwrap_or(0);
+            println!("round {round}: the late watcher heard {heard} messages of {v}, the first {before}");
+            assert!(
+                heard >= before,
+                "round {round}: {v}: {heard} messages heard, {before} published before"
+            );
+        }
+    }
+}
