@@ -13,6 +13,7 @@ use crate::daemon::config::DaemonConfig;
 use crate::daemon::depot::planner::DepotAssets;
 use crate::daemon::error::DaemonError;
 use crate::daemon::pipeline::baseline::LiveBaseline;
+use crate::daemon::pipeline::humidity::HumidityShift;
 use crate::table::Table;
 
 /// A loaded configuration.
@@ -27,6 +28,9 @@ pub struct Loaded {
     pub baseline: Option<Arc<LiveBaseline>>,
     /// The planner's files of `[depot]`, when it is enabled.
     pub depot: Option<Arc<DepotAssets>>,
+    /// The cabin-humidity correction on the table's model
+    /// (`[feedback.humidity_correction]`), built here, off the loop.
+    pub humidity: HumidityShift,
 }
 
 /// Load and check the daemon config at `path` with everything it names.
@@ -78,8 +82,10 @@ pub fn load_all(path: &Path) -> Result<Loaded, DaemonError> {
         })?)),
         false => None,
     };
+    let humidity = HumidityShift::for_table(&table, &cfg.feedback.humidity_correction);
     Ok(Loaded {
         depot,
+        humidity,
         cfg: Arc::new(cfg),
         table: Arc::new(table),
         mapping: Arc::new(mapping),

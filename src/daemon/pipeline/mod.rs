@@ -199,7 +199,10 @@ impl Pipeline {
         self.counter.spec = count_spec(&cfg);
         self.feedback.reconfigure(&cfg.feedback);
         self.rh_table_pct = table_rh_pct(&table);
-        self.humidity_shift = HumidityShift::for_table(&table, &cfg.feedback.humidity_correction);
+        // The humidity correction's model is built with the reload, on its
+        // blocking thread (`set_humidity_shift`): a bus model takes tens of
+        // ms, more on a slow CPU, and the publish deadline must not wait.
+        self.humidity_shift = HumidityShift::default();
         for (c, new) in self.sources.iter_mut().zip(source_choices(&cfg)) {
             // The sources seen are kept; the choice starts again if the
             // preferred address changed.
@@ -227,6 +230,12 @@ impl Pipeline {
 
     pub fn latest(&self) -> Option<&SetpointMessage> {
         self.last_published.as_ref()
+    }
+
+    /// The humidity correction of the table just loaded (after
+    /// [`Self::reload`], which leaves it off).
+    pub fn set_humidity_shift(&mut self, shift: HumidityShift) {
+        self.humidity_shift = shift;
     }
 
     /// The baseline each message is compared with (None: none).

@@ -45,6 +45,7 @@ impl Daemon {
             Ok(new) => {
                 *self.mapping.write().unwrap_or_else(|p| p.into_inner()) = new.mapping.clone();
                 self.pipeline.set_baseline(new.baseline.clone());
+                self.pipeline.set_humidity_shift(new.humidity.clone());
                 if let Some(depot) = &mut self.depot {
                     depot.reconfigure(&new.cfg.depot);
                 }
