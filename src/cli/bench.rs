@@ -62,9 +62,10 @@ pub enum Kernel {
     TableQuery,
     /// One PMV and PPD (EN ISO 7730), clothing temperature iteration included.
     Pmv,
-    /// The daemon's humidity correction: the table's model solved at the
-    /// table's cabin humidity and at a measured one (two solves, the
-    /// window's both limits each), at the winter hour's inputs.
+    /// The daemon's humidity correction: the table's model solved at
+    /// each of the window's two PMV limits, at the table's cabin humidity
+    /// and at a measured one (four root searches), at the winter hour's
+    /// inputs.
     HumidityShift,
 }
 

@@ -9,7 +9,7 @@
 //! held within ± `max_shift_k` (a shift that reaches it is a status
 //! reason: a cabin that humid or that dry is a sensor or a unit to look
 //! at) and worked out again at most every `period_s` (the humidity and
-//! the inputs move over minutes; a solve pair costs tens of µs). A stale
+//! the inputs move over minutes; a correction, four root searches, costs about 8 µs). A stale
 //! or absent reading, or a model that cannot answer, leaves the table's
 //! setpoints as they are. Pure, on an injected clock.
 
