@@ -260,18 +260,12 @@ fn sighup_stops_watch_and_the_router_cleanly() {
 /// order) reaches the cache's within 1.5 s, far more than the one a
 /// second published live. Four rounds, so that a live sample reaching a
 /// new watcher while its history query is still out (the moment at which
-/// a watcher's own bookkeeping must not cost the history) is likely.
-///
-/// Not met yet, on this code and with the key declarations of the fleet's
-/// routing work alike: in 1 of 6 runs on a quiet host a late watcher heard
-/// 16 of one bus's 22 messages within the 1.5 s (the other 5 runs, 20 late
-/// watchers, heard them all; with the key declarations 5 of 5 runs
-/// passed). The shorter check in `two_buses_behind_a_router_appear_and_one_goes`
-/// (4 messages within 0.7 s) passes 20 of 20 runs beside two CPU hogs here,
-/// and failed 1 of 20 with the key declarations (one bus's history: one
-/// message).
+/// zenoh-ext 1.10.2 delivered the live sample and then dropped the older
+/// history as duplicates; the fix is in `vendor/zenoh-ext`) is likely.
+/// Before the fix: 1 of 6 runs failed on a quiet host (16 of a bus's 22
+/// messages heard), 1 of 5 beside two CPU hogs; after it, 14 of 14 beside
+/// the same hogs passed.
 #[test]
-#[ignore = "not met yet: a late watcher sometimes hears only part of a bus's history (1 of 6 runs)"]
 fn late_watchers_get_the_history_of_every_bus() {
     let router = Router::start(&[]);
     let _a = bus_daemon(A, &router.endpoint, &[]);
