@@ -17,7 +17,8 @@
 //! `HVAC_LOAD_RATE_HZ`, `HVAC_LOAD_SECONDS`, `HVAC_LOAD_SESSIONS` change
 //! the run. The router runs with `HVAC_LOAD_ROUTER_CONFIG` (a JSON5 file),
 //! by default the shipped `config/fleet/router.json5`'s session and
-//! accept limits without its credentials and access control (the
+//! accept limits and its queues' wait before a drop, without its
+//! credentials and access control (the
 //! simulated buses have no users of their own), `max_sessions` raised to
 //! the buses and 16 more where the shipped depot router's is lower.
 
@@ -32,8 +33,8 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
 
-/// The shipped router configuration's `transport/unicast` limits, on
-/// their own (see the module's comment), its `max_sessions` raised to
+/// The shipped router configuration's `transport/unicast` limits and
+/// its wait before a drop, on their own (see the module's comment), its `max_sessions` raised to
 /// the buses and the back end's clients where they need more (the shipped
 /// file is a depot router's).
 fn limits_only(buses: usize) -> String {
@@ -45,7 +46,8 @@ fn limits_only(buses: usize) -> String {
         &path,
         format!(
             "{{ mode: \"router\", scouting: {{ multicast: {{ enabled: false }} }}, transport: {{ unicast: {{ \
-             max_sessions: {}, accept_pending: {}, accept_timeout: {}, max_links: {} }} }} }}",
+             max_sessions: {}, accept_pending: {}, accept_timeout: {}, max_links: {} }}, \
+             link: {{ tx: {{ queue: {{ congestion_control: {{ drop: {{ wait_before_drop: {} }} }} }} }} }} }} }}",
             get("transport/unicast/max_sessions")
                 .parse::<usize>()
                 .unwrap()
@@ -53,6 +55,7 @@ fn limits_only(buses: usize) -> String {
             get("transport/unicast/accept_pending"),
             get("transport/unicast/accept_timeout"),
             get("transport/unicast/max_links"),
+            get("transport/link/tx/queue/congestion_control/drop/wait_before_drop"),
         ),
     )
     .unwrap();

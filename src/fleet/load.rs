@@ -483,8 +483,13 @@ async fn declare(o: &LoadOptions, sessions: &[zenoh::Session], buses: &mut [Bus]
     use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
     for b in buses.iter_mut() {
         let s = &sessions[b.session];
+        // Declared first, as the daemon's (`declare_setpoint_publisher`).
+        let key = s
+            .declare_keyexpr(b.key.clone())
+            .await
+            .map_err(FleetError::zenoh(format!("cannot declare the key of {}", b.vehicle)))?;
         let p = s
-            .declare_publisher(b.key.clone())
+            .declare_publisher(key)
             .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
             .express(true)
             .cache(CacheConfig::default().max_samples(o.cache_samples))

@@ -83,12 +83,22 @@ pub fn zenoh_config(cfg: &DaemonConfig, listen: &[String]) -> Result<zenoh::Conf
 /// `zenoh.cache_max_samples` for late joiners and recovery, a heartbeat
 /// every `zenoh.heartbeat_ms`, and its own liveliness token so that
 /// advanced subscribers find it and ask for its history.
+///
+/// The key is declared on the session first (`declare_keyexpr`), so that
+/// every sample goes to the router as a declared id with an empty suffix:
+/// zenoh 1.10's router caches a sample's route only on a resource with a
+/// routing context of its own (`get_data_route` and `RoutingExpr::resource`
+/// in `net/routing/dispatcher/`), and computes the matches of any other
+/// key on every sample (`Resource::get_matches`, a walk over every bus's
+/// keys). The publisher's own interest often declares the key to the
+/// router already (the client hat's `decl_key`); this makes it certain.
 pub async fn declare_setpoint_publisher(
     session: &zenoh::Session,
     z: &ZenohConfig,
     key: String,
 ) -> zenoh::Result<zenoh_ext::AdvancedPublisher<'static>> {
     use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
+    let key = session.declare_keyexpr(key).await?;
     session
         .declare_publisher(key)
         .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
