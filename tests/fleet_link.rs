@@ -286,6 +286,11 @@ fn a_cellular_link_delays_drops_and_cuts_and_nothing_goes_unaccounted() {
     let i_stop = w.seen.len();
     let t_stop = Instant::now();
     daemon.terminate();
+    // What the daemon said as it stopped, shown if the test fails below.
+    let log = daemon.log();
+    let lines: Vec<&str> = log.lines().collect();
+    let tail = &lines[lines.len().saturating_sub(15)..];
+    println!("the bus daemon's last log lines:\n{}", tail.join("\n"));
     let stopped = w.wait_for("the bus's stopped message", SLOW, |v| {
         is_setpoint(v) && v["status"] == "stopped"
     });
