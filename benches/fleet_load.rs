@@ -2,8 +2,10 @@
 //! load` (1,000 buses at 1 Hz for 10 min, each on its own Zenoh session)
 //! → one `fleet router` on loopback → `fleet watch --json` and, with
 //! `HVAC_LOAD_RECORD=1`, `fleet record` into an influxd of its own
-//! (`tests/fleet/setup.sh` installs it). It prints the samples lost at the
-//! watcher and in InfluxDB (per bus and sequence number), the latency
+//! (`tests/fleet/setup.sh` installs it), and with `HVAC_LOAD_SERVE=1`
+//! `fleet serve` with one client of its event stream. It prints the
+//! samples lost at the watcher, in InfluxDB and at the event stream (per
+//! bus and sequence number), the latency
 //! from each sample's source timestamp to its watch line (p50, p99, max),
 //! the CPU and peak memory of the router, the watcher, the recorder (and
 //! its InfluxDB batches) and the load itself, and the machine's load
@@ -11,7 +13,10 @@
 //! into the run and started again `HVAC_LOAD_DOWN_S` later (default 5 s),
 //! and it prints how long until every bus was alive again and every
 //! bus's row complete again (the missed samples recovered from the
-//! publishers' caches). It exits non-zero if a sample was lost.
+//! publishers' caches). It exits non-zero if a sample was lost. With
+//! `HVAC_LOAD_ZENOHD=PATH` Eclipse Zenoh's own router (`cargo install
+//! zenohd`) takes the place of `fleet router`, with the same
+//! configuration.
 //!
 //! Run with `cargo bench --bench fleet_load`; `HVAC_LOAD_BUSES`,
 //! `HVAC_LOAD_RATE_HZ`, `HVAC_LOAD_SECONDS`, `HVAC_LOAD_SESSIONS` change
@@ -71,6 +76,7 @@ fn main() {
         rate_hz: env_or("HVAC_LOAD_RATE_HZ", 1.0),
         seconds: env_or("HVAC_LOAD_SECONDS", 600.0),
         record: env_or("HVAC_LOAD_RECORD", 0) == 1,
+        serve: env_or("HVAC_LOAD_SERVE", 0) == 1,
         restart: (restart_at > 0.0).then(|| {
             (
                 Duration::from_secs_f64(restart_at),
@@ -78,13 +84,17 @@ fn main() {
             )
         }),
         router_config: Some(std::env::var("HVAC_LOAD_ROUTER_CONFIG").unwrap_or_else(|_| limits_only(buses))),
+        zenohd: std::env::var("HVAC_LOAD_ZENOHD").ok(),
         sessions: std::env::var("HVAC_LOAD_SESSIONS").ok().and_then(|s| s.parse().ok()),
         settle: Duration::from_secs(env_or("HVAC_LOAD_SETTLE_S", 120)),
     };
     println!("{spec:?}; load average at the start: {}", common::load::load_avg());
     let o = run(&spec);
     o.print(&spec);
-    let lost = !o.lost_at_watch.is_empty() || !o.short_at_watch.is_empty() || !o.lost_at_store.is_empty();
+    let lost = !o.lost_at_watch.is_empty()
+        || !o.short_at_watch.is_empty()
+        || !o.lost_at_store.is_empty()
+        || o.served.as_ref().is_some_and(|s| !s.lost.is_empty());
     if lost {
         eprintln!("samples were lost");
         std::process::exit(1);

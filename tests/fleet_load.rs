@@ -1,11 +1,12 @@
 //! The fleet under a city's load, small enough for the suite: `fleet
 //! load` (200 simulated buses at 1 Hz for 40 s, each on its own Zenoh
-//! session) → `fleet router` on loopback → `fleet watch --json` and `fleet
-//! record` into an influxd of its own. Needs `--features fleet-tests`
-//! (influxd: `tests/fleet/setup.sh`).
+//! session) → `fleet router` on loopback → `fleet watch --json`, `fleet
+//! record` into an influxd of its own and `fleet serve` with one client
+//! of its event stream. Needs `--features fleet-tests` (influxd:
+//! `tests/fleet/setup.sh`).
 //! What the load says each bus sent is compared with what arrived, bus by
 //! bus and sequence number by sequence number: a single sample lost, at
-//! the watcher or in InfluxDB, fails the test. The full figure (1,000
+//! the watcher, in InfluxDB or at the event stream, fails the test. The full figure (1,000
 //! buses for 10 min, a router restart) is `benches/fleet_load.rs`.
 //! `HVAC_LOAD_BUSES` and `HVAC_LOAD_SECONDS` change the size.
 //! The reconnect storm, small: the same 200 buses with the router killed
@@ -38,8 +39,10 @@ fn two_hundred_buses_for_a_while_lose_no_sample() {
         rate_hz: 1.0,
         seconds: env_or("HVAC_LOAD_SECONDS", 40.0),
         record: true,
+        serve: true,
         restart: None,
         router_config: None,
+        zenohd: None,
         sessions: None,
         settle: Duration::from_secs(30),
     };
@@ -72,6 +75,13 @@ fn two_hundred_buses_for_a_while_lose_no_sample() {
         r["sent"].as_u64().unwrap(),
         "one line per message"
     );
+    let served = o.served.as_ref().expect("the page server's stream");
+    assert!(
+        served.lost.is_empty() && served.seen.dropped == 0,
+        "lost at fleet serve's event stream: {:?}; updates it skipped: {}",
+        served.lost.iter().take(5).collect::<Vec<_>>(),
+        served.seen.dropped
+    );
     let t = o.tally.as_ref().expect("the recorder's tally");
     {
         assert!(
@@ -94,8 +104,10 @@ fn after_a_router_restart_every_bus_is_back_with_its_history_within_a_minute() {
         rate_hz: 1.0,
         seconds: env_or("HVAC_LOAD_SECONDS", 40.0),
         record: true,
+        serve: false,
         restart: Some((Duration::from_secs(10), Duration::from_secs(3))),
         router_config: None,
+        zenohd: None,
         sessions: None,
         settle: Duration::from_secs(60),
     };

@@ -72,6 +72,34 @@ impl Router {
         }
     }
 
+    /// Eclipse Zenoh's own router, `zenohd` at `path` (not built here:
+    /// `cargo install zenohd`), with the JSON5 `config`, on `port`;
+    /// ready once it accepts a connection (it logs no line of its own
+    /// for that).
+    pub fn start_zenohd(path: &str, port: u16, config: &str) -> Router {
+        let dir = TempDir::new("zenohd");
+        let endpoint = format!("tcp/127.0.0.1:{port}");
+        let log = dir.0.join("zenohd.log");
+        let child = std::process::Command::new(path)
+            .args(["--config", config, "--listen", &endpoint, "--no-multicast-scouting"])
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .unwrap_or_else(|e| panic!("start {path}: {e}"));
+        let t0 = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(t0.elapsed() < SLOW, "zenohd did not listen on {endpoint}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Router {
+            child,
+            endpoint,
+            log,
+            _dir: dir,
+        }
+    }
+
     pub fn log(&self) -> String {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }

@@ -29,10 +29,15 @@ pub struct Spec {
     pub seconds: f64,
     /// `fleet record` into an influxd of its own too.
     pub record: bool,
+    /// `fleet serve` too, with a client of its event stream.
+    pub serve: bool,
     /// Kill the router this long after the load started, for this long.
     pub restart: Option<(Duration, Duration)>,
     /// The router's `--config` (a path), if any.
     pub router_config: Option<String>,
+    /// Run this `zenohd` (a path) as the router instead of `fleet router`
+    /// (with `router_config`, which it then needs).
+    pub zenohd: Option<String>,
     /// `fleet load --sessions`.
     pub sessions: Option<usize>,
     /// How long after the load's end the watcher and recorder may take to
@@ -106,6 +111,8 @@ pub struct Outcome {
     pub tally: Option<Value>,
     /// Per bus, what InfluxDB lacks (`record`).
     pub lost_at_store: BTreeMap<String, Vec<u64>>,
+    /// What `fleet serve`'s event stream carried (`serve`).
+    pub served: Option<Served>,
     /// After the restart: the router up again → every bus alive, and →
     /// every bus's row complete again (s).
     pub back_alive_s: Option<f64>,
@@ -114,6 +121,17 @@ pub struct Outcome {
     /// token was seen appearing and going.
     pub not_back_alive: Vec<String>,
     pub load_avg: String,
+}
+
+/// What one client of `fleet serve`'s event stream got: the events
+/// folded as the watcher's lines are (`dropped` counts the updates the
+/// server said it skipped for this client), the sequence numbers not
+/// shown in order per bus, and the server's CPU and memory.
+#[derive(Debug)]
+pub struct Served {
+    pub seen: Seen,
+    pub lost: BTreeMap<String, Vec<u64>>,
+    pub usage: Usage,
 }
 
 pub fn load_avg() -> String {
@@ -138,6 +156,59 @@ fn signal(child: &Child, sig: &str) {
         .status();
 }
 
+/// One line of the fleet's view (a `fleet watch --json` line, or the
+/// same JSON as a `fleet serve` event) folded into `s`.
+fn fold(s: &mut Seen, v: &Value, now: Instant, restart_window: &Mutex<Option<(Instant, Instant)>>) {
+    let up = restart_window.lock().unwrap().map(|(_, up)| up);
+    s.lines += 1;
+    let vehicle = v["vehicle"].as_str().unwrap_or_default().to_owned();
+    let event = v["event"].as_str().unwrap_or_default().to_owned();
+    if event == "setpoint"
+        && let Some(age) = v["age_s"].as_f64()
+    {
+        s.latency_ms.push(age * 1e3);
+        let clear = restart_window
+            .lock()
+            .unwrap()
+            .is_none_or(|(a, b)| now + Duration::from_secs(5) < a || now > b + Duration::from_secs(5));
+        if clear {
+            s.latency_steady_ms.push(age * 1e3);
+        }
+    }
+    if event == "dropped" {
+        s.dropped = v["dropped"].as_u64().unwrap_or(0);
+        return;
+    }
+    let b = s.buses.entry(vehicle).or_default();
+    b.messages = v["messages"].as_u64().unwrap_or(0);
+    b.missed = v["missed"].as_u64().unwrap_or(0);
+    match event.as_str() {
+        "setpoint" => {
+            let seq = v["seq"].as_u64().unwrap_or(0);
+            b.seqs.insert(seq);
+            b.last_seq = b.last_seq.max(seq);
+            if b.messages == b.last_seq {
+                b.complete_at = Some(now);
+                if up.is_some() && b.complete_after_up.is_none() {
+                    b.complete_after_up = Some(now);
+                }
+            }
+        }
+        "alive" => {
+            b.alive_times.push(now);
+            b.alive_at = Some(now);
+            if up.is_some() && b.alive_after_up.is_none() {
+                b.alive_after_up = Some(now);
+            }
+        }
+        "gone" => {
+            b.gone_seen = true;
+            b.gone_times.push(now);
+        }
+        _ => {}
+    }
+}
+
 /// `fleet watch --json` behind `ep`, its lines folded into `seen`.
 fn watch(ep: &str, seen: Arc<Mutex<Seen>>, restart_window: Arc<Mutex<Option<(Instant, Instant)>>>) -> Child {
     let mut child = Command::new(bin())
@@ -154,58 +225,72 @@ fn watch(ep: &str, seen: Arc<Mutex<Seen>>, restart_window: Arc<Mutex<Option<(Ins
             let Ok(line) = line else { break };
             let now = Instant::now();
             let v: Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"));
-            let up = restart_window.lock().unwrap().map(|(_, up)| up);
-            let mut s = seen.lock().unwrap();
-            s.lines += 1;
-            let vehicle = v["vehicle"].as_str().unwrap_or_default().to_owned();
-            let event = v["event"].as_str().unwrap_or_default().to_owned();
-            if event == "setpoint"
-                && let Some(age) = v["age_s"].as_f64()
-            {
-                s.latency_ms.push(age * 1e3);
-                let clear = restart_window
-                    .lock()
-                    .unwrap()
-                    .is_none_or(|(a, b)| now + Duration::from_secs(5) < a || now > b + Duration::from_secs(5));
-                if clear {
-                    s.latency_steady_ms.push(age * 1e3);
-                }
+            fold(&mut seen.lock().unwrap(), &v, now, &restart_window);
+        }
+    });
+    child
+}
+
+/// `fleet serve` on a free loopback port and one client of its event
+/// stream (`GET /events`, as the page's), whose events a thread folds
+/// into `seen` as [`watch`]'s lines are.
+fn serve(ep: &str, seen: Arc<Mutex<Seen>>, restart_window: Arc<Mutex<Option<(Instant, Instant)>>>) -> Child {
+    let addr = format!("127.0.0.1:{}", free_port());
+    let child = Command::new(bin())
+        .current_dir(ROOT)
+        .args(["fleet", "serve", "--http", &addr, "--connect", ep])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("start fleet serve");
+    let t0 = Instant::now();
+    let mut stream = loop {
+        match std::net::TcpStream::connect(&addr) {
+            Ok(s) => break s,
+            Err(e) => {
+                assert!(t0.elapsed() < Duration::from_secs(30), "fleet serve on {addr}: {e}");
+                std::thread::sleep(Duration::from_millis(100));
             }
-            if event == "dropped" {
-                s.dropped = v["dropped"].as_u64().unwrap_or(0);
-                continue;
-            }
-            let b = s.buses.entry(vehicle).or_default();
-            b.messages = v["messages"].as_u64().unwrap_or(0);
-            b.missed = v["missed"].as_u64().unwrap_or(0);
-            match event.as_str() {
-                "setpoint" => {
-                    let seq = v["seq"].as_u64().unwrap_or(0);
-                    b.seqs.insert(seq);
-                    b.last_seq = b.last_seq.max(seq);
-                    if b.messages == b.last_seq {
-                        b.complete_at = Some(now);
-                        if up.is_some() && b.complete_after_up.is_none() {
-                            b.complete_after_up = Some(now);
-                        }
-                    }
-                }
-                "alive" => {
-                    b.alive_times.push(now);
-                    b.alive_at = Some(now);
-                    if up.is_some() && b.alive_after_up.is_none() {
-                        b.alive_after_up = Some(now);
-                    }
-                }
-                "gone" => {
-                    b.gone_seen = true;
-                    b.gone_times.push(now);
-                }
-                _ => {}
+        }
+    };
+    std::io::Write::write_all(&mut stream, b"GET /events HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
+    std::thread::spawn(move || {
+        for line in BufReader::with_capacity(1 << 20, stream).lines() {
+            let Ok(line) = line else { break };
+            let now = Instant::now();
+            if let Some(json) = line.strip_prefix("data: ") {
+                let v: Value = serde_json::from_str(json).unwrap_or_else(|e| panic!("not JSON ({e}): {json}"));
+                fold(&mut seen.lock().unwrap(), &v, now, &restart_window);
+            } else if let Some(n) = line.strip_prefix(": ").and_then(|r| r.strip_suffix(" updates skipped")) {
+                seen.lock().unwrap().dropped += n.parse::<u64>().unwrap_or(0);
             }
         }
     });
     child
+}
+
+/// Per bus, the sequence numbers 1..=sent that `seen` did not show in
+/// order, and the buses whose row disagrees with what was sent
+/// (messages, missed).
+#[allow(clippy::type_complexity)]
+fn missing(
+    seen: &Seen,
+    sent: &BTreeMap<String, u64>,
+) -> (BTreeMap<String, Vec<u64>>, BTreeMap<String, (u64, u64, u64)>) {
+    let mut lost = BTreeMap::new();
+    let mut short = BTreeMap::new();
+    for (v, &n) in sent {
+        let b = seen.buses.get(v).cloned().unwrap_or_default();
+        let l: Vec<u64> = (1..=n).filter(|s| !b.seqs.contains(s)).collect();
+        if !l.is_empty() {
+            lost.insert(v.clone(), l);
+        }
+        if b.messages != n || b.missed != 0 {
+            short.insert(v.clone(), (n, b.messages, b.missed));
+        }
+    }
+    (lost, short)
 }
 
 /// Run `spec`: router, watcher (and recorder), the load; then compare.
@@ -216,11 +301,21 @@ pub fn run(spec: &Spec) -> Outcome {
         .as_deref()
         .map(|c| vec!["--config", c])
         .unwrap_or_default();
-    let mut router = Router::start_on(port, &router_args);
+    let start_router = || match &spec.zenohd {
+        Some(z) => Router::start_zenohd(
+            z,
+            port,
+            spec.router_config.as_deref().expect("zenohd needs a router config"),
+        ),
+        None => Router::start_on(port, &router_args),
+    };
+    let mut router = start_router();
     let ep = router.endpoint.clone();
     let seen: Arc<Mutex<Seen>> = Arc::default();
     let window: Arc<Mutex<Option<(Instant, Instant)>>> = Arc::default();
     let mut w = watch(&ep, seen.clone(), window.clone());
+    let served_seen: Arc<Mutex<Seen>> = Arc::default();
+    let mut sv = spec.serve.then(|| serve(&ep, served_seen.clone(), window.clone()));
     let influx = spec.record.then(Influxd::start);
     let mut rec = influx.as_ref().map(|i| {
         Command::new(bin())
@@ -247,6 +342,7 @@ pub fn run(spec: &Spec) -> Outcome {
     }
     let (r_cpu0, w_cpu0) = (cpu_s(router.child.id()), cpu_s(w.id()));
     let rec_cpu0 = rec.as_ref().map(|r| cpu_s(r.id()));
+    let sv_cpu0 = sv.as_ref().map(|s| cpu_s(s.id()));
     let t0 = Instant::now();
     let mut load = load.spawn().expect("start fleet load");
     let load_pid = load.id();
@@ -277,7 +373,7 @@ pub fn run(spec: &Spec) -> Outcome {
         // the return (it cannot come before: no router is there).
         let up = Instant::now();
         *window.lock().unwrap() = Some((killed, up));
-        router = Router::start_on(port, &router_args);
+        router = start_router();
         println!(
             "router started again after {:.1} s down, ready {:.2} s later",
             (up - killed).as_secs_f64(),
@@ -319,15 +415,14 @@ pub fn run(spec: &Spec) -> Outcome {
         .map(|b| (b["vehicle"].as_str().unwrap().to_owned(), b["sent"].as_u64().unwrap()))
         .collect();
     let t_settle = Instant::now();
-    while t_settle.elapsed() < spec.settle {
-        let s = seen.lock().unwrap();
-        if sent
-            .iter()
+    let caught_up = |s: &Seen| {
+        sent.iter()
             .all(|(v, n)| s.buses.get(v).is_some_and(|b| b.messages >= *n && b.gone_seen))
-        {
+    };
+    while t_settle.elapsed() < spec.settle {
+        if caught_up(&seen.lock().unwrap()) && (!spec.serve || caught_up(&served_seen.lock().unwrap())) {
             break;
         }
-        drop(s);
         std::thread::sleep(Duration::from_millis(200));
     }
     let mut router_total = usage(router.child.id(), r_cpu1);
@@ -347,20 +442,21 @@ pub fn run(spec: &Spec) -> Outcome {
     }
     signal(&w, "TERM");
     let _ = w.wait();
+    let served_usage = sv.as_ref().map(|s| usage(s.id(), sv_cpu0.unwrap()));
+    if let Some(mut s) = sv.take() {
+        signal(&s, "TERM");
+        let _ = s.wait();
+    }
 
     let seen = std::mem::take(&mut *seen.lock().unwrap());
-    let mut lost_at_watch = BTreeMap::new();
-    let mut short_at_watch = BTreeMap::new();
-    for (v, &n) in &sent {
-        let b = seen.buses.get(v).cloned().unwrap_or_default();
-        let lost: Vec<u64> = (1..=n).filter(|s| !b.seqs.contains(s)).collect();
-        if !lost.is_empty() {
-            lost_at_watch.insert(v.clone(), lost);
-        }
-        if b.messages != n || b.missed != 0 {
-            short_at_watch.insert(v.clone(), (n, b.messages, b.missed));
-        }
-    }
+    let (lost_at_watch, short_at_watch) = missing(&seen, &sent);
+    let served = served_usage.map(|usage| {
+        let mut seen = std::mem::take(&mut *served_seen.lock().unwrap());
+        seen.latency_ms.sort_by(f64::total_cmp);
+        seen.latency_steady_ms.sort_by(f64::total_cmp);
+        let (lost, _) = missing(&seen, &sent);
+        Served { seen, lost, usage }
+    });
     let mut lost_at_store = BTreeMap::new();
     if let Some(i) = &influx {
         let r = i.query("load", "SELECT seq, vehicle FROM setpoint");
@@ -431,6 +527,7 @@ pub fn run(spec: &Spec) -> Outcome {
         record: record_usage,
         tally,
         lost_at_store,
+        served,
         back_alive_s,
         back_complete_s,
         not_back_alive,
@@ -492,6 +589,21 @@ impl Outcome {
                 u.pct(wall),
                 u.peak_rss_mb,
                 self.lost_at_store.len()
+            );
+        }
+        if let Some(s) = &self.served {
+            let lost: usize = s.lost.values().map(Vec::len).sum();
+            let l = &s.seen.latency_ms;
+            println!(
+                "serve: {} events to one /events client, {} updates skipped for it; not shown in order: {lost} samples of {} buses; latency p50 {:.1} ms, p99 {:.1} ms; CPU {:.1} s = {:.1} % of one core, peak RSS {:.1} MB",
+                s.seen.lines,
+                s.seen.dropped,
+                s.lost.len(),
+                if l.is_empty() { 0.0 } else { quantile(l, 0.5) },
+                if l.is_empty() { 0.0 } else { quantile(l, 0.99) },
+                s.usage.cpu_s,
+                s.usage.pct(wall),
+                s.usage.peak_rss_mb
             );
         }
         if spec.restart.is_some() {
