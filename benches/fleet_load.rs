@@ -94,7 +94,9 @@ fn main() {
     let lost = !o.lost_at_watch.is_empty()
         || !o.short_at_watch.is_empty()
         || !o.lost_at_store.is_empty()
-        || o.served.as_ref().is_some_and(|s| !s.lost.is_empty());
+        || o.served
+            .as_ref()
+            .is_some_and(|s| !s.lost.is_empty() || !s.short.is_empty());
     if lost {
         eprintln!("samples were lost");
         std::process::exit(1);

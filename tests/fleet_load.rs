@@ -77,9 +77,10 @@ fn two_hundred_buses_for_a_while_lose_no_sample() {
     );
     let served = o.served.as_ref().expect("the page server's stream");
     assert!(
-        served.lost.is_empty() && served.seen.dropped == 0,
-        "lost at fleet serve's event stream: {:?}; updates it skipped: {}",
+        served.lost.is_empty() && served.short.is_empty() && served.seen.dropped == 0,
+        "lost at fleet serve's event stream: {:?}; rows short (sent, messages, missed): {:?}; updates it skipped: {}",
         served.lost.iter().take(5).collect::<Vec<_>>(),
+        served.short.iter().take(5).collect::<Vec<_>>(),
         served.seen.dropped
     );
     let t = o.tally.as_ref().expect("the recorder's tally");

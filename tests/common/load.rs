@@ -126,11 +126,13 @@ pub struct Outcome {
 /// What one client of `fleet serve`'s event stream got: the events
 /// folded as the watcher's lines are (`dropped` counts the updates the
 /// server said it skipped for this client), the sequence numbers not
-/// shown in order per bus, and the server's CPU and memory.
+/// shown in order per bus and the rows that disagree with what was sent
+/// (as at the watcher), and the server's CPU and memory.
 #[derive(Debug)]
 pub struct Served {
     pub seen: Seen,
     pub lost: BTreeMap<String, Vec<u64>>,
+    pub short: BTreeMap<String, (u64, u64, u64)>,
     pub usage: Usage,
 }
 
@@ -454,8 +456,13 @@ pub fn run(spec: &Spec) -> Outcome {
         let mut seen = std::mem::take(&mut *served_seen.lock().unwrap());
         seen.latency_ms.sort_by(f64::total_cmp);
         seen.latency_steady_ms.sort_by(f64::total_cmp);
-        let (lost, _) = missing(&seen, &sent);
-        Served { seen, lost, usage }
+        let (lost, short) = missing(&seen, &sent);
+        Served {
+            seen,
+            lost,
+            short,
+            usage,
+        }
     });
     let mut lost_at_store = BTreeMap::new();
     if let Some(i) = &influx {
@@ -595,10 +602,11 @@ impl Outcome {
             let lost: usize = s.lost.values().map(Vec::len).sum();
             let l = &s.seen.latency_ms;
             println!(
-                "serve: {} events to one /events client, {} updates skipped for it; not shown in order: {lost} samples of {} buses; latency p50 {:.1} ms, p99 {:.1} ms; CPU {:.1} s = {:.1} % of one core, peak RSS {:.1} MB",
+                "serve: {} events to one /events client, {} updates skipped for it; not shown in order: {lost} samples of {} buses; rows short or with misses: {} buses; latency p50 {:.1} ms, p99 {:.1} ms; CPU {:.1} s = {:.1} % of one core, peak RSS {:.1} MB",
                 s.seen.lines,
                 s.seen.dropped,
                 s.lost.len(),
+                s.short.len(),
                 if l.is_empty() { 0.0 } else { quantile(l, 0.5) },
                 if l.is_empty() { 0.0 } else { quantile(l, 0.99) },
                 s.usage.cpu_s,
